@@ -1,0 +1,261 @@
+//! Floating-base rigid-body dynamics of the 22-DoF quadruped (thesis §3.2, eq. 3.16).
+//!
+//! Eq. 3.16 writes the Newton–Euler model as `H(q) [v̇_B; ω̇_B; θ̈] + b(q, v) + u_E = [0; 0; τ]`.
+//! quadgait solves it for the accelerations with Featherstone's articulated-body algorithm
+//! ([`aba_from_kinematics`], O(n), *Rigid Body Dynamics Algorithms* §7.3, with the
+//! floating-base form of §9.2), loops running over the `parent` array in tree order. The recursive
+//! Newton–Euler algorithm ([`rnea`]) and the mass matrix built from it ([`mass_matrix`]) are
+//! kept for checks: `H⁻¹(τ − b)` must equal the ABA result.
+//!
+//! Base velocity and acceleration are body-frame coordinates: the base twist `(ω_B, v_B)` in
+//! the base frame, and its time derivative, which for body coordinates is the spatial
+//! acceleration in the base frame. Uniform gravity does not change joint accelerations of a
+//! free-floating tree, it only adds `R_Bᵀ g` to the base's linear spatial acceleration; the ABA
+//! is therefore run without gravity and gravity added to the base acceleration at the end.
+
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+
+use crate::error::Error;
+use crate::model::{Model, N_BODIES, N_DOF, N_JOINTS};
+use crate::spatial::{axis_rotation, Force, Motion, Placement, SpatialInertia, Vec3};
+use crate::state::{Data, State};
+
+/// Gravitational acceleration in world coordinates, m/s².
+#[inline]
+pub fn gravity_world(model: &Model) -> Vec3 {
+    Vec3::new(0.0, 0.0, -model.params.integrator.gravity)
+}
+
+/// Motion subspace (joint twist per unit rate) of joint `j` in its child frame.
+#[inline]
+fn joint_motion(model: &Model, j: usize, rate: f64) -> Motion {
+    let mut m = Motion::ZERO;
+    m.ang[model.joint_axis[j]] = rate;
+    m
+}
+
+/// First ABA pass: body placements (parent and world), body twists and the velocity-product
+/// accelerations `c_i`. Also resets the external forces to zero.
+pub fn forward_kinematics(model: &Model, state: &State, data: &mut Data) {
+    data.world_placement[0] = Placement {
+        rot: *state.base_orientation.to_rotation_matrix().matrix(),
+        trans: state.base_position,
+    };
+    data.velocity[0] = state.base_twist();
+    data.bias_acceleration[0] = Motion::ZERO;
+    data.external_force[0] = Force::ZERO;
+    for i in 1..N_BODIES {
+        let j = i - 1;
+        let p = model.parent[i];
+        let x = Placement {
+            rot: axis_rotation(model.joint_axis[j], state.joint_positions[j]),
+            trans: model.joint_origin[j],
+        };
+        data.joint_placement[i] = x;
+        data.world_placement[i] = data.world_placement[p].compose(&x);
+        let vj = joint_motion(model, j, state.joint_velocities[j]);
+        let v = x.inv_act_motion(&data.velocity[p]) + vj;
+        data.velocity[i] = v;
+        data.bias_acceleration[i] = v.cross_motion(&vj);
+        data.external_force[i] = Force::ZERO;
+    }
+}
+
+/// Second and third ABA passes. Needs [`forward_kinematics`] and the external forces in
+/// `data.external_force`. `tau` are the joint torques (N·m). Writes `data.base_acceleration`
+/// (including gravity), `data.joint_acceleration` and `data.acceleration`.
+///
+/// Fails with [`Error::Diverged`] when the base's articulated inertia is not positive
+/// definite (only possible for a non-finite state).
+pub fn aba_from_kinematics(
+    model: &Model,
+    data: &mut Data,
+    tau: &[f64; N_JOINTS],
+    time: f64,
+) -> Result<(), Error> {
+    for i in 0..N_BODIES {
+        let inertia = &model.inertia[i];
+        let v = data.velocity[i];
+        data.articulated_inertia[i] = *inertia;
+        data.bias_force[i] = v.cross_force(&inertia.mul_motion(&v)) - data.external_force[i];
+    }
+    for i in (1..N_BODIES).rev() {
+        let j = i - 1;
+        let k = model.joint_axis[j];
+        let ia = data.articulated_inertia[i];
+        let u_col = Force {
+            ang: ia.a.column(k).into_owned(),
+            lin: ia.b.row(k).transpose(),
+        };
+        let d = u_col.ang[k];
+        let u = tau[j] - data.bias_force[i].ang[k];
+        let inv_d = 1.0 / d;
+        let projected = SpatialInertia {
+            a: ia.a - u_col.ang * u_col.ang.transpose() * inv_d,
+            b: ia.b - u_col.ang * u_col.lin.transpose() * inv_d,
+            c: ia.c - u_col.lin * u_col.lin.transpose() * inv_d,
+        };
+        let c = data.bias_acceleration[i];
+        let mut pa = data.bias_force[i] + projected.mul_motion(&c);
+        pa.ang += u_col.ang * (u * inv_d);
+        pa.lin += u_col.lin * (u * inv_d);
+        data.u_column[i] = u_col;
+        data.d[i] = d;
+        data.u[i] = u;
+        let x = data.joint_placement[i];
+        let p = model.parent[i];
+        let to_parent = projected.to_parent(&x);
+        data.articulated_inertia[p] += to_parent;
+        let pa_parent = x.act_force(&pa);
+        data.bias_force[p] += pa_parent;
+    }
+    let base = &data.articulated_inertia[0];
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&base.a);
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&base.b);
+    m.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&base.b.transpose());
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&base.c);
+    let pb = &data.bias_force[0];
+    let rhs = -Vector6::new(pb.ang.x, pb.ang.y, pb.ang.z, pb.lin.x, pb.lin.y, pb.lin.z);
+    let sol = m.cholesky().ok_or(Error::Diverged { time })?.solve(&rhs);
+    let a0 = Motion {
+        ang: Vec3::new(sol[0], sol[1], sol[2]),
+        lin: Vec3::new(sol[3], sol[4], sol[5]),
+    };
+    data.acceleration[0] = a0;
+    for i in 1..N_BODIES {
+        let j = i - 1;
+        let k = model.joint_axis[j];
+        let a = data.joint_placement[i].inv_act_motion(&data.acceleration[model.parent[i]])
+            + data.bias_acceleration[i];
+        let u_col = &data.u_column[i];
+        let qdd = (data.u[i] - (u_col.ang.dot(&a.ang) + u_col.lin.dot(&a.lin))) / data.d[i];
+        let mut a = a;
+        a.ang[k] += qdd;
+        data.acceleration[i] = a;
+        data.joint_acceleration[j] = qdd;
+    }
+    let g_base = data.world_placement[0].rot.tr_mul(&gravity_world(model));
+    data.base_acceleration = Motion {
+        ang: a0.ang,
+        lin: a0.lin + g_base,
+    };
+    Ok(())
+}
+
+/// Accelerations of the 22 DoF with gravity and no contact, in the layout
+/// `[d/dt v_B (base frame, m/s²), d/dt ω_B (base frame, rad/s²), q̈ (rad/s²)]`.
+/// `tau` = joint torques (N·m). This is eq. 3.16 solved for the accelerations with u_E = 0.
+pub fn forward_dynamics(
+    model: &Model,
+    state: &State,
+    tau: &[f64; N_JOINTS],
+    data: &mut Data,
+) -> Result<[f64; N_DOF], Error> {
+    forward_kinematics(model, state, data);
+    aba_from_kinematics(model, data, tau, state.time)?;
+    Ok(acceleration_vector(data))
+}
+
+/// Packs `data`'s accelerations into the 22-vector layout of [`forward_dynamics`].
+pub fn acceleration_vector(data: &Data) -> [f64; N_DOF] {
+    let mut out = [0.0; N_DOF];
+    out[..3].copy_from_slice(data.base_acceleration.lin.as_slice());
+    out[3..6].copy_from_slice(data.base_acceleration.ang.as_slice());
+    out[6..].copy_from_slice(&data.joint_acceleration);
+    out
+}
+
+/// Recursive Newton–Euler inverse dynamics with gravity and no contact: the generalized
+/// forces `[base force (base frame, N), base moment (base frame, N·m), joint torques (N·m)]`
+/// that produce the accelerations `acc` (layout of [`forward_dynamics`]) in `state`.
+/// `with_gravity = false` gives `H acc + C(q, v) v` only.
+pub fn rnea(model: &Model, state: &State, acc: &[f64; N_DOF], with_gravity: bool) -> [f64; N_DOF] {
+    let mut data = Data::default();
+    forward_kinematics(model, state, &mut data);
+    let g_base = data.world_placement[0].rot.tr_mul(&gravity_world(model));
+    let mut a = [Motion::ZERO; N_BODIES];
+    a[0] = Motion {
+        ang: Vec3::new(acc[3], acc[4], acc[5]),
+        lin: Vec3::new(acc[0], acc[1], acc[2]) - if with_gravity { g_base } else { Vec3::zeros() },
+    };
+    let mut f = [Force::ZERO; N_BODIES];
+    f[0] = model.inertia[0].mul_motion(&a[0])
+        + data.velocity[0].cross_force(&model.inertia[0].mul_motion(&data.velocity[0]));
+    for i in 1..N_BODIES {
+        let j = i - 1;
+        a[i] = data.joint_placement[i].inv_act_motion(&a[model.parent[i]])
+            + joint_motion(model, j, acc[6 + j])
+            + data.bias_acceleration[i];
+        let v = data.velocity[i];
+        f[i] = model.inertia[i].mul_motion(&a[i]) + v.cross_force(&model.inertia[i].mul_motion(&v));
+    }
+    let mut out = [0.0; N_DOF];
+    for i in (1..N_BODIES).rev() {
+        let j = i - 1;
+        out[6 + j] = f[i].ang[model.joint_axis[j]];
+        let fp = data.joint_placement[i].act_force(&f[i]);
+        f[model.parent[i]] += fp;
+    }
+    out[..3].copy_from_slice(f[0].lin.as_slice());
+    out[3..6].copy_from_slice(f[0].ang.as_slice());
+    out
+}
+
+/// The joint-space inertia matrix H(q) of eq. 3.16 (22×22, layout of [`forward_dynamics`]),
+/// built column by column from [`rnea`] with zero velocity and no gravity.
+pub fn mass_matrix(model: &Model, state: &State) -> DMatrix<f64> {
+    let mut still = *state;
+    still.base_linear_velocity = Vec3::zeros();
+    still.base_angular_velocity = Vec3::zeros();
+    still.joint_velocities = [0.0; N_JOINTS];
+    let mut h = DMatrix::zeros(N_DOF, N_DOF);
+    for k in 0..N_DOF {
+        let mut e = [0.0; N_DOF];
+        e[k] = 1.0;
+        let col = rnea(model, &still, &e, false);
+        h.set_column(k, &DVector::from_row_slice(&col));
+    }
+    h
+}
+
+/// The bias vector b(q, v) of eq. 3.16 (Coriolis, centrifugal and gravity terms).
+pub fn bias_vector(model: &Model, state: &State) -> DVector<f64> {
+    DVector::from_row_slice(&rnea(model, state, &[0.0; N_DOF], true))
+}
+
+/// Kinetic energy, J, from the body twists in `data` (after [`forward_kinematics`]).
+pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
+    (0..N_BODIES)
+        .map(|i| 0.5 * data.velocity[i].dot(&model.inertia[i].mul_motion(&data.velocity[i])))
+        .sum()
+}
+
+/// Gravitational potential energy relative to z = 0, J (after [`forward_kinematics`]).
+pub fn potential_energy(model: &Model, data: &Data) -> f64 {
+    let g = model.params.integrator.gravity;
+    (0..N_BODIES)
+        .map(|i| model.mass[i] * g * data.world_placement[i].point(&model.com[i]).z)
+        .sum()
+}
+
+/// Total spatial momentum in world coordinates: `(angular momentum about the world origin,
+/// kg·m²/s; linear momentum, kg·m/s)` (after [`forward_kinematics`]).
+pub fn world_momentum(model: &Model, data: &Data) -> Force {
+    let mut h = Force::ZERO;
+    for i in 0..N_BODIES {
+        let hi = model.inertia[i].mul_motion(&data.velocity[i]);
+        h += data.world_placement[i].act_force(&hi);
+    }
+    h
+}
+
+/// Centre of mass of the whole robot in the world frame, m (after [`forward_kinematics`]).
+pub fn center_of_mass(model: &Model, data: &Data) -> Vec3 {
+    let mut c = Vec3::zeros();
+    for i in 0..N_BODIES {
+        c += model.mass[i] * data.world_placement[i].point(&model.com[i]);
+    }
+    c / model.total_mass
+}

@@ -1,0 +1,30 @@
+//! # quadgait
+//!
+//! A full 3D Newton–Euler simulator of the 16-DoF, 100 kg quadruped of the thesis
+//! (Chapter 3), with penalty ground contact (eqs. 3.17–3.19), PD joint servos and the virtual
+//! walking aid of §5.4.1.
+//!
+//! The layout follows Pinocchio's split: an immutable [`model::Model`], a cheap `Copy`
+//! [`state::State`], and scratch [`state::Data`] sized once. Frames, leg and joint order are
+//! documented once, in [`model`].
+
+pub mod aid;
+pub mod contact;
+pub mod cpg;
+pub mod dynamics;
+pub mod error;
+pub mod ik;
+pub mod model;
+pub mod pose;
+#[cfg(feature = "python")]
+pub mod python;
+pub mod servo;
+pub mod sim;
+pub mod spatial;
+pub mod state;
+pub mod urdf;
+
+pub use error::Error;
+pub use model::{Model, ModelParams};
+pub use sim::{step, Controls, Simulator};
+pub use state::{Data, State};

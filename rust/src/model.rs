@@ -1,0 +1,503 @@
+//! The immutable robot model: the kinematic tree, inertias, joint limits, contact points and
+//! every physical parameter of the thesis quadruped (Table 3.1, Fig. 3.1, §3.1–3.3, §5.4.1).
+//!
+//! # Frames and ordering (used everywhere in quadgait)
+//!
+//! * **World frame**: z up, ground plane z = 0, gravity along −z.
+//! * **Base (trunk) frame**: origin at the trunk's geometric centre, which is its centre of
+//!   mass; x forward, y left, z up.
+//! * **Legs** in the order FL, FR, HL, HR (front-left, front-right, hind-left, hind-right),
+//!   index 0–3. Leg `l` has its hip at `(±hip_x, ±hip_y, hip_z)` in the base frame (+x for
+//!   front legs, +y for left legs); by default the four trunk corners of the mid-plane,
+//!   `(±0.6, ±0.3, 0)` m.
+//! * **Joints**, four per leg in chain order: `hip1` (abduction, about x), `hip2` (hip pitch,
+//!   about y, at the same point as hip1), `knee` (pitch, about y) and `ankle` (pitch, about y).
+//!   Joint `4 l + k` is joint `k` of leg `l`; its name is `"{leg}_{kind}"`, e.g. `"fl_hip1"`
+//!   ([`JOINT_NAMES`]). Positive pitch angles turn the distal link backwards (right-handed
+//!   about +y).
+//! * **Bodies**: 0 is the trunk; body `4 l + k + 1` is the child of joint `4 l + k`: the
+//!   massless hip link, the thigh, the shank and the foot ([`BODY_NAMES`]). Every body frame
+//!   has its origin on its parent joint's axis and, at the zero posture, the axes of the base.
+//! * **Zero posture** (all joint angles 0): legs straight down, feet horizontal and pointing
+//!   forward. The thigh runs from the hip along −z for `thigh_length`, the shank along −z for
+//!   `shank_length`; the foot runs from the ankle along +x for `foot_length`, and its tip is the
+//!   *toe point* used by the inverse kinematics.
+//!
+//! # Link boxes (Table 3.1)
+//! Table 3.1 gives L×W×H. For the legs L runs along the link, W is the lateral (y) width and
+//! H the remaining thickness. Table 3.1 prints the ankle link's height as 0.5 m; that is read
+//! as 0.05 m (a 0.5 m tall foot would be taller than the whole leg and would not fit the
+//! drawing of Fig. 3.2). Inertias are those of uniform boxes. The hip link between hip1 and
+//! hip2 has no length and no mass, so the total mass is 50 + 4 × (4.8 + 3.85 + 3.85) = 100 kg.
+
+use crate::error::{check_non_negative, check_positive, check_range, Error};
+use crate::spatial::{Mat3, SpatialInertia, Vec3};
+
+/// Number of legs.
+pub const N_LEGS: usize = 4;
+/// Number of revolute joints (4 per leg).
+pub const N_JOINTS: usize = 16;
+/// Number of bodies: trunk + 4 per leg.
+pub const N_BODIES: usize = 17;
+/// Degrees of freedom: 6 for the floating base + 16 joints.
+pub const N_DOF: usize = 22;
+/// Contact points per foot: the 8 corners of the foot box.
+pub const FOOT_POINTS: usize = 8;
+/// Number of contact points: 32 foot corners, 2 per knee, 8 trunk corners.
+pub const N_CONTACTS: usize = N_LEGS * FOOT_POINTS + 2 * N_LEGS + 8;
+/// Index of the first knee contact point.
+pub const KNEE_POINTS_START: usize = N_LEGS * FOOT_POINTS;
+/// Index of the first trunk contact point.
+pub const TRUNK_POINTS_START: usize = KNEE_POINTS_START + 2 * N_LEGS;
+
+/// Leg names in leg order.
+pub const LEG_NAMES: [&str; N_LEGS] = ["fl", "fr", "hl", "hr"];
+/// Joint kinds in chain order within a leg.
+pub const JOINT_KINDS: [&str; 4] = ["hip1", "hip2", "knee", "ankle"];
+/// The 16 joint names in the simulator's order; the URDF uses the same names.
+pub const JOINT_NAMES: [&str; N_JOINTS] = [
+    "fl_hip1", "fl_hip2", "fl_knee", "fl_ankle", "fr_hip1", "fr_hip2", "fr_knee", "fr_ankle",
+    "hl_hip1", "hl_hip2", "hl_knee", "hl_ankle", "hr_hip1", "hr_hip2", "hr_knee", "hr_ankle",
+];
+/// The 17 body (URDF link) names in body order.
+pub const BODY_NAMES: [&str; N_BODIES] = [
+    "trunk", "fl_hip", "fl_thigh", "fl_shank", "fl_foot", "fr_hip", "fr_thigh", "fr_shank",
+    "fr_foot", "hl_hip", "hl_thigh", "hl_shank", "hl_foot", "hr_hip", "hr_thigh", "hr_shank",
+    "hr_foot",
+];
+
+/// Geometry and masses of the robot (Table 3.1). Lengths in m, masses in kg.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotParams {
+    /// Trunk box (x length, y width, z height), m. Table 3.1: 1.2 × 0.6 × 0.15.
+    pub trunk_size: [f64; 3],
+    /// Trunk mass, kg. Table 3.1: 50.
+    pub trunk_mass: f64,
+    /// Thigh length (hip to knee), m. Table 3.1: 0.28.
+    pub thigh_length: f64,
+    /// Thigh mass, kg. Table 3.1: 4.8.
+    pub thigh_mass: f64,
+    /// Shank length (knee to ankle), m. Table 3.1: 0.27.
+    pub shank_length: f64,
+    /// Shank mass, kg. Table 3.1: 3.85.
+    pub shank_mass: f64,
+    /// Foot (ankle link) length, ankle to toe point, m. Table 3.1: 0.22.
+    pub foot_length: f64,
+    /// Foot mass, kg. Table 3.1: 3.85.
+    pub foot_mass: f64,
+    /// Thigh and shank cross-section (x thickness, y width), m. Table 3.1: 0.1 × 0.05.
+    pub leg_section: [f64; 2],
+    /// Foot cross-section (y width, z height), m. Table 3.1: 0.05 × 0.05 (height read as
+    /// 0.05 m, see the module docs).
+    pub foot_section: [f64; 2],
+    /// Magnitudes of the hip position in the base frame (x, y, z), m; signs per leg as in the
+    /// module docs. Default: the trunk's mid-plane corners (0.6, 0.3, 0).
+    pub hip_offset: [f64; 3],
+    /// Joint limits per joint kind (hip1, hip2, knee, ankle) as (lower, upper), rad.
+    pub joint_limits: [[f64; 2]; 4],
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            trunk_size: [1.2, 0.6, 0.15],
+            trunk_mass: 50.0,
+            thigh_length: 0.28,
+            thigh_mass: 4.8,
+            shank_length: 0.27,
+            shank_mass: 3.85,
+            foot_length: 0.22,
+            foot_mass: 3.85,
+            leg_section: [0.1, 0.05],
+            foot_section: [0.05, 0.05],
+            hip_offset: [0.6, 0.3, 0.0],
+            joint_limits: [[-0.6, 0.6], [-1.8, 1.8], [-0.1, 2.6], [-1.6, 1.6]],
+        }
+    }
+}
+
+/// Penalty ground-contact parameters (§3.3, eqs. 3.17–3.19), per contact point.
+///
+/// The thesis adapts K_z online (ref. [65]); quadgait uses a fixed K_z chosen so that the
+/// standing robot sinks about 0.6 mm and a foot's contact mode (≈ 50 Hz) is resolved by the
+/// default time step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// K_z, vertical spring, N/m per point (eq. 3.17).
+    pub stiffness: f64,
+    /// B_z, vertical damper, N·s/m per point (eq. 3.17).
+    pub damping: f64,
+    /// B_xy, dimensionless friction coefficient scaling f_z (eq. 3.18).
+    pub friction: f64,
+    /// ε of eq. 3.18, m/s: below this slip speed friction fades out linearly, which keeps
+    /// the explicit integration stable.
+    pub friction_epsilon: f64,
+    /// K_xy, horizontal anti-slip spring to the touchdown point, N/m per point (eq. 3.19).
+    pub slip_stiffness: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        ContactParams {
+            stiffness: 1.0e5,
+            damping: 500.0,
+            friction: 0.8,
+            friction_epsilon: 0.05,
+            slip_stiffness: 5.0e4,
+        }
+    }
+}
+
+/// Joint servo parameters: a PD position servo per joint with a torque limit, plus passive
+/// joint friction and joint-limit stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoParams {
+    /// Proportional gain per joint kind (hip1, hip2, knee, ankle), N·m/rad.
+    pub kp: [f64; 4],
+    /// Derivative gain per joint kind, N·m·s/rad.
+    pub kd: [f64; 4],
+    /// Servo torque limit per joint kind, N·m: the PD torque is clipped to ±limit.
+    pub torque_limit: [f64; 4],
+    /// Passive viscous joint friction, N·m·s/rad, always present (servos on or off).
+    pub joint_damping: f64,
+    /// Stiffness of the joint-limit stop, N·m/rad, acting only beyond a limit.
+    pub limit_stiffness: f64,
+    /// Damping of the joint-limit stop, N·m·s/rad, acting only beyond a limit and never
+    /// pulling the joint outwards.
+    pub limit_damping: f64,
+}
+
+impl Default for ServoParams {
+    fn default() -> Self {
+        ServoParams {
+            kp: [2000.0; 4],
+            kd: [20.0; 4],
+            torque_limit: [250.0; 4],
+            joint_damping: 1.0,
+            limit_stiffness: 2000.0,
+            limit_damping: 20.0,
+        }
+    }
+}
+
+/// The virtual walking aid of §5.4.1 (eq. 5.3): torsional spring-dampers on trunk roll,
+/// pitch and yaw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AidParams {
+    /// K_spring, N·m/rad. Thesis: 250 (printed as "N/m").
+    pub stiffness: f64,
+    /// K_damper, N·m·s/rad. Thesis: 1500 (printed as "Ns/m").
+    pub damping: f64,
+}
+
+impl Default for AidParams {
+    fn default() -> Self {
+        AidParams {
+            stiffness: 250.0,
+            damping: 1500.0,
+        }
+    }
+}
+
+/// All parameters of a [`Model`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ModelParams {
+    /// Geometry and masses.
+    pub robot: RobotParams,
+    /// Ground contact.
+    pub contact: ContactParams,
+    /// Joint servos.
+    pub servo: ServoParams,
+    /// Virtual walking aid.
+    pub aid: AidParams,
+    /// Integration settings.
+    pub integrator: IntegratorParams,
+}
+
+/// Time integration settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntegratorParams {
+    /// Physics time step, s. Default 1 ms, chosen by the convergence test in
+    /// `rust/tests/convergence.rs` (halving it changes the standing height by < 0.5 mm and a
+    /// passive drop's rest pose by < 1 %).
+    pub dt: f64,
+    /// Gravitational acceleration magnitude, m/s², acting along world −z.
+    pub gravity: f64,
+}
+
+impl Default for IntegratorParams {
+    fn default() -> Self {
+        IntegratorParams {
+            dt: 1.0e-3,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// The immutable robot model (Pinocchio's `Model`): tree, inertias, limits, contact points and
+/// parameters. Built once by [`Model::new`]; shared read-only by any number of states.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The parameters it was built from.
+    pub params: ModelParams,
+    /// Parent body of each body (`parent[0]` is unused: the trunk is the floating base).
+    pub parent: [usize; N_BODIES],
+    /// Axis of each joint in its child body frame: 0 = x, 1 = y.
+    pub joint_axis: [usize; N_JOINTS],
+    /// Origin of each joint (= of its child body frame) in the parent body frame, m.
+    pub joint_origin: [Vec3; N_JOINTS],
+    /// Lower joint limits, rad.
+    pub joint_lower: [f64; N_JOINTS],
+    /// Upper joint limits, rad.
+    pub joint_upper: [f64; N_JOINTS],
+    /// Mass of each body, kg.
+    pub mass: [f64; N_BODIES],
+    /// Centre of mass of each body in its own frame, m.
+    pub com: [Vec3; N_BODIES],
+    /// Rotational inertia of each body about its centre of mass, body axes, kg·m².
+    pub inertia_com: [Mat3; N_BODIES],
+    /// Spatial inertia of each body in its own frame.
+    pub inertia: [SpatialInertia; N_BODIES],
+    /// Box of each body (centre in body frame, full size), m; the massless hip links have
+    /// `None`. Used by the URDF and the renderer.
+    pub geometry: [Option<(Vec3, Vec3)>; N_BODIES],
+    /// Body carrying each contact point.
+    pub contact_body: [usize; N_CONTACTS],
+    /// Position of each contact point in its body frame, m. Order: for each leg its 8 foot
+    /// corners, then two points per knee (front and back of the knee joint, leg order), then
+    /// the 8 trunk corners.
+    pub contact_point: [Vec3; N_CONTACTS],
+    /// Total mass, kg.
+    pub total_mass: f64,
+}
+
+/// Sign of the hip x offset (+1 front, −1 hind) and y offset (+1 left, −1 right) of leg `l`.
+pub fn leg_signs(l: usize) -> (f64, f64) {
+    let sx = if l < 2 { 1.0 } else { -1.0 };
+    let sy = if l % 2 == 0 { 1.0 } else { -1.0 };
+    (sx, sy)
+}
+
+fn box_inertia(mass: f64, size: &Vec3) -> Mat3 {
+    let (x2, y2, z2) = (size.x * size.x, size.y * size.y, size.z * size.z);
+    Mat3::from_diagonal(&Vec3::new(
+        mass * (y2 + z2) / 12.0,
+        mass * (x2 + z2) / 12.0,
+        mass * (x2 + y2) / 12.0,
+    ))
+}
+
+impl ModelParams {
+    /// Checks every parameter; the error names the first bad one and its allowed range.
+    pub fn validate(&self) -> Result<(), Error> {
+        let r = &self.robot;
+        for (i, v) in r.trunk_size.iter().enumerate() {
+            check_positive(&format!("trunk_size[{i}]"), *v)?;
+        }
+        check_positive("trunk_mass", r.trunk_mass)?;
+        check_positive("thigh_length", r.thigh_length)?;
+        check_positive("thigh_mass", r.thigh_mass)?;
+        check_positive("shank_length", r.shank_length)?;
+        check_positive("shank_mass", r.shank_mass)?;
+        check_positive("foot_length", r.foot_length)?;
+        check_positive("foot_mass", r.foot_mass)?;
+        for (i, v) in r
+            .leg_section
+            .iter()
+            .chain(r.foot_section.iter())
+            .enumerate()
+        {
+            check_positive(&format!("section[{i}]"), *v)?;
+        }
+        for (i, v) in r.hip_offset.iter().enumerate() {
+            check_range(&format!("hip_offset[{i}]"), *v, -2.0, 2.0)?;
+        }
+        for (k, lim) in r.joint_limits.iter().enumerate() {
+            let name = format!("joint_limits[{}]", JOINT_KINDS[k]);
+            check_range(&name, lim[0], -std::f64::consts::PI, std::f64::consts::PI)?;
+            check_range(&name, lim[1], lim[0], std::f64::consts::PI)?;
+        }
+        let c = &self.contact;
+        check_positive("contact_stiffness", c.stiffness)?;
+        check_non_negative("contact_damping", c.damping)?;
+        check_non_negative("friction", c.friction)?;
+        check_positive("friction_epsilon", c.friction_epsilon)?;
+        check_non_negative("slip_stiffness", c.slip_stiffness)?;
+        let s = &self.servo;
+        for k in 0..4 {
+            check_non_negative(&format!("kp[{}]", JOINT_KINDS[k]), s.kp[k])?;
+            check_non_negative(&format!("kd[{}]", JOINT_KINDS[k]), s.kd[k])?;
+            check_positive(
+                &format!("torque_limit[{}]", JOINT_KINDS[k]),
+                s.torque_limit[k],
+            )?;
+        }
+        check_non_negative("joint_damping", s.joint_damping)?;
+        check_non_negative("limit_stiffness", s.limit_stiffness)?;
+        check_non_negative("limit_damping", s.limit_damping)?;
+        check_non_negative("aid_stiffness", self.aid.stiffness)?;
+        check_non_negative("aid_damping", self.aid.damping)?;
+        check_range("dt", self.integrator.dt, 1e-6, 0.01)?;
+        check_non_negative("gravity", self.integrator.gravity)?;
+        Ok(())
+    }
+}
+
+impl Model {
+    /// Builds the model from validated parameters.
+    pub fn new(params: ModelParams) -> Result<Model, Error> {
+        params.validate()?;
+        let r = &params.robot;
+        let mut parent = [0usize; N_BODIES];
+        let mut joint_axis = [0usize; N_JOINTS];
+        let mut joint_origin = [Vec3::zeros(); N_JOINTS];
+        let mut joint_lower = [0.0; N_JOINTS];
+        let mut joint_upper = [0.0; N_JOINTS];
+        let mut mass = [0.0; N_BODIES];
+        let mut com = [Vec3::zeros(); N_BODIES];
+        let mut inertia_com = [Mat3::zeros(); N_BODIES];
+        let mut geometry = [None; N_BODIES];
+
+        let trunk = Vec3::from(r.trunk_size);
+        mass[0] = r.trunk_mass;
+        inertia_com[0] = box_inertia(r.trunk_mass, &trunk);
+        geometry[0] = Some((Vec3::zeros(), trunk));
+
+        let thigh_box = Vec3::new(r.leg_section[0], r.leg_section[1], r.thigh_length);
+        let shank_box = Vec3::new(r.leg_section[0], r.leg_section[1], r.shank_length);
+        let foot_box = Vec3::new(r.foot_length, r.foot_section[0], r.foot_section[1]);
+        for l in 0..N_LEGS {
+            let (sx, sy) = leg_signs(l);
+            let j = 4 * l;
+            let b = j + 1;
+            parent[b] = 0;
+            parent[b + 1] = b;
+            parent[b + 2] = b + 1;
+            parent[b + 3] = b + 2;
+            joint_axis[j..j + 4].copy_from_slice(&[0, 1, 1, 1]);
+            joint_origin[j] =
+                Vec3::new(sx * r.hip_offset[0], sy * r.hip_offset[1], r.hip_offset[2]);
+            joint_origin[j + 1] = Vec3::zeros();
+            joint_origin[j + 2] = Vec3::new(0.0, 0.0, -r.thigh_length);
+            joint_origin[j + 3] = Vec3::new(0.0, 0.0, -r.shank_length);
+            for k in 0..4 {
+                joint_lower[j + k] = r.joint_limits[k][0];
+                joint_upper[j + k] = r.joint_limits[k][1];
+            }
+            let links = [
+                (
+                    b + 1,
+                    r.thigh_mass,
+                    Vec3::new(0.0, 0.0, -0.5 * r.thigh_length),
+                    thigh_box,
+                ),
+                (
+                    b + 2,
+                    r.shank_mass,
+                    Vec3::new(0.0, 0.0, -0.5 * r.shank_length),
+                    shank_box,
+                ),
+                (
+                    b + 3,
+                    r.foot_mass,
+                    Vec3::new(0.5 * r.foot_length, 0.0, 0.0),
+                    foot_box,
+                ),
+            ];
+            for (body, m, c, size) in links {
+                mass[body] = m;
+                com[body] = c;
+                inertia_com[body] = box_inertia(m, &size);
+                geometry[body] = Some((c, size));
+            }
+        }
+        let mut inertia = [SpatialInertia::zero(); N_BODIES];
+        for i in 0..N_BODIES {
+            inertia[i] = SpatialInertia::rigid(mass[i], &com[i], &inertia_com[i]);
+        }
+
+        let mut contact_body = [0usize; N_CONTACTS];
+        let mut contact_point = [Vec3::zeros(); N_CONTACTS];
+        let (fy, fz) = (0.5 * r.foot_section[0], 0.5 * r.foot_section[1]);
+        for l in 0..N_LEGS {
+            let foot = 4 * l + 4;
+            for corner in 0..FOOT_POINTS {
+                let x = if corner & 1 == 0 { 0.0 } else { r.foot_length };
+                let y = if corner & 2 == 0 { -fy } else { fy };
+                let z = if corner & 4 == 0 { -fz } else { fz };
+                contact_body[FOOT_POINTS * l + corner] = foot;
+                contact_point[FOOT_POINTS * l + corner] = Vec3::new(x, y, z);
+            }
+            let shank = 4 * l + 3;
+            for (s, sign) in [1.0, -1.0].iter().enumerate() {
+                contact_body[KNEE_POINTS_START + 2 * l + s] = shank;
+                contact_point[KNEE_POINTS_START + 2 * l + s] =
+                    Vec3::new(sign * 0.5 * r.leg_section[0], 0.0, 0.0);
+            }
+        }
+        for corner in 0..8 {
+            let sx = if corner & 1 == 0 { -0.5 } else { 0.5 };
+            let sy = if corner & 2 == 0 { -0.5 } else { 0.5 };
+            let sz = if corner & 4 == 0 { -0.5 } else { 0.5 };
+            contact_body[TRUNK_POINTS_START + corner] = 0;
+            contact_point[TRUNK_POINTS_START + corner] =
+                Vec3::new(sx * trunk.x, sy * trunk.y, sz * trunk.z);
+        }
+        let total_mass = mass.iter().sum();
+        Ok(Model {
+            params,
+            parent,
+            joint_axis,
+            joint_origin,
+            joint_lower,
+            joint_upper,
+            mass,
+            com,
+            inertia_com,
+            inertia,
+            geometry,
+            contact_body,
+            contact_point,
+            total_mass,
+        })
+    }
+
+    /// The thesis robot with every default parameter.
+    pub fn thesis() -> Model {
+        Model::new(ModelParams::default()).expect("the default parameters are valid")
+    }
+
+    /// Joint kind index (0 hip1, 1 hip2, 2 knee, 3 ankle) of joint `j`.
+    #[inline]
+    pub fn joint_kind(j: usize) -> usize {
+        j % 4
+    }
+
+    /// Time step, s.
+    #[inline]
+    pub fn dt(&self) -> f64 {
+        self.params.integrator.dt
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn total_mass_is_100_kg() {
+        let m = Model::thesis();
+        assert!((m.total_mass - 100.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let mut p = ModelParams::default();
+        p.robot.thigh_mass = -1.0;
+        let e = Model::new(p).unwrap_err().to_string();
+        assert!(e.contains("thigh_mass"), "{e}");
+        let mut p = ModelParams::default();
+        p.integrator.dt = f64::NAN;
+        assert!(Model::new(p).unwrap_err().to_string().contains("dt"));
+    }
+}

@@ -1,0 +1,516 @@
+//! pyo3 bindings: the native module `quadgait_env._core` (built by maturin with the `python`
+//! feature). Every entry point validates its arguments and maps [`Error`] to Python
+//! exceptions: `InvalidParameter` → `ValueError`, `Diverged` → `RuntimeError`. Nothing panics
+//! across the boundary: array arguments are converted and checked before any Rust code runs.
+
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::contact::contact_potential_energy;
+use crate::dynamics::{
+    bias_vector, forward_dynamics as fd, forward_kinematics, kinetic_energy, mass_matrix as mm,
+    potential_energy,
+};
+use crate::error::Error;
+use crate::model::{
+    Model, ModelParams, BODY_NAMES, JOINT_NAMES, LEG_NAMES, N_CONTACTS, N_DOF, N_JOINTS, N_LEGS,
+};
+use crate::pose::standing_state;
+use crate::sim::Simulator as RustSimulator;
+use crate::spatial::Vec3;
+use crate::state::{Data, State};
+use crate::urdf::robot_urdf as urdf;
+
+/// Converts a core error to the Python exception the conventions prescribe.
+pub fn to_py_err(e: Error) -> PyErr {
+    match e {
+        Error::InvalidParameter { .. } => PyValueError::new_err(e.to_string()),
+        Error::Diverged { .. } => PyRuntimeError::new_err(e.to_string()),
+    }
+}
+
+/// Reads any array-like of numbers as a 1-D `f64` vector of length `len`, naming `name` in
+/// the error on a wrong shape or a non-numeric value. Non-finite values are checked by the
+/// callers that need to.
+pub fn vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
+    let np = obj.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
+        PyValueError::new_err(format!(
+            "{name} must be an array of numbers of shape ({len},)"
+        ))
+    })?;
+    let arr = arr
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be an array of float64")))?;
+    if arr.shape() != [len] {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({len},), got shape {:?}",
+            arr.shape()
+        )));
+    }
+    Ok(arr.to_vec()?)
+}
+
+/// Reads a finite 1-D vector (see [`vector_arg`]); NaN or inf raise `ValueError` naming the
+/// first bad index.
+pub fn finite_vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
+    let v = vector_arg(obj, name, len)?;
+    crate::error::check_finite(name, &v).map_err(to_py_err)?;
+    Ok(v)
+}
+
+fn rows<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    PyArray1::from_vec(py, flat)
+        .reshape([rows.len(), 3])
+        .expect("length is rows × 3")
+}
+
+fn v3(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn state_from_py(q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<State> {
+    let q = finite_vector_arg(q, "q", N_DOF + 1)?;
+    let v = finite_vector_arg(v, "v", N_DOF)?;
+    State::from_qv(&q, &v).map_err(to_py_err)
+}
+
+fn per_kind(name: &str, obj: Option<&Bound<'_, PyAny>>, default: [f64; 4]) -> PyResult<[f64; 4]> {
+    let Some(obj) = obj else { return Ok(default) };
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok([x; 4]);
+    }
+    let v = vector_arg(obj, name, 4)?;
+    Ok([v[0], v[1], v[2], v[3]])
+}
+
+/// Builds model parameters from the flat keyword arguments shared by every Python entry point.
+#[allow(clippy::too_many_arguments)]
+fn model_params(
+    dt: f64,
+    gravity: f64,
+    contact_stiffness: f64,
+    contact_damping: f64,
+    friction: f64,
+    friction_epsilon: f64,
+    slip_stiffness: f64,
+    kp: Option<&Bound<'_, PyAny>>,
+    kd: Option<&Bound<'_, PyAny>>,
+    torque_limit: Option<&Bound<'_, PyAny>>,
+    joint_damping: f64,
+    aid_stiffness: f64,
+    aid_damping: f64,
+    trunk_mass: f64,
+) -> PyResult<ModelParams> {
+    let mut p = ModelParams::default();
+    p.integrator.dt = dt;
+    p.integrator.gravity = gravity;
+    p.contact.stiffness = contact_stiffness;
+    p.contact.damping = contact_damping;
+    p.contact.friction = friction;
+    p.contact.friction_epsilon = friction_epsilon;
+    p.contact.slip_stiffness = slip_stiffness;
+    p.servo.kp = per_kind("kp", kp, p.servo.kp)?;
+    p.servo.kd = per_kind("kd", kd, p.servo.kd)?;
+    p.servo.torque_limit = per_kind("torque_limit", torque_limit, p.servo.torque_limit)?;
+    p.servo.joint_damping = joint_damping;
+    p.aid.stiffness = aid_stiffness;
+    p.aid.damping = aid_damping;
+    p.robot.trunk_mass = trunk_mass;
+    p.validate().map_err(to_py_err)?;
+    Ok(p)
+}
+
+/// Accelerations of the 22 DoF under gravity with no contact (eq. 3.16 with u_E = 0).
+#[pyfunction]
+fn forward_dynamics<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    v: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let state = state_from_py(q, v)?;
+    let tau = finite_vector_arg(tau, "tau", N_DOF)?;
+    if let Some(i) = tau[..6].iter().position(|t| *t != 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "tau[{i}] = {} is invalid: the floating base is unactuated, so tau[0:6] must be 0",
+            tau[i]
+        )));
+    }
+    let mut joint_tau = [0.0; N_JOINTS];
+    joint_tau.copy_from_slice(&tau[6..]);
+    let model = Model::thesis();
+    let mut data = Data::default();
+    let acc = fd(&model, &state, &joint_tau, &mut data).map_err(to_py_err)?;
+    Ok(PyArray1::from_slice(py, &acc))
+}
+
+/// The 22×22 joint-space inertia matrix H(q) of eq. 3.16.
+#[pyfunction]
+fn mass_matrix<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let state = state_from_py(q, &PyArray1::from_slice(py, &[0.0; N_DOF]).into_any())?;
+    let h = mm(&Model::thesis(), &state);
+    let flat: Vec<f64> = (0..N_DOF)
+        .flat_map(|r| (0..N_DOF).map(move |c| (r, c)))
+        .map(|(r, c)| h[(r, c)])
+        .collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([N_DOF, N_DOF])?)
+}
+
+/// The bias vector b(q, v) of eq. 3.16 (Coriolis, centrifugal and gravity terms).
+#[pyfunction]
+fn bias_forces<'py>(
+    py: Python<'py>,
+    q: &Bound<'py, PyAny>,
+    v: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let state = state_from_py(q, v)?;
+    let b = bias_vector(&Model::thesis(), &state);
+    Ok(PyArray1::from_slice(py, b.as_slice()))
+}
+
+/// URDF of the default (thesis) model.
+#[pyfunction]
+fn robot_urdf() -> String {
+    urdf(&Model::thesis())
+}
+
+/// The quadruped simulator: model, state and controls (see the `.pyi` stub for the docs).
+#[pyclass(module = "quadgait_env._core")]
+#[derive(Clone)]
+struct Simulator {
+    inner: RustSimulator,
+    stance_height: f64,
+}
+
+impl Simulator {
+    fn toe_positions(&self) -> [[f64; 3]; N_LEGS] {
+        let toe = Vec3::new(self.inner.model.params.robot.foot_length, 0.0, 0.0);
+        std::array::from_fn(|l| v3(&self.inner.data.world_placement[4 * l + 4].point(&toe)))
+    }
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    #[pyo3(signature = (*, dt=1e-3, gravity=9.81, contact_stiffness=1e5, contact_damping=500.0,
+        friction=0.8, friction_epsilon=0.05, slip_stiffness=5e4, kp=None, kd=None,
+        torque_limit=None, joint_damping=1.0, aid_stiffness=250.0, aid_damping=1500.0,
+        trunk_mass=50.0, virtual_aid=false, stance_height=0.5))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        dt: f64,
+        gravity: f64,
+        contact_stiffness: f64,
+        contact_damping: f64,
+        friction: f64,
+        friction_epsilon: f64,
+        slip_stiffness: f64,
+        kp: Option<&Bound<'_, PyAny>>,
+        kd: Option<&Bound<'_, PyAny>>,
+        torque_limit: Option<&Bound<'_, PyAny>>,
+        joint_damping: f64,
+        aid_stiffness: f64,
+        aid_damping: f64,
+        trunk_mass: f64,
+        virtual_aid: bool,
+        stance_height: f64,
+    ) -> PyResult<Self> {
+        let p = model_params(
+            dt,
+            gravity,
+            contact_stiffness,
+            contact_damping,
+            friction,
+            friction_epsilon,
+            slip_stiffness,
+            kp,
+            kd,
+            torque_limit,
+            joint_damping,
+            aid_stiffness,
+            aid_damping,
+            trunk_mass,
+        )?;
+        let model = Model::new(p).map_err(to_py_err)?;
+        let state = standing_state(&model, stance_height, 0.0).map_err(to_py_err)?;
+        let mut inner = RustSimulator::new(model, state);
+        inner.controls.aid = virtual_aid;
+        Ok(Simulator {
+            inner,
+            stance_height,
+        })
+    }
+
+    /// Resets to the standing pose (default) or to the state `(q, v)`; servos then hold the
+    /// new joint angles. Contact memory and time are cleared.
+    #[pyo3(signature = (q=None, v=None, *, stance_height=None))]
+    fn reset(
+        &mut self,
+        q: Option<&Bound<'_, PyAny>>,
+        v: Option<&Bound<'_, PyAny>>,
+        stance_height: Option<f64>,
+    ) -> PyResult<()> {
+        let state = match (q, v) {
+            (None, None) => {
+                let h = stance_height.unwrap_or(self.stance_height);
+                let s = standing_state(&self.inner.model, h, 0.0).map_err(to_py_err)?;
+                self.stance_height = h;
+                s
+            }
+            (Some(q), None) => {
+                let zeros = PyArray1::from_slice(q.py(), &[0.0; N_DOF]).into_any();
+                state_from_py(q, &zeros)?
+            }
+            (Some(q), Some(v)) => state_from_py(q, v)?,
+            (None, Some(_)) => return Err(PyValueError::new_err("v was given without q")),
+        };
+        self.inner.state = state;
+        self.inner.controls.joint_reference = state.joint_positions;
+        self.inner.refresh();
+        Ok(())
+    }
+
+    /// Sets the 16 servo reference angles (rad, simulator joint order).
+    fn set_joint_references(&mut self, reference: &Bound<'_, PyAny>) -> PyResult<()> {
+        let r = finite_vector_arg(reference, "reference", N_JOINTS)?;
+        self.inner.controls.joint_reference.copy_from_slice(&r);
+        Ok(())
+    }
+
+    /// Runs `n` physics steps with the GIL released. On divergence raises `RuntimeError` and
+    /// leaves the state as it was before the failing step.
+    #[pyo3(signature = (n=1))]
+    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.step_n(n)).map_err(to_py_err)
+    }
+
+    #[getter]
+    fn servos_enabled(&self) -> bool {
+        self.inner.controls.servos
+    }
+    #[setter]
+    fn set_servos_enabled(&mut self, on: bool) {
+        self.inner.controls.servos = on;
+    }
+    #[getter]
+    fn virtual_aid(&self) -> bool {
+        self.inner.controls.aid
+    }
+    #[setter]
+    fn set_virtual_aid(&mut self, on: bool) {
+        self.inner.controls.aid = on;
+    }
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.model.dt()
+    }
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.state.time
+    }
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.inner.model.total_mass
+    }
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.q())
+    }
+    #[getter]
+    fn v<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.v())
+    }
+    #[getter]
+    fn base_position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &v3(&self.inner.state.base_position))
+    }
+    #[getter]
+    fn base_orientation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.q()[3..7])
+    }
+    #[getter]
+    fn roll_pitch_yaw<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.roll_pitch_yaw())
+    }
+    #[getter]
+    fn base_linear_velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &v3(&self.inner.state.base_linear_velocity))
+    }
+    #[getter]
+    fn base_angular_velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &v3(&self.inner.state.base_angular_velocity))
+    }
+    #[getter]
+    fn joint_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.joint_positions)
+    }
+    #[getter]
+    fn joint_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.state.joint_velocities)
+    }
+    #[getter]
+    fn joint_references<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.controls.joint_reference)
+    }
+    #[getter]
+    fn joint_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.data.joint_torque)
+    }
+    #[getter]
+    fn joint_power<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.data.joint_power)
+    }
+    #[getter]
+    fn aid_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.data.aid_torque)
+    }
+    #[getter]
+    fn contact_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let f: Vec<[f64; 3]> = self.inner.data.contact_force.iter().map(v3).collect();
+        rows(py, &f)
+    }
+    #[getter]
+    fn contact_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p: Vec<[f64; 3]> = self.inner.data.contact_position.iter().map(v3).collect();
+        rows(py, &p)
+    }
+    #[getter]
+    fn contact_active<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, &self.inner.state.contact.active)
+    }
+    #[getter]
+    fn foot_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows(py, &self.toe_positions())
+    }
+
+    /// `(kinetic, gravitational, contact_elastic)` energies, J.
+    fn energy(&self) -> (f64, f64, f64) {
+        let mut data = Data::default();
+        let (m, s) = (&self.inner.model, &self.inner.state);
+        forward_kinematics(m, s, &mut data);
+        (
+            kinetic_energy(m, &data),
+            potential_energy(m, &data),
+            contact_potential_energy(m, s, &data),
+        )
+    }
+
+    /// URDF of this simulator's model.
+    fn urdf(&self) -> String {
+        urdf(&self.inner.model)
+    }
+
+    fn __getstate__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        let p = &self.inner.model.params;
+        d.set_item("dt", p.integrator.dt)?;
+        d.set_item("gravity", p.integrator.gravity)?;
+        d.set_item(
+            "contact",
+            (
+                p.contact.stiffness,
+                p.contact.damping,
+                p.contact.friction,
+                p.contact.friction_epsilon,
+                p.contact.slip_stiffness,
+            ),
+        )?;
+        d.set_item(
+            "servo",
+            (
+                p.servo.kp.to_vec(),
+                p.servo.kd.to_vec(),
+                p.servo.torque_limit.to_vec(),
+                p.servo.joint_damping,
+            ),
+        )?;
+        d.set_item("aid", (p.aid.stiffness, p.aid.damping))?;
+        d.set_item("trunk_mass", p.robot.trunk_mass)?;
+        let s = &self.inner.state;
+        d.set_item("q", s.q().to_vec())?;
+        d.set_item("v", s.v().to_vec())?;
+        d.set_item("time", s.time)?;
+        d.set_item("contact_active", s.contact.active.to_vec())?;
+        d.set_item(
+            "contact_anchor",
+            s.contact
+                .anchor
+                .iter()
+                .flatten()
+                .copied()
+                .collect::<Vec<f64>>(),
+        )?;
+        let c = &self.inner.controls;
+        d.set_item("controls", (c.joint_reference.to_vec(), c.servos, c.aid))?;
+        d.set_item("stance_height", self.stance_height)?;
+        Ok(d)
+    }
+
+    fn __setstate__(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(k)?
+                .ok_or_else(|| PyValueError::new_err(format!("state is missing {k}")))
+        };
+        let mut p = ModelParams::default();
+        p.integrator.dt = get("dt")?.extract()?;
+        p.integrator.gravity = get("gravity")?.extract()?;
+        let c: (f64, f64, f64, f64, f64) = get("contact")?.extract()?;
+        p.contact.stiffness = c.0;
+        p.contact.damping = c.1;
+        p.contact.friction = c.2;
+        p.contact.friction_epsilon = c.3;
+        p.contact.slip_stiffness = c.4;
+        let s: ([f64; 4], [f64; 4], [f64; 4], f64) = get("servo")?.extract()?;
+        (
+            p.servo.kp,
+            p.servo.kd,
+            p.servo.torque_limit,
+            p.servo.joint_damping,
+        ) = s;
+        let a: (f64, f64) = get("aid")?.extract()?;
+        (p.aid.stiffness, p.aid.damping) = a;
+        p.robot.trunk_mass = get("trunk_mass")?.extract()?;
+        let model = Model::new(p).map_err(to_py_err)?;
+        let q: Vec<f64> = get("q")?.extract()?;
+        let v: Vec<f64> = get("v")?.extract()?;
+        let mut state = State::from_qv(&q, &v).map_err(to_py_err)?;
+        state.time = get("time")?.extract()?;
+        let active: Vec<bool> = get("contact_active")?.extract()?;
+        let anchor: Vec<f64> = get("contact_anchor")?.extract()?;
+        if active.len() != N_CONTACTS || anchor.len() != 2 * N_CONTACTS {
+            return Err(PyValueError::new_err("contact memory has the wrong size"));
+        }
+        state.contact.active.copy_from_slice(&active);
+        for i in 0..N_CONTACTS {
+            state.contact.anchor[i] = [anchor[2 * i], anchor[2 * i + 1]];
+        }
+        let (reference, servos, aid): ([f64; N_JOINTS], bool, bool) = get("controls")?.extract()?;
+        let mut inner = RustSimulator::new(model, state);
+        inner.controls.joint_reference = reference;
+        inner.controls.servos = servos;
+        inner.controls.aid = aid;
+        self.inner = inner;
+        self.stance_height = get("stance_height")?.extract()?;
+        Ok(())
+    }
+}
+
+/// The native module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(forward_dynamics, m)?)?;
+    m.add_function(wrap_pyfunction!(mass_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(bias_forces, m)?)?;
+    m.add_function(wrap_pyfunction!(robot_urdf, m)?)?;
+    m.add_class::<Simulator>()?;
+    m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
+    m.add("BODY_NAMES", BODY_NAMES.to_vec())?;
+    m.add("LEG_NAMES", LEG_NAMES.to_vec())?;
+    m.add("N_CONTACTS", N_CONTACTS)?;
+    Ok(())
+}

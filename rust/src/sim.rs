@@ -1,0 +1,138 @@
+//! One physics step: contacts (eqs. 3.17–3.19), walking aid (eq. 5.3), servos, articulated-body
+//! dynamics (eq. 3.16) and semi-implicit Euler integration.
+
+use nalgebra::UnitQuaternion;
+
+use crate::aid::apply_aid;
+use crate::contact::apply_contacts;
+use crate::dynamics::{aba_from_kinematics, forward_kinematics};
+use crate::error::Error;
+use crate::model::{Model, N_JOINTS};
+use crate::servo::joint_torques;
+use crate::state::{Data, State};
+
+/// What drives the robot during a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Controls {
+    /// Servo reference angle of each joint, rad (simulator joint order).
+    pub joint_reference: [f64; N_JOINTS],
+    /// Whether the PD servos act (off: joints are passive apart from friction and stops).
+    pub servos: bool,
+    /// Whether the virtual walking aid of §5.4.1 acts on the trunk.
+    pub aid: bool,
+}
+
+impl Controls {
+    /// Servos holding `reference`, aid as given.
+    pub fn holding(reference: [f64; N_JOINTS], aid: bool) -> Controls {
+        Controls {
+            joint_reference: reference,
+            servos: true,
+            aid,
+        }
+    }
+}
+
+/// Advances `state` by one time step `model.dt()`.
+///
+/// Semi-implicit (symplectic) Euler: `v ← v + dt a(q, v)`, then `q ← q ⊕ dt v` with the new
+/// velocity; the base orientation is advanced by the exact rotation `exp(dt ω_B)` in the base
+/// frame and renormalised, and the base position by `dt R_B v_B`.
+///
+/// On a non-finite acceleration or result the state is left unchanged and
+/// [`Error::Diverged`] is returned. On success `data` holds the contact forces, joint torques
+/// and powers and aid torques that acted during the step.
+pub fn step(
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    controls: &Controls,
+) -> Result<(), Error> {
+    forward_kinematics(model, state, data);
+    let mut memory = state.contact;
+    apply_contacts(model, state, data, &mut memory);
+    if controls.aid {
+        apply_aid(model, state, data);
+    } else {
+        data.aid_torque = [0.0; 3];
+    }
+    let tau = joint_torques(
+        model,
+        state,
+        &controls.joint_reference,
+        controls.servos,
+        data,
+    );
+    aba_from_kinematics(model, data, &tau, state.time)?;
+    let acc = &data.base_acceleration;
+    let finite = acc.ang.iter().chain(acc.lin.iter()).all(|x| x.is_finite())
+        && data.joint_acceleration.iter().all(|x| x.is_finite());
+    if !finite {
+        return Err(Error::Diverged { time: state.time });
+    }
+    let dt = model.dt();
+    let mut next = *state;
+    next.base_linear_velocity += dt * acc.lin;
+    next.base_angular_velocity += dt * acc.ang;
+    for j in 0..N_JOINTS {
+        next.joint_velocities[j] += dt * data.joint_acceleration[j];
+        next.joint_positions[j] += dt * next.joint_velocities[j];
+    }
+    next.base_position += dt * (state.base_orientation * next.base_linear_velocity);
+    let rotation = UnitQuaternion::from_scaled_axis(dt * next.base_angular_velocity);
+    next.base_orientation =
+        UnitQuaternion::new_normalize((state.base_orientation * rotation).into_inner());
+    next.contact = memory;
+    next.time += dt;
+    if !next.is_finite() {
+        return Err(Error::Diverged { time: state.time });
+    }
+    *state = next;
+    Ok(())
+}
+
+/// A model, a state, its scratch data and the current controls together: the convenient
+/// handle behind the Python `Simulator`.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    /// The robot model (immutable once built).
+    pub model: Model,
+    /// The current state.
+    pub state: State,
+    /// Scratch and outputs of the last step.
+    pub data: Data,
+    /// Controls applied at every step until changed.
+    pub controls: Controls,
+}
+
+impl Simulator {
+    /// A simulator at `state` with servos holding the state's joint angles and the aid off.
+    pub fn new(model: Model, state: State) -> Simulator {
+        let controls = Controls::holding(state.joint_positions, false);
+        let mut sim = Simulator {
+            model,
+            state,
+            data: Data::default(),
+            controls,
+        };
+        sim.refresh();
+        sim
+    }
+
+    /// Recomputes kinematics-dependent outputs (contact positions) for the current state
+    /// without stepping.
+    pub fn refresh(&mut self) {
+        forward_kinematics(&self.model, &self.state, &mut self.data);
+        let mut memory = self.state.contact;
+        apply_contacts(&self.model, &self.state, &mut self.data, &mut memory);
+    }
+
+    /// Runs `n` steps; stops at the first divergence and returns it, the state being the one
+    /// before the failing step.
+    pub fn step_n(&mut self, n: usize) -> Result<(), Error> {
+        for _ in 0..n {
+            step(&self.model, &mut self.state, &mut self.data, &self.controls)?;
+        }
+        Ok(())
+    }
+}

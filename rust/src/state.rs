@@ -1,0 +1,219 @@
+//! The mutable simulation state (Pinocchio's `q`, `v` plus contact memory) and the scratch
+//! `Data` sized once from the model. A [`State`] is `Copy`: evaluating a population clones
+//! states, never models.
+
+use nalgebra::{Quaternion, UnitQuaternion};
+
+use crate::error::{check_finite, Error};
+use crate::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
+use crate::spatial::{Force, Motion, Placement, SpatialInertia, Vec3};
+
+/// Contact memory of eq. 3.19: for each contact point, whether it touched the ground at the
+/// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactMemory {
+    /// Whether each point was in contact (z ≤ 0) after the previous step.
+    pub active: [bool; N_CONTACTS],
+    /// Touchdown point (x̂, ŷ) of each point, world frame, m; meaningful while `active`.
+    pub anchor: [[f64; 2]; N_CONTACTS],
+}
+
+impl Default for ContactMemory {
+    fn default() -> Self {
+        ContactMemory {
+            active: [false; N_CONTACTS],
+            anchor: [[0.0; 2]; N_CONTACTS],
+        }
+    }
+}
+
+/// The robot's full dynamic state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    /// Base (trunk centre) position in the world frame, m.
+    pub base_position: Vec3,
+    /// Base orientation, `world_R_base` as a unit quaternion.
+    pub base_orientation: UnitQuaternion<f64>,
+    /// Base linear velocity (of the trunk centre) in the base frame, m/s.
+    pub base_linear_velocity: Vec3,
+    /// Base angular velocity in the base frame, rad/s.
+    pub base_angular_velocity: Vec3,
+    /// Joint angles in simulator order, rad.
+    pub joint_positions: [f64; N_JOINTS],
+    /// Joint rates, rad/s.
+    pub joint_velocities: [f64; N_JOINTS],
+    /// Ground-contact memory (eq. 3.19).
+    pub contact: ContactMemory,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+impl Default for State {
+    fn default() -> Self {
+        State {
+            base_position: Vec3::zeros(),
+            base_orientation: UnitQuaternion::identity(),
+            base_linear_velocity: Vec3::zeros(),
+            base_angular_velocity: Vec3::zeros(),
+            joint_positions: [0.0; N_JOINTS],
+            joint_velocities: [0.0; N_JOINTS],
+            contact: ContactMemory::default(),
+            time: 0.0,
+        }
+    }
+}
+
+impl State {
+    /// Builds a state from generalized coordinates `q` = [base position in world (3), base
+    /// orientation quaternion (x, y, z, w), 16 joint angles] and velocities `v` = [base linear
+    /// velocity in the base frame (3), base angular velocity in the base frame (3), 16 joint
+    /// rates]. The quaternion is normalised; one with norm below 1e-6 is refused.
+    pub fn from_qv(q: &[f64], v: &[f64]) -> Result<State, Error> {
+        if q.len() != N_DOF + 1 {
+            return Err(Error::invalid(
+                "q",
+                format!("an array of length {}", q.len()),
+                "length 23",
+            ));
+        }
+        if v.len() != N_DOF {
+            return Err(Error::invalid(
+                "v",
+                format!("an array of length {}", v.len()),
+                "length 22",
+            ));
+        }
+        check_finite("q", q)?;
+        check_finite("v", v)?;
+        let quat = Quaternion::new(q[6], q[3], q[4], q[5]);
+        let norm = quat.norm();
+        if norm < 1e-6 {
+            return Err(Error::invalid(
+                "q[3:7] (base quaternion)",
+                format!("a quaternion of norm {norm:e}"),
+                "a quaternion of norm >= 1e-6 (it is normalised)",
+            ));
+        }
+        let mut s = State {
+            base_position: Vec3::new(q[0], q[1], q[2]),
+            base_orientation: UnitQuaternion::from_quaternion(quat),
+            base_linear_velocity: Vec3::new(v[0], v[1], v[2]),
+            base_angular_velocity: Vec3::new(v[3], v[4], v[5]),
+            ..State::default()
+        };
+        s.joint_positions.copy_from_slice(&q[7..]);
+        s.joint_velocities.copy_from_slice(&v[6..]);
+        Ok(s)
+    }
+
+    /// Generalized coordinates in the layout of [`State::from_qv`].
+    pub fn q(&self) -> [f64; N_DOF + 1] {
+        let mut q = [0.0; N_DOF + 1];
+        q[..3].copy_from_slice(self.base_position.as_slice());
+        let c = self.base_orientation.coords;
+        q[3..7].copy_from_slice(&[c.x, c.y, c.z, c.w]);
+        q[7..].copy_from_slice(&self.joint_positions);
+        q
+    }
+
+    /// Generalized velocities in the layout of [`State::from_qv`].
+    pub fn v(&self) -> [f64; N_DOF] {
+        let mut v = [0.0; N_DOF];
+        v[..3].copy_from_slice(self.base_linear_velocity.as_slice());
+        v[3..6].copy_from_slice(self.base_angular_velocity.as_slice());
+        v[6..].copy_from_slice(&self.joint_velocities);
+        v
+    }
+
+    /// Whether every number in the state is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q()
+            .iter()
+            .chain(self.v().iter())
+            .all(|x| x.is_finite())
+    }
+
+    /// The base twist in body coordinates, `(ω, v)`.
+    #[inline]
+    pub fn base_twist(&self) -> Motion {
+        Motion {
+            ang: self.base_angular_velocity,
+            lin: self.base_linear_velocity,
+        }
+    }
+
+    /// Roll, pitch and yaw (rad) of the trunk: the Z-Y-X Euler angles of `world_R_base`,
+    /// `R = Rz(yaw) Ry(pitch) Rx(roll)` (α, β, γ of §5.4.1).
+    pub fn roll_pitch_yaw(&self) -> [f64; 3] {
+        let (r, p, y) = self.base_orientation.euler_angles();
+        [r, p, y]
+    }
+}
+
+/// Scratch and per-step outputs of the dynamics (Pinocchio's `Data`), sized once for the fixed
+/// topology. Every field is in the frame its doc names.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Placement of each body in its parent, `parent_from_child` (index = body; entry 0 unused).
+    pub joint_placement: [Placement; N_BODIES],
+    /// Placement of each body in the world, `world_from_body`.
+    pub world_placement: [Placement; N_BODIES],
+    /// Twist of each body in its own coordinates.
+    pub velocity: [Motion; N_BODIES],
+    /// Velocity-product acceleration `c_i = v_i × S q̇` of each body, body coordinates.
+    pub bias_acceleration: [Motion; N_BODIES],
+    /// Articulated-body inertia of each body, body coordinates.
+    pub articulated_inertia: [SpatialInertia; N_BODIES],
+    /// Articulated bias force of each body, body coordinates.
+    pub bias_force: [Force; N_BODIES],
+    /// `U = I^A S` of each body's parent joint.
+    pub u_column: [Force; N_BODIES],
+    /// `D = Sᵀ I^A S` of each body's parent joint.
+    pub d: [f64; N_BODIES],
+    /// `u = τ − Sᵀ p^A` of each body's parent joint.
+    pub u: [f64; N_BODIES],
+    /// Spatial acceleration of each body, body coordinates, excluding gravity.
+    pub acceleration: [Motion; N_BODIES],
+    /// External wrench on each body (contacts, walking aid), body coordinates.
+    pub external_force: [Force; N_BODIES],
+    /// Ground reaction force on each contact point, world frame, N (zero when not touching).
+    pub contact_force: [Vec3; N_CONTACTS],
+    /// Position of each contact point, world frame, m.
+    pub contact_position: [Vec3; N_CONTACTS],
+    /// Actuator (servo) torque of each joint, N·m, after clipping.
+    pub joint_torque: [f64; N_JOINTS],
+    /// Actuator mechanical power `τ q̇` of each joint, W.
+    pub joint_power: [f64; N_JOINTS],
+    /// Walking-aid torques `(u_roll, u_pitch, u_yaw)` of eq. 5.3, N·m (zero when off).
+    pub aid_torque: [f64; 3],
+    /// Base acceleration: time derivative of the base twist in body coordinates, including
+    /// gravity.
+    pub base_acceleration: Motion,
+    /// Joint accelerations, rad/s².
+    pub joint_acceleration: [f64; N_JOINTS],
+}
+
+impl Default for Data {
+    fn default() -> Self {
+        Data {
+            joint_placement: [Placement::identity(); N_BODIES],
+            world_placement: [Placement::identity(); N_BODIES],
+            velocity: [Motion::ZERO; N_BODIES],
+            bias_acceleration: [Motion::ZERO; N_BODIES],
+            articulated_inertia: [SpatialInertia::zero(); N_BODIES],
+            bias_force: [Force::ZERO; N_BODIES],
+            u_column: [Force::ZERO; N_BODIES],
+            d: [0.0; N_BODIES],
+            u: [0.0; N_BODIES],
+            acceleration: [Motion::ZERO; N_BODIES],
+            external_force: [Force::ZERO; N_BODIES],
+            contact_force: [Vec3::zeros(); N_CONTACTS],
+            contact_position: [Vec3::zeros(); N_CONTACTS],
+            joint_torque: [0.0; N_JOINTS],
+            joint_power: [0.0; N_JOINTS],
+            aid_torque: [0.0; 3],
+            base_acceleration: Motion::ZERO,
+            joint_acceleration: [0.0; N_JOINTS],
+        }
+    }
+}
