@@ -37,7 +37,7 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data, next: &mut 
         };
         next.active[i] = true;
         next.anchor[i] = anchor;
-        let speed = vel.x.hypot(vel.y);
+        let speed = (vel.x * vel.x + vel.y * vel.y).sqrt();
         let scale = fz * c.friction / (speed + c.friction_epsilon);
         let f = Vec3::new(
             -scale * vel.x - c.slip_stiffness * (p.x - anchor[0]),

@@ -29,6 +29,9 @@ pub const FOOT_PITCH_TARGET: f64 = 0.0;
 /// convergence criterion of the default coupling.
 pub const LOCK_TOLERANCE: f64 = 0.1;
 
+/// `cos(LOCK_TOLERANCE)`, spelled out because `cos` is not `const`.
+const LOCK_COS: f64 = 0.995_004_165_278_025_8;
+
 /// Longest integration step (s) of [`Cpg::step`]; longer `dt` is split into
 /// equal substeps so that the explicit schemes stay accurate.
 pub const MAX_SUBSTEP: f64 = 1e-3;
@@ -196,7 +199,7 @@ impl CpgParams {
     /// obeys `D' = -4 lambda sin D`, so `tan(D/2) = exp(-4 lambda t)` and all
     /// pairwise errors fall below 0.1 rad after `ln(1/tan 0.05)/(4 lambda)`
     /// = 1.50 s, i.e. 1.44 cycles at 0.96 Hz (within the two-cycle target
-    /// with 30% margin), while the largest per-leg frequency excursion
+    /// with 28% margin), while the largest per-leg frequency excursion
     /// `2 lambda = 1 rad/s` stays below 17% of `omega` at 0.96 Hz.
     ///
     /// `amplitude_gain = 10` 1/s: the critically damped amplitude has time
@@ -224,8 +227,11 @@ impl CpgParams {
         ..Self::TROT
     };
 
-    /// Checks every field against its documented range; NaN and infinities
-    /// are always rejected. The error names the first offending field.
+    /// Checks every field against its documented range.
+    ///
+    /// # Errors
+    /// [`CpgError`] naming the first field that is NaN, infinite or out of
+    /// range, with its value and the allowed range.
     pub fn validate(&self) -> Result<(), CpgError> {
         check("step_frequency", self.step_frequency, 0.0, 5.0, true, "Hz")?;
         check("step_height", self.step_height, 0.0, 0.2, false, "m")?;
@@ -341,39 +347,44 @@ fn wrap_two_pi(angle: f64) -> f64 {
 
 /// `(sin x, cos x)` for `|x| <= pi`, accurate to a few ulp, without a libm
 /// call: the CPG needs four per step and std's costs ~15 ns each. Taylor
-/// series of `x/4` (|x/4| <= pi/4, truncation < 1e-17) followed by two
-/// double-angle steps.
+/// series of `y = x/4` (|y| <= pi/4, truncation < 1e-17) evaluated in
+/// Estrin form for a short dependency chain, then two double-angle steps.
 fn sin_cos(x: f64) -> (f64, f64) {
-    // 1/((2k)(2k+1)) and 1/((2k-1)(2k)) for k = 1..=8, innermost last.
-    const SIN: [f64; 8] = [
-        1.0 / 6.0,
-        1.0 / 20.0,
-        1.0 / 42.0,
-        1.0 / 72.0,
-        1.0 / 110.0,
-        1.0 / 156.0,
-        1.0 / 210.0,
-        1.0 / 272.0,
+    // Taylor coefficients of sin(y)/y and cos(y) in powers of y^2.
+    const SIN: [f64; 9] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5_040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
     ];
-    const COS: [f64; 8] = [
-        1.0 / 2.0,
-        1.0 / 12.0,
-        1.0 / 30.0,
-        1.0 / 56.0,
-        1.0 / 90.0,
-        1.0 / 132.0,
-        1.0 / 182.0,
-        1.0 / 240.0,
+    const COS: [f64; 9] = [
+        1.0,
+        -1.0 / 2.0,
+        1.0 / 24.0,
+        -1.0 / 720.0,
+        1.0 / 40_320.0,
+        -1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        -1.0 / 87_178_291_200.0,
+        1.0 / 20_922_789_888_000.0,
     ];
-    let y = 0.25 * x;
-    let y2 = y * y;
-    let mut s = 1.0;
-    let mut c = 1.0;
-    for (ks, kc) in SIN.iter().zip(COS.iter()).rev() {
-        s = 1.0 - y2 * ks * s;
-        c = 1.0 - y2 * kc * c;
+    fn estrin(c: &[f64; 9], z: f64, z2: f64, z4: f64, z8: f64) -> f64 {
+        let low = (c[0] + c[1] * z) + z2 * (c[2] + c[3] * z);
+        let high = (c[4] + c[5] * z) + z2 * (c[6] + c[7] * z);
+        low + z4 * high + z8 * c[8]
     }
-    s *= y;
+    let y = 0.25 * x;
+    let z = y * y;
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let mut s = y * estrin(&SIN, z, z2, z4, z8);
+    let mut c = estrin(&COS, z, z2, z4, z8);
     for _ in 0..2 {
         (s, c) = (2.0 * s * c, (c - s) * (c + s));
     }
@@ -407,7 +418,7 @@ impl Damped {
 ///   [`connection_matrix`] of the current offsets.
 /// * Amplitudes: eq. (4.2) as printed has `r'` on both sides; it is read as
 ///   the critically damped second-order system of the CPG literature
-///   (Ijspeert, Science 2008), `r'' = a (a/4 (R - r) - r')` with
+///   (Ijspeert 2008, Neural Networks 21), `r'' = a (a/4 (R - r) - r')` with
 ///   `a = amplitude_gain`, which reaches `R` without overshoot. Each leg has
 ///   `r_x -> step_size / 2` (fore-aft half-stroke) and `r_z -> step_height`.
 ///   Stance height, foot spread and duty factor pass through the same filter,
@@ -436,6 +447,9 @@ pub struct Cpg {
 impl Cpg {
     /// Creates the network for `gait` with validated `params` in the initial
     /// state described on [`Cpg`]; the hold of §4.5 is off.
+    ///
+    /// # Errors
+    /// [`CpgError`] from [`CpgParams::validate`].
     pub fn new(params: CpgParams, gait: Gait) -> Result<Self, CpgError> {
         params.validate()?;
         let offsets = gait.phase_offsets();
@@ -457,8 +471,11 @@ impl Cpg {
     /// Replaces the parameters at any time. Frequency and coupling act on
     /// eq. (4.1) at once (the phases stay continuous); amplitudes, stance
     /// height, spread and duty factor move to the new values through the
-    /// critically damped dynamics. Invalid parameters are rejected and the
-    /// old ones kept.
+    /// critically damped dynamics.
+    ///
+    /// # Errors
+    /// [`CpgError`] from [`CpgParams::validate`]; the old parameters are
+    /// kept.
     pub fn set_params(&mut self, params: CpgParams) -> Result<(), CpgError> {
         params.validate()?;
         self.params = params;
@@ -467,18 +484,27 @@ impl Cpg {
 
     /// Switches to the connection matrix of `gait` (§4.3–4.4, gait
     /// transition by changing the coupling configuration); phases and
-    /// amplitudes are not reset. A switch between two half-cycle gaits
-    /// (trot, pace, bound) from an exactly locked pattern starts on an
-    /// unstable equilibrium of eq. (4.1) and only leaves it through the
-    /// residual phase error, so it can take many cycles; switches from or to
-    /// walk converge within [`CpgParams::TROT`]'s documented time.
+    /// amplitudes are not reset, so the references stay continuous.
+    ///
+    /// From an exactly locked pattern, walk ↔ trot and walk ↔ pace converge
+    /// within [`CpgParams::TROT`]'s documented time (the legs regroup as two
+    /// pairs pi/2 apart). Trot, pace and bound among themselves (two
+    /// antiphase pairs) and walk ↔ bound (four phases a quarter cycle apart)
+    /// instead start on an unstable equilibrium of the all-to-all eq. (4.1)
+    /// and leave it only through residual phase errors, which takes many
+    /// cycles; route such a switch through an intermediate pattern with
+    /// [`Cpg::set_offsets`] that is a pi/2 regrouping from both ends, e.g.
+    /// the four-beat `[0, -3pi/2, -pi, -pi/2]` between trot and bound.
     pub fn set_gait(&mut self, gait: Gait) {
         self.apply_offsets(gait.phase_offsets());
     }
 
     /// Switches to custom phase offsets (rad, per leg in leg order, same
-    /// convention as [`Gait::phase_offsets`]) like [`Cpg::set_gait`]. Each
-    /// offset must lie in [-2pi, 2pi].
+    /// convention as [`Gait::phase_offsets`]) like [`Cpg::set_gait`].
+    ///
+    /// # Errors
+    /// [`CpgError`] naming `phase_offsets[i]` if an offset is not in
+    /// [-2pi, 2pi] (or not finite); the old offsets are kept.
     pub fn set_offsets(&mut self, offsets: [f64; 4]) -> Result<(), CpgError> {
         for (name, offset) in OFFSET_NAMES.into_iter().zip(offsets) {
             check(name, offset, -OFFSET_LIMIT, OFFSET_LIMIT, false, "rad")?;
@@ -529,9 +555,8 @@ impl Cpg {
     fn substep(&mut self, h: f64) {
         let (sin_e, cos_e) = self.error_phasors();
         if self.hold_until_locked {
-            let lock_cos = LOCK_TOLERANCE.cos();
             // cos of each phase error relative to FL, from the phasors.
-            if (1..4).all(|i| cos_e[i] * cos_e[0] + sin_e[i] * sin_e[0] > lock_cos) {
+            if (1..4).all(|i| cos_e[i] * cos_e[0] + sin_e[i] * sin_e[0] > LOCK_COS) {
                 self.hold_until_locked = false;
             }
         }
@@ -615,17 +640,18 @@ impl Cpg {
     /// Figs. 4.5–4.6), x being smallest where the lift starts.
     pub fn toe_targets(&self) -> [[f64; 3]; 4] {
         let swing = self.swing_length();
-        let stance = TAU - swing;
+        // pi * progress per radian of phase, hoisted out of the leg loop.
+        let (swing_scale, stance_scale) = (PI / swing, PI / (TAU - swing));
         let nominal = nominal_stance(self.stance_height.value, self.foot_spread.value);
         std::array::from_fn(|leg| {
             let [x0, y0, z0] = nominal[leg];
             let p = self.theta[leg];
             let (r_x, r_z) = (self.r_x[leg].value, self.r_z[leg].value);
             if p < swing {
-                let (sin_s, cos_s) = sin_cos(PI * (p / swing));
+                let (sin_s, cos_s) = sin_cos(swing_scale * p);
                 [x0 - r_x * cos_s, y0, z0 + r_z * sin_s]
             } else {
-                let (_, cos_s) = sin_cos(PI * ((p - swing) / stance));
+                let (_, cos_s) = sin_cos(stance_scale * (p - swing));
                 [x0 + r_x * cos_s, y0, z0]
             }
         })
@@ -722,6 +748,11 @@ mod tests {
     }
 
     #[test]
+    fn lock_cosine_matches_the_tolerance() {
+        assert_eq!(LOCK_COS, LOCK_TOLERANCE.cos());
+    }
+
+    #[test]
     fn gait_names_parse() {
         for gait in Gait::ALL {
             assert_eq!(gait.name().parse::<Gait>(), Ok(gait));
@@ -783,15 +814,16 @@ mod tests {
         }
     }
 
-    /// First lift-off time of each leg after `start`.
-    fn lift_off_times(cpg: &mut Cpg, start: f64) -> [f64; 4] {
+    /// Lift-off times of each leg, starting with the next FL lift-off.
+    fn lift_off_times(cpg: &mut Cpg) -> [f64; 4] {
         let mut times = [f64::NAN; 4];
         let mut before = cpg.in_swing();
         while times.iter().any(|t| t.is_nan()) {
             cpg.step(DT);
             let now = cpg.in_swing();
             for leg in 0..4 {
-                if cpg.time() > start && now[leg] && !before[leg] && times[leg].is_nan() {
+                let started = !times[0].is_nan() || (leg == 0 && now[0] && !before[0]);
+                if started && now[leg] && !before[leg] && times[leg].is_nan() {
                     times[leg] = cpg.time();
                 }
             }
@@ -804,49 +836,76 @@ mod tests {
     fn walk_lifts_lf_rh_rf_lh_a_quarter_cycle_apart_and_trot_lifts_diagonals() {
         let mut walk = Cpg::new(CpgParams::CRAWL, Gait::Walk).unwrap();
         run(&mut walk, 15.0);
-        // Start just after an FL lift-off so that FL is first.
-        let fl = lift_off_times(&mut walk, walk.time())[0];
-        let times = lift_off_times(&mut walk, fl - DT / 2.0);
+        let times = lift_off_times(&mut walk);
         let period = 1.0 / CpgParams::CRAWL.step_frequency;
-        for (leg, quarters) in [(0, 0.0), (3, 1.0), (1, 2.0), (2, 3.0)] {
+        for (leg, quarters) in [(3, 1.0), (1, 2.0), (2, 3.0)] {
             let expected = times[0] + quarters * period / 4.0;
             assert!((times[leg] - expected).abs() < 2.0 * DT, "{times:?}");
         }
 
         let mut trot = Cpg::new(CpgParams::TROT, Gait::Trot).unwrap();
         run(&mut trot, 15.0);
-        let fl = lift_off_times(&mut trot, trot.time())[0];
-        let times = lift_off_times(&mut trot, fl - DT / 2.0);
+        let times = lift_off_times(&mut trot);
         let half = 0.5 / CpgParams::TROT.step_frequency;
-        assert!((times[3] - times[0]).abs() < 2.0 * DT);
-        assert!((times[1] - times[0] - half).abs() < 2.0 * DT);
-        assert!((times[2] - times[0] - half).abs() < 2.0 * DT);
+        assert!((times[3] - times[0]).abs() < 2.0 * DT, "{times:?}");
+        assert!((times[1] - times[0] - half).abs() < 2.0 * DT, "{times:?}");
+        assert!((times[2] - times[0] - half).abs() < 2.0 * DT, "{times:?}");
     }
 
-    #[test]
-    fn walk_to_trot_switch_converges_within_two_cycles_at_0_96_hz() {
+    fn locked_at(gait: Gait) -> Cpg {
         let params = CpgParams {
             step_frequency: 0.96,
             ..CpgParams::TROT
         };
-        let mut cpg = Cpg::new(params, Gait::Walk).unwrap();
+        let mut cpg = Cpg::new(params, gait).unwrap();
         run(&mut cpg, 20.0);
         assert!(max_pairwise_error(&cpg) < 1e-6);
-        cpg.set_gait(Gait::Trot);
-        assert!(max_pairwise_error(&cpg) > 1.5);
-        run(&mut cpg, 2.0 / 0.96);
-        assert!(
-            max_pairwise_error(&cpg) < 0.1,
-            "{}",
-            max_pairwise_error(&cpg)
-        );
+        cpg
+    }
+
+    #[test]
+    fn walk_trot_and_walk_pace_switches_converge_within_two_cycles_at_0_96_hz() {
+        let pairs = [
+            (Gait::Walk, Gait::Trot),
+            (Gait::Trot, Gait::Walk),
+            (Gait::Walk, Gait::Pace),
+            (Gait::Pace, Gait::Walk),
+        ];
+        for (from, to) in pairs {
+            let mut cpg = locked_at(from);
+            cpg.set_gait(to);
+            assert!(max_pairwise_error(&cpg) > 1.5);
+            run(&mut cpg, 2.0 / 0.96);
+            let error = max_pairwise_error(&cpg);
+            assert!(error < 0.1, "{from} -> {to}: {error}");
+        }
+    }
+
+    #[test]
+    fn antiphase_regrouping_needs_an_intermediate_pattern() {
+        // Documented on set_gait: trot -> bound directly sits on an
+        // equilibrium, via the intermediate pattern it converges.
+        let mut direct = locked_at(Gait::Trot);
+        direct.set_gait(Gait::Bound);
+        run(&mut direct, 2.0 / 0.96);
+        assert!(max_pairwise_error(&direct) > 3.0);
+
+        let mut routed = locked_at(Gait::Trot);
+        routed
+            .set_offsets([0.0, -1.5 * PI, -PI, -0.5 * PI])
+            .unwrap();
+        run(&mut routed, 2.0 / 0.96);
+        assert!(max_pairwise_error(&routed) < 0.1);
+        routed.set_gait(Gait::Bound);
+        run(&mut routed, 2.0 / 0.96);
+        assert!(max_pairwise_error(&routed) < 0.1);
     }
 
     #[test]
     fn amplitudes_reach_their_targets_monotonically_without_overshoot() {
         let settle = 1.5;
         let mut cpg = Cpg::new(CpgParams::TROT, Gait::Trot).unwrap();
-        let mut check = |cpg: &mut Cpg, target: [f64; 2]| {
+        let check = |cpg: &mut Cpg, target: [f64; 2]| {
             let mut previous = cpg.amplitudes()[0];
             let rising = [target[0] > previous[0], target[1] > previous[1]];
             for k in 1..=3000 {
@@ -919,14 +978,19 @@ mod tests {
         let mut cpg = Cpg::new(base, Gait::Trot).unwrap();
         run(&mut cpg, 3.0);
         let mut largest_step: f64 = 0.0;
+        // Measured across each change, so a jump at the change itself counts.
+        let mut before = cpg.toe_targets();
+        let mut bound_before = speed_bounds(&cpg);
         for (k, params) in schedule.into_iter().enumerate() {
             cpg.set_params(params).unwrap();
             if k == 3 {
                 cpg.set_gait(Gait::Walk);
             }
+            let bound_changed = speed_bounds(&cpg);
+            for (old, new) in bound_before.iter_mut().zip(bound_changed) {
+                *old = old.max(new);
+            }
             for _ in 0..1500 {
-                let before = cpg.toe_targets();
-                let bound_before = speed_bounds(&cpg);
                 cpg.step(DT);
                 let after = cpg.toe_targets();
                 let bound_after = speed_bounds(&cpg);
@@ -942,6 +1006,8 @@ mod tests {
                     );
                     largest_step = largest_step.max(moved);
                 }
+                before = after;
+                bound_before = bound_after;
             }
         }
         // The references did move substantially, so the bound was exercised.
@@ -1074,7 +1140,7 @@ mod tests {
                 );
                 assert!(Cpg::new(params, Gait::Trot).is_err());
                 let mut cpg = Cpg::new(CpgParams::TROT, Gait::Trot).unwrap();
-                assert_eq!(cpg.set_params(params), Err(err));
+                assert_eq!(cpg.set_params(params).unwrap_err().parameter, name);
                 assert_eq!(cpg.params(), CpgParams::TROT);
             }
         }

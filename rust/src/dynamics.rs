@@ -17,7 +17,9 @@ use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 use crate::error::Error;
 use crate::model::{Model, N_BODIES, N_DOF, N_JOINTS};
-use crate::spatial::{axis_rotation, Force, Motion, Placement, SpatialInertia, Vec3};
+use crate::spatial::{
+    AxisRotation, Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3,
+};
 use crate::state::{Data, State};
 
 /// Gravitational acceleration in world coordinates, m/s².
@@ -47,12 +49,17 @@ pub fn forward_kinematics(model: &Model, state: &State, data: &mut Data) {
     for i in 1..N_BODIES {
         let j = i - 1;
         let p = model.parent[i];
-        let x = Placement {
-            rot: axis_rotation(model.joint_axis[j], state.joint_positions[j]),
+        let x = JointPlacement {
+            rot: AxisRotation::new(model.joint_axis[j], state.joint_positions[j]),
             trans: model.joint_origin[j],
+            kind: model.joint_offset_kind[j],
         };
         data.joint_placement[i] = x;
-        data.world_placement[i] = data.world_placement[p].compose(&x);
+        let parent = &data.world_placement[p];
+        data.world_placement[i] = Placement {
+            rot: x.rot.right_multiply(&parent.rot),
+            trans: parent.trans + parent.rot * x.trans,
+        };
         let vj = joint_motion(model, j, state.joint_velocities[j]);
         let v = x.inv_act_motion(&data.velocity[p]) + vj;
         data.velocity[i] = v;
@@ -104,7 +111,7 @@ pub fn aba_from_kinematics(
         data.u[i] = u;
         let x = data.joint_placement[i];
         let p = model.parent[i];
-        let to_parent = projected.to_parent(&x);
+        let to_parent = x.inertia_to_parent(&projected);
         data.articulated_inertia[p] += to_parent;
         let pa_parent = x.act_force(&pa);
         data.bias_force[p] += pa_parent;

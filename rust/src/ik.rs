@@ -24,17 +24,18 @@
 //!   the leg plane; the flipped branch `q1 ± pi` (leg swung over the hip) is
 //!   never used.
 //! * (3.2)–(3.5): the ankle point is the toe minus the foot vector
-//!   `c * Rx(q1) * (cos mu, 0, -sin mu)` (the printed vector in (3.3) is a
-//!   typesetting slip), expressed directly in the sagittal leg plane.
+//!   `c * Rx(q1) * (cos mu, 0, -sin mu)` (the vector printed in (3.3) is not
+//!   a unit vector), expressed directly in the sagittal leg plane.
 //! * (3.6)–(3.11): planar two-link solution of hip → knee → ankle.
 //! * (3.13)–(3.15): the foot pitch `gamma = mu` is the requested target, so
 //!   (3.14) reduces to `gamma = mu` and `q4 = mu - q2 - q3`.
 
 use std::f64::consts::{PI, TAU};
 
-/// Vertical distance (m) from the toe point down to the sole of the foot
-/// box: the 0.22 x 0.05 x 0.05 m foot box (Table 3.1 link widths) is centred
-/// on the ankle–toe line, so its sole lies half its height below the toe.
+/// Distance (m) from the toe point down to the sole of the foot, measured in
+/// the foot frame (vertical when `mu = 0` and the trunk is level): the
+/// 0.22 x 0.05 x 0.05 m foot box of the model is centred on the ankle–toe
+/// line, so its sole lies half its height below the toe.
 pub const FOOT_HALF_HEIGHT: f64 = 0.025;
 
 /// Joint angles (rad) returned for non-finite input or invalid geometry: the
@@ -102,7 +103,8 @@ fn wrap_pi(angle: f64) -> f64 {
 ///
 /// `toe` is the toe-tip target in the hip frame H (m) and `mu` the foot pitch
 /// target (rad, `mu = q2 + q3 + q4`, 0 = foot parallel to the trunk's x–y
-/// plane). Returns the joint angles on the `q3 >= 0` knee branch.
+/// plane, taken modulo 2pi). Returns the joint angles on the `q3 >= 0` knee
+/// branch.
 ///
 /// The workspace for a given `mu` is the set of targets whose ankle point
 /// (toe minus the foot vector, eq. (3.3)) lies at a distance `l` from the hip
@@ -117,7 +119,7 @@ fn wrap_pi(angle: f64) -> f64 {
 /// `clamped = true`.
 pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
     let [x, y, z] = toe;
-    if !geom.is_valid() || !(x.is_finite() && y.is_finite() && z.is_finite() && mu.is_finite()) {
+    if !(geom.is_valid() && x.is_finite() && y.is_finite() && z.is_finite() && mu.is_finite()) {
         return IkSolution {
             q: SAFE_POSTURE,
             clamped: true,
@@ -131,6 +133,8 @@ pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
     let q1 = if rho > 0.0 { wrap_pi(y.atan2(-z)) } else { 0.0 };
 
     // (3.3): ankle point in the leg plane (forward, up coordinates).
+    // Wrapping first (exact) keeps q4 accurate for mu far outside (-pi, pi].
+    let mu = wrap_pi(mu);
     let (sin_mu, cos_mu) = mu.sin_cos();
     let ankle_x = x - c * cos_mu;
     let ankle_z = -rho + c * sin_mu;
@@ -343,13 +347,14 @@ mod tests {
             ([1e300, -1e300, 1e308], 1e300),
             ([f64::MAX, f64::MAX, -f64::MAX], -3.0),
         ];
-        for (target, mu) in targets {
-            let sol = leg_ik(&GEOM, target, mu);
+        for (target, requested_mu) in targets {
+            let sol = leg_ik(&GEOM, target, requested_mu);
+            let mu = wrap_pi(requested_mu);
             assert!(sol.clamped, "{target:?}");
             assert!(sol.q.iter().all(|v| v.is_finite()), "{target:?}");
             assert!(sol.q[2] >= 0.0);
             let (toe, mu_fk) = leg_fk(&GEOM, sol.q);
-            assert!(wrap_pi(mu_fk - mu).abs() < 1e-9);
+            assert!(wrap_pi(mu_fk - mu).abs() < 1e-9, "{target:?}");
             let reached = ankle_of(toe, sol.q[0], mu);
             let l = dist(reached, [0.0; 3]);
             assert!(

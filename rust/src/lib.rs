@@ -18,6 +18,7 @@ pub mod model;
 pub mod pose;
 #[cfg(feature = "python")]
 pub mod python;
+pub mod render;
 pub mod servo;
 pub mod sim;
 pub mod spatial;

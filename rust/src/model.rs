@@ -31,7 +31,7 @@
 //! hip2 has no length and no mass, so the total mass is 50 + 4 × (4.8 + 3.85 + 3.85) = 100 kg.
 
 use crate::error::{check_non_negative, check_positive, check_range, Error};
-use crate::spatial::{Mat3, SpatialInertia, Vec3};
+use crate::spatial::{Mat3, OffsetKind, SpatialInertia, Vec3};
 
 /// Number of legs.
 pub const N_LEGS: usize = 4;
@@ -246,6 +246,8 @@ pub struct Model {
     pub joint_axis: [usize; N_JOINTS],
     /// Origin of each joint (= of its child body frame) in the parent body frame, m.
     pub joint_origin: [Vec3; N_JOINTS],
+    /// Shape of each joint origin (lets the dynamics skip zero components).
+    pub joint_offset_kind: [OffsetKind; N_JOINTS],
     /// Lower joint limits, rad.
     pub joint_lower: [f64; N_JOINTS],
     /// Upper joint limits, rad.
@@ -274,7 +276,7 @@ pub struct Model {
 /// Sign of the hip x offset (+1 front, −1 hind) and y offset (+1 left, −1 right) of leg `l`.
 pub fn leg_signs(l: usize) -> (f64, f64) {
     let sx = if l < 2 { 1.0 } else { -1.0 };
-    let sy = if l % 2 == 0 { 1.0 } else { -1.0 };
+    let sy = if l.is_multiple_of(2) { 1.0 } else { -1.0 };
     (sx, sy)
 }
 
@@ -324,13 +326,10 @@ impl ModelParams {
         check_positive("friction_epsilon", c.friction_epsilon)?;
         check_non_negative("slip_stiffness", c.slip_stiffness)?;
         let s = &self.servo;
-        for k in 0..4 {
-            check_non_negative(&format!("kp[{}]", JOINT_KINDS[k]), s.kp[k])?;
-            check_non_negative(&format!("kd[{}]", JOINT_KINDS[k]), s.kd[k])?;
-            check_positive(
-                &format!("torque_limit[{}]", JOINT_KINDS[k]),
-                s.torque_limit[k],
-            )?;
+        for (k, kind) in JOINT_KINDS.iter().enumerate() {
+            check_non_negative(&format!("kp[{kind}]"), s.kp[k])?;
+            check_non_negative(&format!("kd[{kind}]"), s.kd[k])?;
+            check_positive(&format!("torque_limit[{kind}]"), s.torque_limit[k])?;
         }
         check_non_negative("joint_damping", s.joint_damping)?;
         check_non_negative("limit_stiffness", s.limit_stiffness)?;
@@ -444,11 +443,13 @@ impl Model {
                 Vec3::new(sx * trunk.x, sy * trunk.y, sz * trunk.z);
         }
         let total_mass = mass.iter().sum();
+        let joint_offset_kind = joint_origin.map(|t| OffsetKind::of(&t));
         Ok(Model {
             params,
             parent,
             joint_axis,
             joint_origin,
+            joint_offset_kind,
             joint_lower,
             joint_upper,
             mass,

@@ -157,7 +157,7 @@ fn mass_matrix<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'p
         .flat_map(|r| (0..N_DOF).map(move |c| (r, c)))
         .map(|(r, c)| h[(r, c)])
         .collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([N_DOF, N_DOF])?)
+    PyArray1::from_vec(py, flat).reshape([N_DOF, N_DOF])
 }
 
 /// The bias vector b(q, v) of eq. 3.16 (Coriolis, centrifugal and gravity terms).

@@ -259,6 +259,236 @@ impl std::ops::AddAssign for SpatialInertia {
     }
 }
 
+/// A rotation about one coordinate axis (the joint rotations of this robot), applied without
+/// forming the 3×3 matrix: only the two coordinates orthogonal to the axis mix. This is the
+/// hot path of the articulated-body algorithm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisRotation {
+    /// Rotation axis: 0 = x, 1 = y, 2 = z.
+    pub axis: usize,
+    /// cos of the angle.
+    pub cos: f64,
+    /// sin of the angle.
+    pub sin: f64,
+}
+
+#[inline(always)]
+fn rot_vec<const I: usize, const J: usize>(c: f64, s: f64, v: &Vec3) -> Vec3 {
+    let mut o = *v;
+    o[I] = c * v[I] - s * v[J];
+    o[J] = s * v[I] + c * v[J];
+    o
+}
+
+#[inline(always)]
+fn sandwich<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
+    let mut r = *m;
+    for col in 0..3 {
+        let (a, b) = (m[(I, col)], m[(J, col)]);
+        r[(I, col)] = c * a - s * b;
+        r[(J, col)] = s * a + c * b;
+    }
+    let m = r;
+    for row in 0..3 {
+        let (a, b) = (m[(row, I)], m[(row, J)]);
+        r[(row, I)] = c * a - s * b;
+        r[(row, J)] = s * a + c * b;
+    }
+    r
+}
+
+#[inline(always)]
+fn right_mul<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
+    let mut r = *m;
+    for row in 0..3 {
+        let (a, b) = (m[(row, I)], m[(row, J)]);
+        r[(row, I)] = c * a + s * b;
+        r[(row, J)] = c * b - s * a;
+    }
+    r
+}
+
+impl AxisRotation {
+    /// Rotation by `angle` (rad) about `axis`.
+    #[inline]
+    pub fn new(axis: usize, angle: f64) -> AxisRotation {
+        let (sin, cos) = angle.sin_cos();
+        AxisRotation { axis, cos, sin }
+    }
+
+    /// `R v`.
+    #[inline]
+    pub fn apply(&self, v: &Vec3) -> Vec3 {
+        let (c, s) = (self.cos, self.sin);
+        match self.axis {
+            0 => rot_vec::<1, 2>(c, s, v),
+            1 => rot_vec::<2, 0>(c, s, v),
+            _ => rot_vec::<0, 1>(c, s, v),
+        }
+    }
+
+    /// `Rᵀ v`.
+    #[inline]
+    pub fn apply_transpose(&self, v: &Vec3) -> Vec3 {
+        let (c, s) = (self.cos, -self.sin);
+        match self.axis {
+            0 => rot_vec::<1, 2>(c, s, v),
+            1 => rot_vec::<2, 0>(c, s, v),
+            _ => rot_vec::<0, 1>(c, s, v),
+        }
+    }
+
+    /// `R M Rᵀ`.
+    #[inline]
+    pub fn sandwich(&self, m: &Mat3) -> Mat3 {
+        let (c, s) = (self.cos, self.sin);
+        match self.axis {
+            0 => sandwich::<1, 2>(c, s, m),
+            1 => sandwich::<2, 0>(c, s, m),
+            _ => sandwich::<0, 1>(c, s, m),
+        }
+    }
+
+    /// `M R` (composing a parent rotation with this joint rotation).
+    #[inline]
+    pub fn right_multiply(&self, m: &Mat3) -> Mat3 {
+        let (c, s) = (self.cos, self.sin);
+        match self.axis {
+            0 => right_mul::<1, 2>(c, s, m),
+            1 => right_mul::<2, 0>(c, s, m),
+            _ => right_mul::<0, 1>(c, s, m),
+        }
+    }
+
+    /// The rotation as a matrix.
+    pub fn matrix(&self) -> Mat3 {
+        self.right_multiply(&Mat3::identity())
+    }
+}
+
+/// Shape of a joint's fixed offset, so the hot loops skip work on zero components.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OffsetKind {
+    /// No offset (hip2 sits at the hip1 point).
+    Zero,
+    /// Offset along z only (knee and ankle, down the link).
+    AlongZ,
+    /// Any offset (the hips on the trunk).
+    General,
+}
+
+impl OffsetKind {
+    /// Classifies an offset vector.
+    pub fn of(t: &Vec3) -> OffsetKind {
+        if t.x == 0.0 && t.y == 0.0 {
+            if t.z == 0.0 {
+                OffsetKind::Zero
+            } else {
+                OffsetKind::AlongZ
+            }
+        } else {
+            OffsetKind::General
+        }
+    }
+}
+
+/// The placement of a body in its parent across a revolute joint: `p_parent = R p_child + t`
+/// with `R` a rotation about one axis and `t` the joint origin in the parent (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointPlacement {
+    /// Joint rotation.
+    pub rot: AxisRotation,
+    /// Joint origin in the parent frame, m.
+    pub trans: Vec3,
+    /// Shape of `trans`.
+    pub kind: OffsetKind,
+}
+
+impl Default for JointPlacement {
+    fn default() -> Self {
+        JointPlacement {
+            rot: AxisRotation::new(0, 0.0),
+            trans: Vec3::zeros(),
+            kind: OffsetKind::Zero,
+        }
+    }
+}
+
+impl JointPlacement {
+    /// `t × x`.
+    #[inline(always)]
+    fn t_cross(&self, x: &Vec3) -> Vec3 {
+        match self.kind {
+            OffsetKind::Zero => Vec3::zeros(),
+            OffsetKind::AlongZ => {
+                let z = self.trans.z;
+                Vec3::new(-z * x.y, z * x.x, 0.0)
+            }
+            OffsetKind::General => self.trans.cross(x),
+        }
+    }
+
+    /// As a general [`Placement`].
+    pub fn placement(&self) -> Placement {
+        Placement {
+            rot: self.rot.matrix(),
+            trans: self.trans,
+        }
+    }
+
+    /// Motion vector from parent to child coordinates.
+    #[inline]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.rot.apply_transpose(&m.ang),
+            lin: self.rot.apply_transpose(&(m.lin - self.t_cross(&m.ang))),
+        }
+    }
+
+    /// Force vector from child to parent coordinates.
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let lin = self.rot.apply(&f.lin);
+        Force {
+            ang: self.rot.apply(&f.ang) + self.t_cross(&lin),
+            lin,
+        }
+    }
+
+    /// Expresses a spatial inertia given in the child frame in the parent frame
+    /// (`X* I X*ᵀ`, see [`SpatialInertia::to_parent`]).
+    #[inline]
+    pub fn inertia_to_parent(&self, i: &SpatialInertia) -> SpatialInertia {
+        let a = self.rot.sandwich(&i.a);
+        let b = self.rot.sandwich(&i.b);
+        let c = self.rot.sandwich(&i.c);
+        if self.kind == OffsetKind::Zero {
+            return SpatialInertia { a, b, c };
+        }
+        // T C (columns t × C_k), B T (rows B_r × t = −t × B_r), (T C) T likewise.
+        let tc = Mat3::from_columns(&[
+            self.t_cross(&c.column(0).into_owned()),
+            self.t_cross(&c.column(1).into_owned()),
+            self.t_cross(&c.column(2).into_owned()),
+        ]);
+        let bt = Mat3::from_rows(&[
+            (-self.t_cross(&b.row(0).transpose())).transpose(),
+            (-self.t_cross(&b.row(1).transpose())).transpose(),
+            (-self.t_cross(&b.row(2).transpose())).transpose(),
+        ]);
+        let tct = Mat3::from_rows(&[
+            (-self.t_cross(&tc.row(0).transpose())).transpose(),
+            (-self.t_cross(&tc.row(1).transpose())).transpose(),
+            (-self.t_cross(&tc.row(2).transpose())).transpose(),
+        ]);
+        SpatialInertia {
+            a: a - bt - bt.transpose() - tct,
+            b: b + tc,
+            c,
+        }
+    }
+}
+
 /// Rotation matrix about a body axis (0 = x, 1 = y, 2 = z) by `angle` (rad), right-handed.
 #[inline]
 pub fn axis_rotation(axis: usize, angle: f64) -> Mat3 {
@@ -299,6 +529,50 @@ mod tests {
         assert!((mp.dot(&fp) - m.dot(&f)).abs() < 1e-12);
         let back = x.inv_act_motion(&mp);
         assert!((back.ang - m.ang).norm() < 1e-12 && (back.lin - m.lin).norm() < 1e-12);
+    }
+
+    #[test]
+    fn joint_placement_matches_general_placement() {
+        let i = SpatialInertia::rigid(
+            2.0,
+            &Vec3::new(0.3, -0.1, 0.05),
+            &Mat3::new(0.5, 0.01, -0.02, 0.01, 0.4, 0.03, -0.02, 0.03, 0.3),
+        );
+        let m = Motion {
+            ang: Vec3::new(0.3, 0.1, -0.2),
+            lin: Vec3::new(-1.0, 0.4, 0.8),
+        };
+        let f = Force {
+            ang: Vec3::new(-0.4, 0.2, 3.0),
+            lin: Vec3::new(2.0, -1.0, 0.7),
+        };
+        for axis in 0..3 {
+            for t in [
+                Vec3::zeros(),
+                Vec3::new(0.0, 0.0, -0.28),
+                Vec3::new(0.6, -0.3, 0.1),
+            ] {
+                let jp = JointPlacement {
+                    rot: AxisRotation::new(axis, 0.7),
+                    trans: t,
+                    kind: OffsetKind::of(&t),
+                };
+                let gp = Placement {
+                    rot: axis_rotation(axis, 0.7),
+                    trans: t,
+                };
+                assert!((jp.rot.matrix() - gp.rot).amax() < 1e-15);
+                let (a, b) = (jp.inertia_to_parent(&i), i.to_parent(&gp));
+                assert!((a.a - b.a).amax() < 1e-14 && (a.b - b.b).amax() < 1e-14);
+                assert!((a.c - b.c).amax() < 1e-14);
+                let (ma, mb) = (jp.inv_act_motion(&m), gp.inv_act_motion(&m));
+                assert!((ma.ang - mb.ang).norm() < 1e-14 && (ma.lin - mb.lin).norm() < 1e-14);
+                let (fa, fb) = (jp.act_force(&f), gp.act_force(&f));
+                assert!((fa.ang - fb.ang).norm() < 1e-14 && (fa.lin - fb.lin).norm() < 1e-14);
+                let r = Mat3::new(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9);
+                assert!((jp.rot.right_multiply(&r) - r * gp.rot).amax() < 1e-15);
+            }
+        }
     }
 
     #[test]

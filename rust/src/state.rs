@@ -6,7 +6,7 @@ use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::error::{check_finite, Error};
 use crate::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
-use crate::spatial::{Force, Motion, Placement, SpatialInertia, Vec3};
+use crate::spatial::{Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3};
 
 /// Contact memory of eq. 3.19: for each contact point, whether it touched the ground at the
 /// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).
@@ -155,7 +155,7 @@ impl State {
 #[derive(Clone, Debug)]
 pub struct Data {
     /// Placement of each body in its parent, `parent_from_child` (index = body; entry 0 unused).
-    pub joint_placement: [Placement; N_BODIES],
+    pub joint_placement: [JointPlacement; N_BODIES],
     /// Placement of each body in the world, `world_from_body`.
     pub world_placement: [Placement; N_BODIES],
     /// Twist of each body in its own coordinates.
@@ -196,7 +196,7 @@ pub struct Data {
 impl Default for Data {
     fn default() -> Self {
         Data {
-            joint_placement: [Placement::identity(); N_BODIES],
+            joint_placement: [JointPlacement::default(); N_BODIES],
             world_placement: [Placement::identity(); N_BODIES],
             velocity: [Motion::ZERO; N_BODIES],
             bias_acceleration: [Motion::ZERO; N_BODIES],

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::model::{Model, BODY_NAMES, JOINT_NAMES, N_BODIES};
+use crate::model::{Model, BODY_NAMES, JOINT_NAMES};
 use crate::spatial::Vec3;
 
 fn xyz(v: &Vec3) -> String {
@@ -23,8 +23,8 @@ pub fn robot_urdf(model: &Model) -> String {
         s,
         "  <material name=\"grey\"><color rgba=\"0.6 0.6 0.65 1\"/></material>"
     );
-    for b in 0..N_BODIES {
-        let _ = writeln!(s, "  <link name=\"{}\">", BODY_NAMES[b]);
+    for (b, name) in BODY_NAMES.iter().enumerate() {
+        let _ = writeln!(s, "  <link name=\"{name}\">");
         if model.mass[b] > 0.0 {
             let i = &model.inertia_com[b];
             let _ = writeln!(

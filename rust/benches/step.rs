@@ -1,0 +1,63 @@
+//! Physics-step throughput on one core (issue: ≥ 350 simulated s per wall s at the default
+//! dt): standing, gait-like moving servo references (contacts make and break), and one ABA
+//! call. Results are recorded in BENCHMARKS.md.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use quadgait::dynamics::forward_dynamics;
+use quadgait::model::{Model, N_JOINTS};
+use quadgait::pose::standing_state;
+use quadgait::{step, Controls, Data};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let model = Model::thesis();
+    let standing = standing_state(&model, 0.5, 0.0).unwrap();
+
+    c.bench_function("step_standing", |b| {
+        let mut state = standing;
+        let mut data = Data::default();
+        let controls = Controls::holding(standing.joint_positions, false);
+        b.iter(|| {
+            step(&model, &mut state, &mut data, &controls).unwrap();
+        })
+    });
+
+    c.bench_function("step_gait_like_references", |b| {
+        let mut state = standing;
+        let mut data = Data::default();
+        let mut controls = Controls::holding(standing.joint_positions, true);
+        let dt = model.dt();
+        let mut k = 0u64;
+        b.iter(|| {
+            // Diagonal pairs alternately swing the hip forward and bend the knee, 1.6 Hz.
+            let t = k as f64 * dt;
+            k += 1;
+            for l in 0..4 {
+                let phase = 2.0 * std::f64::consts::PI * 1.6 * t
+                    + if l == 0 || l == 3 {
+                        0.0
+                    } else {
+                        std::f64::consts::PI
+                    };
+                let lift = phase.sin().max(0.0);
+                let j = 4 * l;
+                controls.joint_reference[j + 1] =
+                    standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
+                controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
+                controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
+            }
+            step(&model, &mut state, &mut data, &controls).unwrap();
+        })
+    });
+
+    c.bench_function("aba", |b| {
+        let mut data = Data::default();
+        let tau = [1.0; N_JOINTS];
+        b.iter(|| {
+            black_box(forward_dynamics(&model, black_box(&standing), &tau, &mut data).unwrap())
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
