@@ -2,7 +2,7 @@
 
 use crate::model::{Model, N_CONTACTS};
 use crate::spatial::{Force, Vec3};
-use crate::state::{ContactMemory, Data, State};
+use crate::state::{Data, State};
 
 /// Computes the ground reaction on every contact point and adds it to the bodies' external
 /// wrenches. Needs [`crate::dynamics::forward_kinematics`]. For a point at or below the
@@ -13,8 +13,8 @@ use crate::state::{ContactMemory, Data, State};
 ///   point's position latched when it touched down and re-latched at every new touchdown.
 ///
 /// Writes `data.contact_position`, `data.contact_force` (world, N) and the updated touchdown
-/// memory into `next` (which the integrator commits only if the step succeeds).
-pub fn apply_contacts(model: &Model, state: &State, data: &mut Data, next: &mut ContactMemory) {
+/// memory into `data.contact_next` (which the integrator commits only if the step succeeds).
+pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
     let c = &model.params.contact;
     for i in 0..N_CONTACTS {
         let b = model.contact_body[i];
@@ -23,7 +23,7 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data, next: &mut 
         let p = placement.point(r);
         data.contact_position[i] = p;
         if p.z > 0.0 {
-            next.active[i] = false;
+            data.contact_next.active[i] = false;
             data.contact_force[i] = Vec3::zeros();
             continue;
         }
@@ -35,8 +35,8 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data, next: &mut 
         } else {
             [p.x, p.y]
         };
-        next.active[i] = true;
-        next.anchor[i] = anchor;
+        data.contact_next.active[i] = true;
+        data.contact_next.anchor[i] = anchor;
         let speed = (vel.x * vel.x + vel.y * vel.y).sqrt();
         let scale = fz * c.friction / (speed + c.friction_epsilon);
         let f = Vec3::new(

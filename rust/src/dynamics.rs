@@ -89,7 +89,7 @@ pub fn aba_from_kinematics(
     for i in (1..N_BODIES).rev() {
         let j = i - 1;
         let k = model.joint_axis[j];
-        let ia = data.articulated_inertia[i];
+        let ia = &data.articulated_inertia[i];
         let u_col = Force {
             ang: ia.a.column(k).into_owned(),
             lin: ia.b.row(k).transpose(),
@@ -102,14 +102,13 @@ pub fn aba_from_kinematics(
             b: ia.b - u_col.ang * u_col.lin.transpose() * inv_d,
             c: ia.c - u_col.lin * u_col.lin.transpose() * inv_d,
         };
-        let c = data.bias_acceleration[i];
-        let mut pa = data.bias_force[i] + projected.mul_motion(&c);
+        let mut pa = data.bias_force[i] + projected.mul_motion(&data.bias_acceleration[i]);
         pa.ang += u_col.ang * (u * inv_d);
         pa.lin += u_col.lin * (u * inv_d);
         data.u_column[i] = u_col;
         data.d[i] = d;
         data.u[i] = u;
-        let x = data.joint_placement[i];
+        let x = &data.joint_placement[i];
         let p = model.parent[i];
         let to_parent = x.inertia_to_parent(&projected);
         data.articulated_inertia[p] += to_parent;

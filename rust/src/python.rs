@@ -187,9 +187,13 @@ struct Simulator {
 }
 
 impl Simulator {
+    /// Toe points of the current state. `data.world_placement` holds the kinematics at the
+    /// start of the last step (one `dt` behind `q`), so the kinematics are recomputed here.
     fn toe_positions(&self) -> [[f64; 3]; N_LEGS] {
+        let mut data = Data::default();
+        forward_kinematics(&self.inner.model, &self.inner.state, &mut data);
         let toe = Vec3::new(self.inner.model.params.robot.foot_length, 0.0, 0.0);
-        std::array::from_fn(|l| v3(&self.inner.data.world_placement[4 * l + 4].point(&toe)))
+        std::array::from_fn(|l| v3(&data.world_placement[4 * l + 4].point(&toe)))
     }
 }
 
@@ -284,7 +288,9 @@ impl Simulator {
     /// Runs `n` physics steps with the GIL released. On divergence raises `RuntimeError` and
     /// leaves the state as it was before the failing step.
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: usize) -> PyResult<()> {
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<()> {
+        let n = usize::try_from(n)
+            .map_err(|_| to_py_err(Error::invalid("n", n, "an integer >= 0 (number of steps)")))?;
         let inner = &mut self.inner;
         py.detach(|| inner.step_n(n)).map_err(to_py_err)
     }
@@ -479,6 +485,12 @@ impl Simulator {
         let q: Vec<f64> = get("q")?.extract()?;
         let v: Vec<f64> = get("v")?.extract()?;
         let mut state = State::from_qv(&q, &v).map_err(to_py_err)?;
+        // `from_qv` renormalises the quaternion, which can flip its last bits; keep the stored
+        // (already unit) quaternion as it is so that a copy continues bit-identically.
+        let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
+        if (quat.norm() - 1.0).abs() <= 1e-12 {
+            state.base_orientation = nalgebra::UnitQuaternion::new_unchecked(quat);
+        }
         state.time = get("time")?.extract()?;
         let active: Vec<bool> = get("contact_active")?.extract()?;
         let anchor: Vec<f64> = get("contact_anchor")?.extract()?;

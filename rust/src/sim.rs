@@ -49,8 +49,7 @@ pub fn step(
     controls: &Controls,
 ) -> Result<(), Error> {
     forward_kinematics(model, state, data);
-    let mut memory = state.contact;
-    apply_contacts(model, state, data, &mut memory);
+    apply_contacts(model, state, data);
     if controls.aid {
         apply_aid(model, state, data);
     } else {
@@ -64,30 +63,38 @@ pub fn step(
         data,
     );
     aba_from_kinematics(model, data, &tau, state.time)?;
+    let dt = model.dt();
     let acc = &data.base_acceleration;
-    let finite = acc.ang.iter().chain(acc.lin.iter()).all(|x| x.is_finite())
-        && data.joint_acceleration.iter().all(|x| x.is_finite());
+    let lin = state.base_linear_velocity + dt * acc.lin;
+    let ang = state.base_angular_velocity + dt * acc.ang;
+    let mut qd = state.joint_velocities;
+    let mut q = state.joint_positions;
+    for j in 0..N_JOINTS {
+        qd[j] += dt * data.joint_acceleration[j];
+        q[j] += dt * qd[j];
+    }
+    let position = state.base_position + dt * (state.base_orientation * lin);
+    let orientation = UnitQuaternion::new_normalize(
+        (state.base_orientation * UnitQuaternion::from_scaled_axis(dt * ang)).into_inner(),
+    );
+    let finite = lin
+        .iter()
+        .chain(ang.iter())
+        .chain(position.iter())
+        .all(|x| x.is_finite())
+        && orientation.coords.iter().all(|x| x.is_finite())
+        && q.iter().chain(qd.iter()).all(|x| x.is_finite());
     if !finite {
         return Err(Error::Diverged { time: state.time });
     }
-    let dt = model.dt();
-    let mut next = *state;
-    next.base_linear_velocity += dt * acc.lin;
-    next.base_angular_velocity += dt * acc.ang;
-    for j in 0..N_JOINTS {
-        next.joint_velocities[j] += dt * data.joint_acceleration[j];
-        next.joint_positions[j] += dt * next.joint_velocities[j];
-    }
-    next.base_position += dt * (state.base_orientation * next.base_linear_velocity);
-    let rotation = UnitQuaternion::from_scaled_axis(dt * next.base_angular_velocity);
-    next.base_orientation =
-        UnitQuaternion::new_normalize((state.base_orientation * rotation).into_inner());
-    next.contact = memory;
-    next.time += dt;
-    if !next.is_finite() {
-        return Err(Error::Diverged { time: state.time });
-    }
-    *state = next;
+    state.base_linear_velocity = lin;
+    state.base_angular_velocity = ang;
+    state.joint_velocities = qd;
+    state.joint_positions = q;
+    state.base_position = position;
+    state.base_orientation = orientation;
+    state.contact = data.contact_next;
+    state.time += dt;
     Ok(())
 }
 
@@ -123,8 +130,7 @@ impl Simulator {
     /// without stepping.
     pub fn refresh(&mut self) {
         forward_kinematics(&self.model, &self.state, &mut self.data);
-        let mut memory = self.state.contact;
-        apply_contacts(&self.model, &self.state, &mut self.data, &mut memory);
+        apply_contacts(&self.model, &self.state, &mut self.data);
     }
 
     /// Runs `n` steps; stops at the first divergence and returns it, the state being the one

@@ -176,6 +176,8 @@ pub struct Data {
     pub acceleration: [Motion; N_BODIES],
     /// External wrench on each body (contacts, walking aid), body coordinates.
     pub external_force: [Force; N_BODIES],
+    /// Contact memory after the step being computed (committed to the state on success).
+    pub contact_next: ContactMemory,
     /// Ground reaction force on each contact point, world frame, N (zero when not touching).
     pub contact_force: [Vec3; N_CONTACTS],
     /// Position of each contact point, world frame, m.
@@ -207,6 +209,7 @@ impl Default for Data {
             u: [0.0; N_BODIES],
             acceleration: [Motion::ZERO; N_BODIES],
             external_force: [Force::ZERO; N_BODIES],
+            contact_next: ContactMemory::default(),
             contact_force: [Vec3::zeros(); N_CONTACTS],
             contact_position: [Vec3::zeros(); N_CONTACTS],
             joint_torque: [0.0; N_JOINTS],

@@ -1,0 +1,325 @@
+"""Native core of quadgait (Rust, pyo3): the thesis quadruped's dynamics and simulator.
+
+Conventions (defined once in ``rust/src/model.rs``):
+
+* **World frame**: z up, ground plane z = 0, gravity along -z (9.81 m/s² by default).
+* **Base (trunk) frame**: origin at the trunk's centre (= its centre of mass), x forward,
+  y left, z up.
+* **Legs** in the order FL, FR, HL, HR (:data:`LEG_NAMES`); **joints** four per leg in chain
+  order hip1 (abduction, about x), hip2 (hip pitch, about y), knee (pitch, about y), ankle
+  (pitch, about y); joint ``4 * leg + k`` is named ``"{leg}_{kind}"`` (:data:`JOINT_NAMES`).
+  Positive pitch angles turn the distal link backwards (right-handed about +y). At the zero
+  posture the legs point straight down and the feet point forward.
+* **Generalized coordinates** ``q``, shape (23,): ``[base position (3; world frame, m),
+  base orientation quaternion world_R_base (4; order x, y, z, w), 16 joint angles (rad)]``.
+  Inputs need not be normalised (the quaternion is normalised; norm < 1e-6 is refused).
+* **Generalized velocities** ``v``, shape (22,): ``[base linear velocity (3; base frame, m/s),
+  base angular velocity (3; base frame, rad/s), 16 joint rates (rad/s)]``. This is
+  Pinocchio's free-flyer layout (``JointModelFreeFlyer``, LOCAL convention).
+* **Accelerations** are the time derivatives of ``v`` in the same layout (the base part is the
+  base's spatial acceleration in body coordinates, i.e. Pinocchio's ``aba`` output).
+* **Generalized forces** ``tau``, shape (22,): ``[base force (3; base frame, N), base moment
+  (3; base frame, N·m), 16 joint torques (N·m)]``.
+* **Contact points** (:data:`N_CONTACTS` = 48), in this order: for each leg (FL, FR, HL, HR)
+  the 8 corners of its foot box (corner index bits: bit 0 ankle end / toe end, bit 1 -y / +y,
+  bit 2 -z / +z), then 2 points per knee (front and back of the knee joint, leg order), then
+  the 8 corners of the trunk box (bits: -x/+x, -y/+y, -z/+z). Per-point arrays have shape
+  (48,) or (48, 3); 3-vectors are in the world frame.
+
+Every function validates its arguments: a wrong shape, a non-numeric or non-finite value or an
+out-of-range parameter raises ``ValueError`` naming the parameter and what is allowed, before
+any state changes. A diverging simulation raises ``RuntimeError``.
+"""
+
+from typing import Any, Final, final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "BODY_NAMES",
+    "JOINT_NAMES",
+    "LEG_NAMES",
+    "N_CONTACTS",
+    "Simulator",
+    "bias_forces",
+    "forward_dynamics",
+    "mass_matrix",
+    "robot_urdf",
+]
+
+JOINT_NAMES: Final[list[str]]
+"""The 16 joint names in simulator order (= the URDF joint names), e.g. ``"fl_hip1"``."""
+
+BODY_NAMES: Final[list[str]]
+"""The 17 body (URDF link) names: ``"trunk"``, then per leg hip (massless), thigh, shank,
+foot. Body ``4 * leg + k + 1`` is the child of joint ``4 * leg + k``."""
+
+LEG_NAMES: Final[list[str]]
+"""The 4 leg names in leg order: ``["fl", "fr", "hl", "hr"]``."""
+
+N_CONTACTS: Final[int]
+"""Number of ground-contact points: 32 foot corners + 8 knee points + 8 trunk corners = 48."""
+
+def forward_dynamics(q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
+    """Accelerations of the free-floating default (thesis) robot: eq. 3.16 solved with no
+    contact (u_E = 0), gravity 9.81 m/s² along world -z, no servos, friction or joint stops.
+
+    Args:
+        q: generalized coordinates, shape (23,) (module layout: world position, quaternion
+            x, y, z, w, joint angles in rad).
+        v: generalized velocities, shape (22,) (base frame m/s and rad/s, joint rad/s).
+        tau: generalized forces, shape (22,); ``tau[0:6]`` (the unactuated base) must be 0,
+            ``tau[6:]`` are the joint torques, N·m.
+
+    Returns:
+        ``dv/dt``, shape (22,): ``[d/dt v_B (base frame, m/s²), d/dt ω_B (base frame,
+        rad/s²), joint accelerations (rad/s²)]`` (equal to Pinocchio's ``aba``).
+
+    Raises:
+        ValueError: wrong shape, NaN/inf, quaternion of norm < 1e-6, nonzero ``tau[0:6]``.
+        RuntimeError: the dynamics produced a non-finite result.
+    """
+
+def mass_matrix(q: ArrayLike) -> NDArray[np.float64]:
+    """The joint-space inertia matrix H(q) of eq. 3.16 of the default robot, shape (22, 22),
+    symmetric positive definite, rows and columns in the layout of ``v`` (kg, kg·m, kg·m²).
+
+    Args:
+        q: generalized coordinates, shape (23,).
+
+    Raises:
+        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6.
+    """
+
+def bias_forces(q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
+    """The bias vector b(q, v) = C(q, v) v + g(q) of eq. 3.16 of the default robot (Coriolis,
+    centrifugal and gravity terms), shape (22,), in the layout of ``tau`` (base force N and
+    moment N·m in the base frame, joint torques N·m): ``H(q) dv/dt + b(q, v) = tau``.
+
+    Args:
+        q: generalized coordinates, shape (23,).
+        v: generalized velocities, shape (22,).
+
+    Raises:
+        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6.
+    """
+
+def robot_urdf() -> str:
+    """URDF (XML) of the default (thesis) model: root link ``"trunk"`` (no floating joint:
+    loaders add one, e.g. Pinocchio's ``JointModelFreeFlyer``), joints and links named as
+    :data:`JOINT_NAMES` and :data:`BODY_NAMES`, inertias, joint axes and limits exactly those
+    simulated (17 significant digits), link boxes as visual and collision geometry."""
+
+@final
+class Simulator:
+    """The quadruped simulator: model, state and servo controls.
+
+    Each :meth:`step` applies penalty ground contact (eqs. 3.17-3.19) on the 48 contact
+    points, the optional virtual walking aid (eq. 5.3), PD joint servos (torque-clipped),
+    passive joint friction and joint-limit stops, solves the articulated-body dynamics
+    (eq. 3.16) and integrates with semi-implicit Euler. All forces are computed from the state
+    at the start of the step. A new simulator stands at rest in the nominal standing pose with
+    the servos holding it and the walking aid as ``virtual_aid`` says.
+
+    Simulators pickle (and ``copy.deepcopy``) mid-run; a copy continues bit-identically.
+
+    Args (all keyword-only):
+        dt: physics time step, s, in [1e-6, 0.01].
+        gravity: gravitational acceleration magnitude, m/s², >= 0, acting along world -z.
+        contact_stiffness: vertical penalty spring K_z per contact point, N/m, > 0.
+        contact_damping: vertical damper B_z per point, N·s/m, >= 0.
+        friction: friction coefficient B_xy (dimensionless), >= 0.
+        friction_epsilon: slip speed below which friction fades out linearly, m/s, > 0.
+        slip_stiffness: horizontal anti-slip spring K_xy to the touchdown point, N/m, >= 0.
+        kp: servo proportional gain, N·m/rad, >= 0: a number or 4 values per joint kind
+            (hip1, hip2, knee, ankle). Default 2000.
+        kd: servo derivative gain, N·m·s/rad, >= 0 (number or 4 values). Default 20.
+        torque_limit: servo torque limit, N·m, > 0 (number or 4 values). Default 250.
+        joint_damping: passive viscous joint friction, N·m·s/rad, >= 0.
+        aid_stiffness: walking-aid spring K on roll, pitch, yaw, N·m/rad, >= 0.
+        aid_damping: walking-aid damper B, N·m·s/rad, >= 0.
+        trunk_mass: trunk mass, kg, > 0 (Table 3.1: 50; total robot mass = trunk + 50 kg).
+        virtual_aid: whether the walking aid of §5.4.1 acts from the start.
+        stance_height: height of the hips above the ground in the initial standing pose, m,
+            in [0.3, 0.56].
+
+    Raises:
+        ValueError: a parameter out of range, naming it and the allowed range.
+    """
+
+    def __new__(
+        cls,
+        *,
+        dt: float = 1e-3,
+        gravity: float = 9.81,
+        contact_stiffness: float = 1e5,
+        contact_damping: float = 500.0,
+        friction: float = 0.8,
+        friction_epsilon: float = 0.05,
+        slip_stiffness: float = 5e4,
+        kp: float | ArrayLike | None = None,
+        kd: float | ArrayLike | None = None,
+        torque_limit: float | ArrayLike | None = None,
+        joint_damping: float = 1.0,
+        aid_stiffness: float = 250.0,
+        aid_damping: float = 1500.0,
+        trunk_mass: float = 50.0,
+        virtual_aid: bool = False,
+        stance_height: float = 0.5,
+    ) -> Simulator: ...
+    def reset(
+        self,
+        q: ArrayLike | None = None,
+        v: ArrayLike | None = None,
+        *,
+        stance_height: float | None = None,
+    ) -> None:
+        """Resets the state and restarts time at 0 s; clears the contact memory.
+
+        With no ``q``: the standing pose at ``stance_height`` (m, in [0.3, 0.56]; default the
+        last one used), at rest. With ``q`` (shape (23,)) and optionally ``v`` (shape (22,),
+        default zeros): that state. The servo references are then set to the new joint angles.
+
+        Raises:
+            ValueError: bad shape, NaN/inf, quaternion of norm < 1e-6, ``v`` without ``q`` or
+                ``stance_height`` out of range; the state is then unchanged.
+        """
+
+    def set_joint_references(self, reference: ArrayLike) -> None:
+        """Sets the 16 servo reference angles, rad, shape (16,), in :data:`JOINT_NAMES` order.
+        They act from the next step on.
+
+        Raises:
+            ValueError: wrong shape or NaN/inf; the references are then unchanged.
+        """
+
+    def step(self, n: int = 1) -> None:
+        """Advances the simulation by ``n`` >= 0 steps of ``dt`` (the GIL is released).
+
+        Raises:
+            ValueError: ``n`` < 0.
+            RuntimeError: the simulation diverged (a non-finite acceleration or state); the
+                state (``q``, ``v``, ``time``, contact memory) is left exactly as it was before
+                the failing step, and the earlier steps of this call are kept.
+        """
+
+    @property
+    def servos_enabled(self) -> bool:
+        """Whether the PD servos act (settable). Off: joints are passive apart from friction
+        and joint-limit stops."""
+
+    @servos_enabled.setter
+    def servos_enabled(self, on: bool) -> None: ...
+    @property
+    def virtual_aid(self) -> bool:
+        """Whether the virtual walking aid (eq. 5.3) acts on the trunk (settable)."""
+
+    @virtual_aid.setter
+    def virtual_aid(self, on: bool) -> None: ...
+    @property
+    def dt(self) -> float:
+        """Physics time step, s."""
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset, s."""
+
+    @property
+    def total_mass(self) -> float:
+        """Total robot mass, kg (100 with the default trunk mass)."""
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Generalized coordinates, shape (23,): world position (m), unit quaternion
+        world_R_base (x, y, z, w), joint angles (rad). A fresh copy."""
+
+    @property
+    def v(self) -> NDArray[np.float64]:
+        """Generalized velocities, shape (22,): base linear (m/s) and angular (rad/s) velocity
+        in the base frame, joint rates (rad/s). A fresh copy."""
+
+    @property
+    def base_position(self) -> NDArray[np.float64]:
+        """Trunk centre position, world frame, m, shape (3,) (= ``q[0:3]``)."""
+
+    @property
+    def base_orientation(self) -> NDArray[np.float64]:
+        """Unit quaternion world_R_base, order (x, y, z, w), shape (4,) (= ``q[3:7]``)."""
+
+    @property
+    def roll_pitch_yaw(self) -> NDArray[np.float64]:
+        """Trunk roll, pitch, yaw, rad, shape (3,): Z-Y-X Euler angles of world_R_base,
+        ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (α, β, γ of §5.4.1)."""
+
+    @property
+    def base_linear_velocity(self) -> NDArray[np.float64]:
+        """Trunk centre velocity in the base frame, m/s, shape (3,) (= ``v[0:3]``)."""
+
+    @property
+    def base_angular_velocity(self) -> NDArray[np.float64]:
+        """Trunk angular velocity in the base frame, rad/s, shape (3,) (= ``v[3:6]``)."""
+
+    @property
+    def joint_positions(self) -> NDArray[np.float64]:
+        """Joint angles, rad, shape (16,), :data:`JOINT_NAMES` order (= ``q[7:]``)."""
+
+    @property
+    def joint_velocities(self) -> NDArray[np.float64]:
+        """Joint rates, rad/s, shape (16,) (= ``v[6:]``)."""
+
+    @property
+    def joint_references(self) -> NDArray[np.float64]:
+        """Current servo reference angles, rad, shape (16,)."""
+
+    @property
+    def joint_torques(self) -> NDArray[np.float64]:
+        """Servo (actuator) torque of each joint in the last step, N·m, shape (16,), after
+        clipping to ±torque_limit; excludes passive friction and joint-limit stops. Zero
+        before the first step; not cleared by :meth:`reset`."""
+
+    @property
+    def joint_power(self) -> NDArray[np.float64]:
+        """Actuator mechanical power ``joint_torques * joint rate`` of each joint in the last
+        step, W, shape (16,) (the rate at the start of that step)."""
+
+    @property
+    def aid_torques(self) -> NDArray[np.float64]:
+        """Walking-aid torques ``(u_roll, u_pitch, u_yaw)`` of eq. 5.3 in the last step, N·m,
+        shape (3,); zero when the aid is off."""
+
+    @property
+    def contact_forces(self) -> NDArray[np.float64]:
+        """Ground reaction force on each contact point, world frame, N, shape (48, 3); zero
+        for points above the ground. These are the forces that acted during the last step
+        (computed from the state at its start); after construction or :meth:`reset`, those
+        of the current state. At rest, ``contact_forces[:, 2].sum()`` ≈ total weight."""
+
+    @property
+    def contact_positions(self) -> NDArray[np.float64]:
+        """Position of each contact point, world frame, m, shape (48, 3), where
+        :attr:`contact_forces` acted: at the start of the last step (after construction or
+        :meth:`reset`, of the current state)."""
+
+    @property
+    def contact_active(self) -> NDArray[np.bool_]:
+        """Contact memory of eq. 3.19, shape (48,): whether each point was touching the ground
+        (z <= 0) at the start of the last step. Cleared (all False) by :meth:`reset`."""
+
+    @property
+    def foot_positions(self) -> NDArray[np.float64]:
+        """Toe point of each foot (tip of the foot, ``foot_length`` ahead of the ankle along
+        the foot) in the current state, world frame, m, shape (4, 3), leg order."""
+
+    def energy(self) -> tuple[float, float, float]:
+        """Energies of the current state, J: ``(kinetic, gravitational potential relative to
+        z = 0, elastic energy stored in the contact springs)``."""
+
+    def urdf(self) -> str:
+        """URDF (XML) of this simulator's model (see :func:`robot_urdf`)."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support: model parameters, state, contact memory and controls."""
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        """Pickle support: restores what :meth:`__getstate__` saved."""
