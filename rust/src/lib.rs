@@ -13,6 +13,7 @@ pub mod contact;
 pub mod cpg;
 pub mod dynamics;
 pub mod error;
+pub mod fitness;
 pub mod ik;
 pub mod model;
 pub mod pose;

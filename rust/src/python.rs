@@ -75,7 +75,30 @@ fn v3(v: &Vec3) -> [f64; 3] {
 fn state_from_py(q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<State> {
     let q = finite_vector_arg(q, "q", N_DOF + 1)?;
     let v = finite_vector_arg(v, "v", N_DOF)?;
+    // Finite components can still have a norm that overflows (e.g. all 1e300); normalising
+    // such a quaternion would give 0 (a silently wrong orientation), so refuse it.
+    let norm = q[3..7].iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !norm.is_finite() {
+        return Err(to_py_err(Error::invalid(
+            "q[3:7] (base quaternion)",
+            format!("a quaternion of norm {norm}"),
+            "a quaternion of finite norm >= 1e-6 (it is normalised)",
+        )));
+    }
     State::from_qv(&q, &v).map_err(to_py_err)
+}
+
+/// Refuses a non-finite result of a pure dynamics function (finite but huge inputs can
+/// overflow), so that no NaN or inf is ever returned.
+fn finite_result(function: &str, values: &[f64]) -> PyResult<()> {
+    if values.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(PyRuntimeError::new_err(format!(
+            "{function}: the result is not finite (the arithmetic overflowed: the velocities or \
+             torques are too large)"
+        )))
+    }
 }
 
 fn per_kind(name: &str, obj: Option<&Bound<'_, PyAny>>, default: [f64; 4]) -> PyResult<[f64; 4]> {
@@ -145,6 +168,7 @@ fn forward_dynamics<'py>(
     let model = Model::thesis();
     let mut data = Data::default();
     let acc = fd(&model, &state, &joint_tau, &mut data).map_err(to_py_err)?;
+    finite_result("forward_dynamics", &acc)?;
     Ok(PyArray1::from_slice(py, &acc))
 }
 
@@ -153,6 +177,7 @@ fn forward_dynamics<'py>(
 fn mass_matrix<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let state = state_from_py(q, &PyArray1::from_slice(py, &[0.0; N_DOF]).into_any())?;
     let h = mm(&Model::thesis(), &state);
+    finite_result("mass_matrix", h.as_slice())?;
     let flat: Vec<f64> = (0..N_DOF)
         .flat_map(|r| (0..N_DOF).map(move |c| (r, c)))
         .map(|(r, c)| h[(r, c)])
@@ -169,6 +194,7 @@ fn bias_forces<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let state = state_from_py(q, v)?;
     let b = bias_vector(&Model::thesis(), &state);
+    finite_result("bias_forces", b.as_slice())?;
     Ok(PyArray1::from_slice(py, b.as_slice()))
 }
 

@@ -1,0 +1,1 @@
+"""Runnable scripts: thesis reproduction, GA / CMA-ES / PPO, the benchmark."""
