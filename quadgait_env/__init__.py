@@ -10,6 +10,8 @@ public surface. Frames, joint and leg order are documented once, in ``rust/src/m
   rad/s), 16 joint rates (rad/s)]``.
 """
 
+import gymnasium as gym
+
 from quadgait_env._core import (
     BODY_NAMES,
     JOINT_NAMES,
@@ -21,14 +23,28 @@ from quadgait_env._core import (
     mass_matrix,
     robot_urdf,
 )
+from quadgait_env.env import QuadTrotEnv
+from quadgait_env.fitness import evaluate
+from quadgait_env.vector import QuadTrotVectorEnv
+
+if "QuadTrot-v0" not in gym.registry:
+    gym.register(
+        id="QuadTrot-v0",
+        entry_point="quadgait_env.env:QuadTrotEnv",
+        vector_entry_point="quadgait_env.vector:QuadTrotVectorEnv",
+        max_episode_steps=None,
+    )
 
 __all__ = [
     "BODY_NAMES",
     "JOINT_NAMES",
     "LEG_NAMES",
     "N_CONTACTS",
+    "QuadTrotEnv",
+    "QuadTrotVectorEnv",
     "Simulator",
     "bias_forces",
+    "evaluate",
     "forward_dynamics",
     "mass_matrix",
     "robot_urdf",

@@ -12,7 +12,8 @@ Conventions (defined once in ``rust/src/model.rs``):
   posture the legs point straight down and the feet point forward.
 * **Generalized coordinates** ``q``, shape (23,): ``[base position (3; world frame, m),
   base orientation quaternion world_R_base (4; order x, y, z, w), 16 joint angles (rad)]``.
-  Inputs need not be normalised (the quaternion is normalised; norm < 1e-6 is refused).
+  Inputs need not be normalised (the quaternion is normalised; a norm < 1e-6 or one that
+  overflows is refused).
 * **Generalized velocities** ``v``, shape (22,): ``[base linear velocity (3; base frame, m/s),
   base angular velocity (3; base frame, rad/s), 16 joint rates (rad/s)]``. This is
   Pinocchio's free-flyer layout (``JointModelFreeFlyer``, LOCAL convention).
@@ -26,9 +27,11 @@ Conventions (defined once in ``rust/src/model.rs``):
   the 8 corners of the trunk box (bits: -x/+x, -y/+y, -z/+z). Per-point arrays have shape
   (48,) or (48, 3); 3-vectors are in the world frame.
 
-Every function validates its arguments: a wrong shape, a non-numeric or non-finite value or an
-out-of-range parameter raises ``ValueError`` naming the parameter and what is allowed, before
-any state changes. A diverging simulation raises ``RuntimeError``.
+Every function validates its arguments (any array-like of real numbers is accepted: lists,
+integer, float32 and non-contiguous arrays are read as float64): a wrong shape, a non-numeric,
+complex or non-finite value or an out-of-range parameter raises ``ValueError`` naming the
+parameter and what is allowed, before any state changes. A diverging simulation raises
+``RuntimeError``; no function returns NaN or inf.
 """
 
 from typing import Any, Final, final
@@ -77,8 +80,10 @@ def forward_dynamics(q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.f
         rad/s²), joint accelerations (rad/s²)]`` (equal to Pinocchio's ``aba``).
 
     Raises:
-        ValueError: wrong shape, NaN/inf, quaternion of norm < 1e-6, nonzero ``tau[0:6]``.
-        RuntimeError: the dynamics produced a non-finite result.
+        ValueError: wrong shape, NaN/inf, quaternion of norm < 1e-6 (or overflowing),
+            nonzero ``tau[0:6]``.
+        RuntimeError: the result is not finite (finite but huge velocities or torques
+            overflowed); no NaN or inf is ever returned.
     """
 
 def mass_matrix(q: ArrayLike) -> NDArray[np.float64]:
@@ -89,7 +94,7 @@ def mass_matrix(q: ArrayLike) -> NDArray[np.float64]:
         q: generalized coordinates, shape (23,).
 
     Raises:
-        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6.
+        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6 (or overflowing).
     """
 
 def bias_forces(q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
@@ -102,7 +107,8 @@ def bias_forces(q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
         v: generalized velocities, shape (22,).
 
     Raises:
-        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6.
+        ValueError: wrong shape, NaN/inf or a quaternion of norm < 1e-6 (or overflowing).
+        RuntimeError: the result is not finite (finite but huge velocities overflowed).
     """
 
 def robot_urdf() -> str:
@@ -182,7 +188,8 @@ class Simulator:
         default zeros): that state. The servo references are then set to the new joint angles.
 
         Raises:
-            ValueError: bad shape, NaN/inf, quaternion of norm < 1e-6, ``v`` without ``q`` or
+            ValueError: bad shape, NaN/inf, quaternion of norm < 1e-6 (or overflowing), ``v``
+                without ``q`` or
                 ``stance_height`` out of range; the state is then unchanged.
         """
 

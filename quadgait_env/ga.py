@@ -214,13 +214,10 @@ class GAConfig:
         _check_fraction("mutation_fraction", self.mutation_fraction, allow_zero=True)
         _check_fraction("elite_fraction", self.elite_fraction, allow_zero=True)
         if self.pairing not in _PAIRINGS:
-            raise ValueError(
-                f"pairing must be one of {_PAIRINGS}; got {self.pairing!r}"
-            )
+            raise ValueError(f"pairing must be one of {_PAIRINGS}; got {self.pairing!r}")
         if self.mutation_source not in _MUTATION_SOURCES:
             raise ValueError(
-                f"mutation_source must be one of {_MUTATION_SOURCES}; "
-                f"got {self.mutation_source!r}"
+                f"mutation_source must be one of {_MUTATION_SOURCES}; got {self.mutation_source!r}"
             )
         if self.n_parents < 2:
             raise ValueError(
@@ -301,9 +298,7 @@ def decode_integers(chromosomes: ArrayLike, bits: int) -> np.ndarray:
     """
     c = np.asarray(chromosomes, dtype=np.int64)
     if c.shape[-1] % bits:
-        raise ValueError(
-            f"chromosomes length {c.shape[-1]} is not a multiple of bits={bits}"
-        )
+        raise ValueError(f"chromosomes length {c.shape[-1]} is not a multiple of bits={bits}")
     weights = np.left_shift(1, np.arange(bits - 1, -1, -1, dtype=np.int64))
     return c.reshape(*c.shape[:-1], c.shape[-1] // bits, bits) @ weights
 
@@ -334,9 +329,7 @@ def decode(
     """
     k = decode_integers(chromosomes, bits)
     if k.shape[-1] != len(genes):
-        raise ValueError(
-            f"chromosomes hold {k.shape[-1]} genes, genes lists {len(genes)}"
-        )
+        raise ValueError(f"chromosomes hold {k.shape[-1]} genes, genes lists {len(genes)}")
     low = np.array([g[1] for g in genes], dtype=np.float64)
     high = np.array([g[2] for g in genes], dtype=np.float64)
     t = k / (2**bits - 1)
@@ -371,9 +364,7 @@ def single_point_crossover(
     return child_a, child_b
 
 
-def mutate_one_gene(
-    chromosome: np.ndarray, bits: int, rng: np.random.Generator
-) -> np.ndarray:
+def mutate_one_gene(chromosome: np.ndarray, bits: int, rng: np.random.Generator) -> np.ndarray:
     """Alter one randomly chosen gene of a chromosome (§5.5.2, Fig. 5.4).
 
     The gene is chosen uniformly; its new value is uniform over the
@@ -566,9 +557,7 @@ def _validate_genes(
 ) -> tuple[tuple[str, float, float], ...]:
     """Check a gene spec and return it as a tuple of ``(str, float, float)``."""
     if isinstance(genes, (str, bytes)) or not isinstance(genes, Sequence) or not genes:
-        raise ValueError(
-            f"genes must be a non-empty sequence of (name, low, high); got {genes!r}"
-        )
+        raise ValueError(f"genes must be a non-empty sequence of (name, low, high); got {genes!r}")
     spec = []
     for gene in genes:
         if not isinstance(gene, Sequence) or isinstance(gene, str) or len(gene) != 3:
@@ -582,8 +571,7 @@ def _validate_genes(
             raise ValueError(f"genes entry {name!r} needs numeric bounds") from exc
         if not (math.isfinite(low) and math.isfinite(high) and low < high):
             raise ValueError(
-                f"genes entry {name!r} needs finite low < high; "
-                f"got low={low!r}, high={high!r}"
+                f"genes entry {name!r} needs finite low < high; got low={low!r}, high={high!r}"
             )
         spec.append((name, low, high))
     names = [g[0] for g in spec]
@@ -597,18 +585,12 @@ def _validate_fitness(fitness: ArrayLike, population: int) -> np.ndarray:
     try:
         values = np.array(fitness, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"fitness must be an array of numbers; got {fitness!r}"
-        ) from exc
+        raise ValueError(f"fitness must be an array of numbers; got {fitness!r}") from exc
     if values.shape != (population,):
-        raise ValueError(
-            f"fitness must have shape ({population},); got shape {values.shape}"
-        )
+        raise ValueError(f"fitness must have shape ({population},); got shape {values.shape}")
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise ValueError(
-            f"fitness must be finite; non-finite values at indices {bad.tolist()}"
-        )
+        raise ValueError(f"fitness must be finite; non-finite values at indices {bad.tolist()}")
     return values
 
 
@@ -828,13 +810,9 @@ class BinaryGA:
             A GA that continues exactly where the saved one stopped.
         """
         if state.get("format") != _STATE_FORMAT:
-            raise ValueError(
-                f"state format must be {_STATE_FORMAT!r}; got {state.get('format')!r}"
-            )
+            raise ValueError(f"state format must be {_STATE_FORMAT!r}; got {state.get('format')!r}")
         ga = cls.__new__(cls)
-        ga._setup(
-            [tuple(g) for g in state["genes"]], GAConfig(**state["config"]), feasible
-        )
+        ga._setup([tuple(g) for g in state["genes"]], GAConfig(**state["config"]), feasible)
         ga._rng = np.random.default_rng(0)
         ga._rng.bit_generator.state = state["rng_state"]
         ga._generation = int(state["generation"])
@@ -845,10 +823,7 @@ class BinaryGA:
         expected = (ga._config.population, ga._length)
         if ga._population.shape != expected or np.any(ga._population > 1):
             raise ValueError(f"state chromosomes must be 0/1 with shape {expected}")
-        if (
-            len(ga._history) != ga._generation
-            or ga._generation > ga._config.generations
-        ):
+        if len(ga._history) != ga._generation or ga._generation > ga._config.generations:
             raise ValueError("state generation does not match its history")
         return ga
 

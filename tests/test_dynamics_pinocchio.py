@@ -12,11 +12,10 @@ the arrays are compared entry by entry with no conversion. Gravity: Pinocchio's 
 """
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import quadgait_env as qe
-
-pin = pytest.importorskip("pinocchio")
 
 N_STATES = 120
 RTOL = 1e-8
@@ -80,12 +79,9 @@ def test_model_matches_table_3_1(model):
         np.testing.assert_allclose(pos[f"{leg}_hip2"], pos[f"{leg}_hip1"], atol=1e-15)
         np.testing.assert_allclose(pos[f"{leg}_knee"] - pos[f"{leg}_hip2"], [0, 0, -0.28])
         np.testing.assert_allclose(pos[f"{leg}_ankle"] - pos[f"{leg}_knee"], [0, 0, -0.27])
-    axes = {"hip1": [1, 0, 0], "hip2": [0, 1, 0], "knee": [0, 1, 0], "ankle": [0, 1, 0]}
-    for name in qe.JOINT_NAMES:
-        joint = model.joints[model.getJointId(name)]
-        assert joint.shortname() in ("JointModelRX", "JointModelRY")
-        expected = "JointModelRX" if axes[name.split("_")[1]][0] else "JointModelRY"
-        assert joint.shortname() == expected, name
+    for name in qe.JOINT_NAMES:  # hip1 abducts about x; hip2, knee and ankle pitch about y
+        expected = "JointModelRX" if name.endswith("_hip1") else "JointModelRY"
+        assert model.joints[model.getJointId(name)].shortname() == expected, name
 
 
 def test_forward_dynamics_matches_aba(model, states):

@@ -172,8 +172,12 @@ pub struct CpgParams {
     pub step_frequency: f64,
     /// Toe lift amplitude `R_z` of eq. (4.2) (m), range [0, 0.2].
     pub step_height: f64,
-    /// Fore-aft stroke length (m), range [0, 0.5]; the amplitude `R_x` of
-    /// eq. (4.2) is half of it.
+    /// Step size B of eq. (5.1) (m), range [0, 0.5]: the stride, i.e. the
+    /// distance the trunk advances per gait cycle when the feet do not slip,
+    /// so that `v = B * step_frequency` (eq. 5.1) holds kinematically. A
+    /// foot is on the ground for the fraction `duty_factor` of the cycle, so
+    /// its stance stroke is `duty_factor * B` and the fore-aft amplitude
+    /// `R_x` of eq. (4.2) is `duty_factor * B / 2` (B/4 for the trot).
     pub step_size: f64,
     /// Height of the hip above the sole in the nominal stance (m), range
     /// [0.3, 0.56] (the leg is 0.575 m long with the foot horizontal).
@@ -420,7 +424,8 @@ impl Damped {
 ///   the critically damped second-order system of the CPG literature
 ///   (Ijspeert 2008, Neural Networks 21), `r'' = a (a/4 (R - r) - r')` with
 ///   `a = amplitude_gain`, which reaches `R` without overshoot. Each leg has
-///   `r_x -> step_size / 2` (fore-aft half-stroke) and `r_z -> step_height`.
+///   `r_x -> duty_factor * step_size / 2` (fore-aft half-stroke, see
+///   [`CpgParams::step_size`]) and `r_z -> step_height`.
 ///   Stance height, foot spread and duty factor pass through the same filter,
 ///   so that no parameter change makes the references jump.
 /// * Initial state: `theta_i = offset_i / 2` (halfway between all legs in
@@ -570,7 +575,7 @@ impl Cpg {
         let (target_x, target_z) = if self.hold_until_locked {
             (0.0, 0.0)
         } else {
-            (0.5 * p.step_size, p.step_height)
+            (0.5 * p.duty_factor * p.step_size, p.step_height)
         };
         for (r_x, r_z) in self.r_x.iter_mut().zip(self.r_z.iter_mut()) {
             r_x.step(target_x, gain, h);
@@ -926,14 +931,15 @@ mod tests {
                 previous = now;
             }
         };
-        check(&mut cpg, [0.1, 0.05]);
+        // r_x targets duty_factor * step_size / 2 (0.5 * 0.2 / 2).
+        check(&mut cpg, [0.05, 0.05]);
         cpg.set_params(CpgParams {
             step_size: 0.1,
             step_height: 0.1,
             ..CpgParams::TROT
         })
         .unwrap();
-        check(&mut cpg, [0.05, 0.1]);
+        check(&mut cpg, [0.025, 0.1]);
     }
 
     /// Upper bound (m/s) on each toe reference's speed, from the current
@@ -1026,7 +1032,7 @@ mod tests {
             cpg.step(DT);
             let theta = cpg.phases()[0];
             let toe = cpg.toe_targets()[0];
-            assert!((toe[0] - (x0 - 0.5 * p.step_size * theta.cos())).abs() < 1e-9);
+            assert!((toe[0] - (x0 - 0.5 * p.duty_factor * p.step_size * theta.cos())).abs() < 1e-9);
             assert!((toe[2] - (z0 + p.step_height * theta.sin().max(0.0))).abs() < 1e-9);
             if toe[0] < x_min.0 {
                 x_min = (toe[0], theta);
@@ -1089,7 +1095,7 @@ mod tests {
         cpg.set_gait(Gait::Trot);
         run(&mut cpg, 3.0);
         assert!(!cpg.is_holding());
-        assert!(cpg.amplitudes()[0][0] > 0.09);
+        assert!(cpg.amplitudes()[0][0] > 0.045);
     }
 
     #[test]

@@ -9,9 +9,11 @@
 //! documented once, in [`model`].
 
 pub mod aid;
+pub mod batch;
 pub mod contact;
 pub mod cpg;
 pub mod dynamics;
+pub mod env;
 pub mod error;
 pub mod fitness;
 pub mod ik;
@@ -19,6 +21,8 @@ pub mod model;
 pub mod pose;
 #[cfg(feature = "python")]
 pub mod python;
+#[cfg(feature = "python")]
+pub mod python_env;
 pub mod render;
 pub mod servo;
 pub mod sim;

@@ -36,11 +36,22 @@ pub fn to_py_err(e: Error) -> PyErr {
 /// callers that need to.
 pub fn vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
     let np = obj.py().import("numpy")?;
-    let arr = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
+    let not_numbers = || {
         PyValueError::new_err(format!(
-            "{name} must be an array of numbers of shape ({len},)"
+            "{name} must be an array of real numbers of shape ({len},)"
         ))
-    })?;
+    };
+    // numpy would cast complex to float64 silently dropping the imaginary part.
+    let complex = np
+        .call_method1("iscomplexobj", (obj,))
+        .and_then(|r| r.extract::<bool>())
+        .unwrap_or(false);
+    if complex {
+        return Err(not_numbers());
+    }
+    let arr = np
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|_| not_numbers())?;
     let arr = arr
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|_| PyValueError::new_err(format!("{name} must be an array of float64")))?;
@@ -50,7 +61,8 @@ pub fn vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Ve
             arr.shape()
         )));
     }
-    Ok(arr.to_vec()?)
+    // Iterating the view also accepts non-contiguous arrays (slices with a step, columns).
+    Ok(arr.readonly().as_array().iter().copied().collect())
 }
 
 /// Reads a finite 1-D vector (see [`vector_arg`]); NaN or inf raise `ValueError` naming the
@@ -546,6 +558,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bias_forces, m)?)?;
     m.add_function(wrap_pyfunction!(robot_urdf, m)?)?;
     m.add_class::<Simulator>()?;
+    crate::python_env::register(m)?;
     m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
     m.add("BODY_NAMES", BODY_NAMES.to_vec())?;
     m.add("LEG_NAMES", LEG_NAMES.to_vec())?;

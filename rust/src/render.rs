@@ -934,6 +934,43 @@ fn normalize(a: [f64; 3]) -> Option<[f64; 3]> {
     (n > 1e-12 && n.is_finite()).then(|| scale(a, 1.0 / n))
 }
 
+/// Colours of the robot's boxes: trunk, thigh, shank, foot.
+const ROBOT_COLORS: [[u8; 3]; 4] = [
+    [214, 120, 40],
+    [60, 100, 170],
+    [150, 150, 155],
+    [40, 40, 45],
+];
+
+/// The boxes of `model` placed at the body poses of `data` (after the kinematics of a step),
+/// for [`Renderer::render`]. The massless hip links have no box.
+pub fn robot_boxes(model: &crate::model::Model, data: &crate::state::Data) -> Vec<BoxShape> {
+    let mut boxes = Vec::with_capacity(crate::model::N_BODIES);
+    for (b, geometry) in model.geometry.iter().enumerate() {
+        let Some((center, size)) = geometry else {
+            continue;
+        };
+        let p = &data.world_placement[b];
+        let c = p.point(center);
+        let color = if b == 0 {
+            ROBOT_COLORS[0]
+        } else {
+            ROBOT_COLORS[(b - 1) % 4]
+        };
+        boxes.push(BoxShape {
+            center: [c.x, c.y, c.z],
+            rotation: [
+                [p.rot[(0, 0)], p.rot[(0, 1)], p.rot[(0, 2)]],
+                [p.rot[(1, 0)], p.rot[(1, 1)], p.rot[(1, 2)]],
+                [p.rot[(2, 0)], p.rot[(2, 1)], p.rot[(2, 2)]],
+            ],
+            half_extents: [0.5 * size.x, 0.5 * size.y, 0.5 * size.z],
+            color,
+        });
+    }
+    boxes
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,103 @@
+"""A Stable-Baselines3 ``VecEnv`` over the native batch (same-step reset, with
+``terminal_observation`` in ``infos``), so that
+``PPO("MlpPolicy", quadgait_env.sb3.make_vec_env(num_envs=8))`` trains with no other glue.
+
+Stable-Baselines3 is an optional dependency: this module imports it lazily.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from quadgait_env.vector import SUMMARY_KEYS, QuadTrotVectorEnv, sub_env_seeds
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as exc:  # pragma: no cover - exercised only without SB3
+    raise ImportError(
+        "quadgait_env.sb3 needs stable-baselines3: pip install 'quadgait-env[rl]'"
+    ) from exc
+
+
+class QuadTrotSB3VecEnv(VecEnv):
+    """SB3 ``VecEnv`` of ``num_envs`` ``QuadTrot-v0`` sub-envs stepped in Rust.
+
+    SB3 resets a finished sub-env within the same ``step`` and returns the new episode's first
+    observation; the last observation of the finished episode is in
+    ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` tells a
+    truncation from a termination. The episode summary (``fitness`` …) is in ``infos[i]``
+    too. Keywords are those of :class:`quadgait_env.QuadTrotEnv` plus ``num_threads``.
+    """
+
+    def __init__(self, num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> None:
+        self.batch = QuadTrotVectorEnv(num_envs=num_envs, num_threads=num_threads, **kwargs)
+        super().__init__(
+            num_envs, self.batch.single_observation_space, self.batch.single_action_space
+        )
+        self._actions: np.ndarray | None = None
+        self._started = False
+
+    def reset(self) -> np.ndarray:
+        seed = self._seeds[0] if self._seeds and self._seeds[0] is not None else None
+        seeds = None if (seed is None and self._started) else sub_env_seeds(seed, self.num_envs)
+        self._started = True
+        obs = self.batch._core.reset(seeds)
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        self._actions = np.ascontiguousarray(np.clip(a, -1.0, 1.0))
+
+    def step_wait(self):
+        core = self.batch._core
+        obs, rewards, terminated, truncated, terms, _ = core.step(self._actions)
+        dones = terminated | truncated
+        infos: list[dict[str, Any]] = [
+            {
+                "reward_balance": float(terms[i, 0]),
+                "reward_energy": float(terms[i, 1]),
+                "reward_fall": float(terms[i, 2]),
+                "diverged": bool(terms[i, 3] > 0.5),
+            }
+            for i in range(self.num_envs)
+        ]
+        if dones.any():
+            for i in np.flatnonzero(dones):
+                summary = core.summary(int(i))
+                infos[i].update({k: summary[k] for k in SUMMARY_KEYS})
+                infos[i]["terminal_observation"] = obs[i].copy()
+                infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+                infos[i]["episode"] = {"r": -summary["fitness"], "t": summary["simulated_time"]}
+            obs, _ = core.reset_finished()
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.batch.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.batch, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        raise AttributeError(f"QuadTrotSB3VecEnv sub-envs have no settable attribute {attr_name}")
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+        raise AttributeError(f"QuadTrotSB3VecEnv sub-envs have no method {method_name}")
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def _get_indices(self, indices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices)
+
+
+def make_vec_env(num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> QuadTrotSB3VecEnv:
+    """The SB3 vector env of ``QuadTrot-v0`` (keywords of :class:`quadgait_env.QuadTrotEnv`)."""
+    return QuadTrotSB3VecEnv(num_envs=num_envs, num_threads=num_threads, **kwargs)

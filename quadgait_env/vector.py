@@ -1,0 +1,129 @@
+"""The native vector batch of ``QuadTrot-v0``: N sub-environments stepped in Rust across the
+cores (rayon) with the GIL released, behind Gymnasium's ``VectorEnv`` API."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from quadgait_env import _core
+from quadgait_env.env import ACTION_DIMS, OBSERVATION_STRUCTURE, core_seed, make_config
+
+#: Episode-summary keys that appear in ``infos`` (with a ``_key`` mask) when an episode ends.
+SUMMARY_KEYS = (
+    "fitness",
+    "fitness_balance",
+    "fitness_energy",
+    "fitness_weighted",
+    "mean_velocity",
+    "velocity_error",
+    "cost_of_transport",
+    "mean_power",
+    "target_velocity",
+    "simulated_time",
+    "fell",
+)
+
+
+def sub_env_seeds(seed: int | None, num_envs: int) -> list[int]:
+    """Core seeds of the sub-envs for ``reset(seed=seed)``: sub-env ``i`` gets exactly what a
+    single ``QuadTrotEnv`` gets from ``reset(seed=seed + i)`` (Gymnasium's vector convention);
+    with ``seed=None``, fresh OS entropy."""
+    if seed is None:
+        return [core_seed(seeding.np_random(None)[0]) for _ in range(num_envs)]
+    return [core_seed(seeding.np_random(seed + i)[0]) for i in range(num_envs)]
+
+
+class QuadTrotVectorEnv(VectorEnv):
+    """``gym.make_vec("QuadTrot-v0", num_envs=N, **kwargs)``: the native batch.
+
+    Keywords are those of :class:`quadgait_env.QuadTrotEnv`, plus ``num_threads`` (worker
+    threads, 0 = one per core). Autoreset is Gymnasium's ``NEXT_STEP`` mode: the step after a
+    sub-env's episode ends resets it, ignores its action and returns reward 0, neither
+    terminated nor truncated, and the first observation of the new episode. ``infos`` holds
+    per-step arrays ``reward_balance``, ``reward_energy``, ``reward_fall``, ``diverged``, and,
+    for sub-envs whose episode ended at this step, the episode summary (``fitness``, …) with
+    its ``_fitness`` mask. Actions are read straight from a C-contiguous float64 array.
+    Sub-env ``i`` reset with ``seed + i`` gives the same bits as a single env reset with
+    ``seed + i``, on one thread or many.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= 4096:
+            raise ValueError(
+                f"num_envs = {num_envs!r} is invalid: expected an integer in [1, 4096]"
+            )
+        if not isinstance(num_threads, (int, np.integer)) or not 0 <= num_threads <= 256:
+            raise ValueError(
+                f"num_threads = {num_threads!r} is invalid: expected an integer in [0, 256]"
+            )
+        kwargs.pop("render_mode", None)
+        self._kwargs = dict(kwargs)
+        self._config = make_config(**kwargs)
+        self._core = _core.BatchHandle(self._config, int(num_envs), int(num_threads))
+        self.num_envs = int(num_envs)
+        self.num_threads = int(num_threads)
+        k = sum(ACTION_DIMS[n] for n in self._config["action_params"])
+        self.single_action_space = spaces.Box(-1.0, 1.0, (k,), np.float64)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (_core.OBS_DIM,), np.float64)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.observation_structure = dict(OBSERVATION_STRUCTURE)
+        self.render_mode = None
+        self._seeded = False
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The validated configuration (physical units)."""
+        return dict(self._config)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if isinstance(seed, (list, tuple)):
+            if len(seed) != self.num_envs:
+                raise ValueError(f"seed has {len(seed)} entries: expected {self.num_envs}")
+            seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seed]
+        elif seed is not None or not self._seeded:
+            seeds = sub_env_seeds(seed, self.num_envs)
+        else:
+            seeds = None
+        self._seeded = True
+        obs = self._core.reset(seeds)
+        return obs, {"target_velocity": obs[:, 0].copy()}
+
+    def step(self, actions):
+        a = np.ascontiguousarray(actions, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("actions contain NaN or inf: expected finite numbers")
+        obs, rewards, terminated, truncated, terms, _ = self._core.step(a)
+        return obs, rewards, terminated, truncated, self._infos(terms, terminated | truncated)
+
+    def _infos(self, terms: np.ndarray, ended: np.ndarray) -> dict[str, Any]:
+        infos: dict[str, Any] = {
+            "reward_balance": terms[:, 0],
+            "reward_energy": terms[:, 1],
+            "reward_fall": terms[:, 2],
+            "diverged": terms[:, 3] > 0.5,
+        }
+        if ended.any():
+            rows = [self._core.summary(i) if ended[i] else None for i in range(self.num_envs)]
+            for key in SUMMARY_KEYS:
+                dtype = bool if key == "fell" else np.float64
+                values = np.zeros(self.num_envs, dtype=dtype)
+                for i, row in enumerate(rows):
+                    if row is not None:
+                        values[i] = row[key]
+                infos[key] = values
+                infos[f"_{key}"] = ended.copy()
+        return infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._core = None

@@ -1,0 +1,213 @@
+//! N environments stepped in parallel across the cores (rayon), and the batch fitness
+//! evaluation used by the GA and CMA-ES. Every sub-environment owns its state and random
+//! generator, so the results are bit-identical to N single environments with the same seeds,
+//! whatever the number of threads.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
+use crate::error::Error;
+use crate::model::Model;
+
+/// A thread pool of `threads` workers (0 = one per core).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| {
+            Error::invalid(
+                "num_threads",
+                threads,
+                &format!("a usable thread count ({e})"),
+            )
+        })
+}
+
+/// A batch of environments with Gymnasium's NEXT_STEP autoreset: the step after a
+/// sub-environment's episode ends resets it (its action is ignored, reward 0, neither
+/// terminated nor truncated) and returns the first observation of the new episode.
+pub struct Batch {
+    envs: Vec<EnvCore>,
+    pending_reset: Vec<bool>,
+    pool: rayon::ThreadPool,
+    /// Observations, row-major (n, [`OBS_DIM`]).
+    pub observations: Vec<f64>,
+    /// Per-sub-env step results of the last call.
+    pub results: Vec<StepResult>,
+    /// Per-sub-env episode summaries, valid where the episode just ended.
+    pub summaries: Vec<EpisodeSummary>,
+    /// Whether each sub-env was reset by the last step (NEXT_STEP autoreset).
+    pub was_reset: Vec<bool>,
+}
+
+impl Batch {
+    /// `n` copies of the environment on a pool of `threads` workers.
+    pub fn new(config: EnvConfig, n: usize, threads: usize) -> Result<Batch, Error> {
+        if n == 0 {
+            return Err(Error::invalid("num_envs", 0, "at least 1"));
+        }
+        let model = Arc::new(Model::new(config.model)?);
+        let config = Arc::new(config);
+        let env = EnvCore::new(config, model)?;
+        let summary = env.summary();
+        Ok(Batch {
+            envs: vec![env; n],
+            pending_reset: vec![false; n],
+            pool: thread_pool(threads)?,
+            observations: vec![0.0; n * OBS_DIM],
+            results: vec![StepResult::zero(); n],
+            summaries: vec![summary; n],
+            was_reset: vec![false; n],
+        })
+    }
+
+    /// Number of sub-environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Whether the batch is empty (never: construction requires n ≥ 1).
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// The sub-environments.
+    pub fn envs(&self) -> &[EnvCore] {
+        &self.envs
+    }
+
+    /// Resets every sub-env, sub-env `i` with `seeds[i]` (or continuing its generator).
+    pub fn reset(&mut self, seeds: Option<&[u64]>) -> Result<(), Error> {
+        if let Some(s) = seeds {
+            if s.len() != self.envs.len() {
+                return Err(Error::invalid(
+                    "seed",
+                    format!("{} seeds", s.len()),
+                    &format!("{} seeds", self.envs.len()),
+                ));
+            }
+        }
+        let obs = &mut self.observations;
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(obs.par_chunks_mut(OBS_DIM))
+                .enumerate()
+                .for_each(|(i, (env, o))| {
+                    match seeds {
+                        Some(s) => env.reset(s[i]),
+                        None => env.reset_with_rng(),
+                    }
+                    env.observation(o);
+                })
+        });
+        self.pending_reset.iter_mut().for_each(|p| *p = false);
+        Ok(())
+    }
+
+    /// Resets at once the sub-envs whose episode ended in the last step (the same-step reset
+    /// Stable-Baselines3 expects), continuing their generators, and updates their
+    /// observations; returns which were reset. The next step then steps them normally.
+    pub fn reset_finished(&mut self) -> Vec<bool> {
+        let reset: Vec<bool> = self.pending_reset.clone();
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            if self.pending_reset[i] {
+                env.reset_with_rng();
+                env.observation(&mut self.observations[i * OBS_DIM..(i + 1) * OBS_DIM]);
+                self.pending_reset[i] = false;
+            }
+        }
+        reset
+    }
+
+    /// Steps every sub-env with its row of `actions` (row-major (n, action_dim)), checked for
+    /// shape and finiteness before anything is simulated.
+    pub fn step(&mut self, actions: &[f64]) -> Result<(), Error> {
+        let dim = self.envs[0].config().action_dim();
+        let n = self.envs.len();
+        if actions.len() != n * dim {
+            return Err(Error::invalid(
+                "actions",
+                format!("{} values", actions.len()),
+                &format!("shape ({n}, {dim})"),
+            ));
+        }
+        crate::error::check_finite("actions", actions)?;
+        let obs = &mut self.observations;
+        let results = &mut self.results;
+        let summaries = &mut self.summaries;
+        let was_reset = &mut self.was_reset;
+        let pending = &mut self.pending_reset;
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(obs.par_chunks_mut(OBS_DIM))
+                .zip(actions.par_chunks(dim))
+                .zip(results.par_iter_mut())
+                .zip(summaries.par_iter_mut())
+                .zip(was_reset.par_iter_mut())
+                .zip(pending.par_iter_mut())
+                .try_for_each(|((((((env, o), a), r), s), reset), p)| {
+                    if *p {
+                        env.reset_with_rng();
+                        *r = StepResult {
+                            step_size: r.step_size,
+                            ..StepResult::zero()
+                        };
+                        *reset = true;
+                        *p = false;
+                    } else {
+                        *r = env.step(a)?;
+                        *reset = false;
+                        if r.terminated || r.truncated {
+                            *s = env.summary();
+                            *p = true;
+                        }
+                    }
+                    env.observation(o);
+                    Ok(())
+                })
+        })
+    }
+}
+
+/// Runs one full episode per row of `actions` (row-major (n, action_dim), normalised to
+/// [−1, 1]) with the action held constant, episode `i` reset with `seeds[i]`, in parallel on
+/// `threads` workers. Exactly what `n` environment episodes with those seeds and constant
+/// actions give.
+pub fn evaluate(
+    config: EnvConfig,
+    actions: &[f64],
+    seeds: &[u64],
+    threads: usize,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    let dim = config.action_dim();
+    let n = seeds.len();
+    if actions.len() != n * dim {
+        return Err(Error::invalid(
+            "params",
+            format!("{} values", actions.len()),
+            &format!("shape ({n}, {dim}) to match {n} seeds"),
+        ));
+    }
+    crate::error::check_finite("params", actions)?;
+    let model = Arc::new(Model::new(config.model)?);
+    let template = EnvCore::new(Arc::new(config), model)?;
+    let pool = thread_pool(threads)?;
+    pool.install(|| {
+        actions
+            .par_chunks(dim)
+            .zip(seeds.par_iter())
+            .map(|(a, seed)| {
+                let mut env = template.clone();
+                env.reset(*seed);
+                while !env.is_done() {
+                    env.step(a)?;
+                }
+                Ok(env.summary())
+            })
+            .collect()
+    })
+}

@@ -1,0 +1,399 @@
+//! pyo3 bindings of the environment core ([`crate::env`]) and the batch ([`crate::batch`]).
+//! The Python classes in `quadgait_env.env` / `quadgait_env.vector` validate keyword
+//! arguments and build the configuration dict read here; every value is validated again by
+//! [`EnvConfig::validate`], whose errors become `ValueError`.
+
+use std::sync::Arc;
+
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::batch::{evaluate as evaluate_batch, Batch};
+use crate::env::{ActionParam, EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
+use crate::fitness::Fitness;
+use crate::model::Model;
+use crate::python::{finite_vector_arg, to_py_err};
+use crate::render::{robot_boxes, Camera, Renderer};
+
+fn get<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
+    d: &Bound<'py, PyDict>,
+    key: &str,
+) -> PyResult<T> {
+    let item = d
+        .get_item(key)?
+        .ok_or_else(|| PyValueError::new_err(format!("config is missing {key}")))?;
+    item.extract::<T>().map_err(|e| {
+        let e: PyErr = e.into();
+        PyValueError::new_err(format!("config[{key}]: {e}"))
+    })
+}
+
+/// Builds an [`EnvConfig`] from the dict made by `quadgait_env.env.make_config`.
+pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
+    let mut c = EnvConfig::default();
+    let mut m = c.model;
+    m.integrator.dt = get(d, "dt")?;
+    m.contact.stiffness = get(d, "contact_stiffness")?;
+    m.contact.damping = get(d, "contact_damping")?;
+    m.contact.friction = get(d, "friction")?;
+    m.contact.slip_stiffness = get(d, "slip_stiffness")?;
+    c.model = m;
+    c.target_velocity = get(d, "target_velocity")?;
+    let fitness: String = get(d, "fitness")?;
+    c.fitness = Fitness::parse(&fitness).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "fitness = {fitness:?} is invalid: expected 'balance', 'energy' or 'weighted'"
+        ))
+    })?;
+    c.balance_weight = get(d, "balance_weight")?;
+    c.energy_weight = get(d, "energy_weight")?;
+    c.virtual_aid = get(d, "virtual_aid")?;
+    let gait: String = get(d, "gait")?;
+    c.gait = gait.parse().map_err(|_| {
+        PyValueError::new_err(format!(
+            "gait = {gait:?} is invalid: expected 'walk', 'crawl', 'trot', 'pace' or 'bound'"
+        ))
+    })?;
+    let names: Vec<String> = get(d, "action_params")?;
+    c.action_params = names
+        .iter()
+        .map(|n| {
+            ActionParam::parse(n).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "action_params contains {n:?}: expected names from step_height, step_frequency, \
+                     step_size, stance_height, duty_factor, foot_spread, phase_offsets"
+                ))
+            })
+        })
+        .collect::<PyResult<_>>()?;
+    let (h, f, s, stance, duty): (f64, f64, f64, f64, f64) = get(d, "cpg")?;
+    c.cpg.step_height = h;
+    c.cpg.step_frequency = f;
+    c.cpg.step_size = s;
+    c.cpg.stance_height = stance;
+    c.cpg.duty_factor = duty;
+    c.decision_steps = get(d, "decision_steps")?;
+    c.episode_decisions = get(d, "episode_decisions")?;
+    c.reset_noise = get(d, "reset_noise")?;
+    c.fall_tilt = get(d, "fall_tilt")?;
+    c.fall_height = get(d, "fall_height")?;
+    c.fall_penalty = get(d, "fall_penalty")?;
+    c.validate().map_err(to_py_err)?;
+    Ok(c)
+}
+
+fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("reward_balance", r.reward_balance)?;
+    d.set_item("reward_energy", r.reward_energy)?;
+    d.set_item("reward_fall", r.reward_fall)?;
+    d.set_item("diverged", r.diverged)?;
+    d.set_item("step_size", r.step_size)?;
+    Ok(d)
+}
+
+/// Adds the episode summary to `d` (the keys documented on the env).
+pub fn add_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> PyResult<()> {
+    d.set_item("fitness", s.fitness)?;
+    d.set_item("fitness_balance", s.fitness_balance)?;
+    d.set_item("fitness_energy", s.fitness_energy)?;
+    d.set_item("fitness_weighted", s.fitness_weighted)?;
+    d.set_item("mean_velocity", s.mean_velocity)?;
+    d.set_item("velocity_error", s.velocity_error)?;
+    d.set_item("cost_of_transport", s.cost_of_transport)?;
+    d.set_item("mean_power", s.mean_power)?;
+    d.set_item("target_velocity", s.target_velocity)?;
+    d.set_item("simulated_time", s.simulated_time)?;
+    d.set_item("fell", s.fell)?;
+    d.set_item("diverged", s.diverged)?;
+    Ok(())
+}
+
+/// One environment (see `quadgait_env.QuadTrotEnv`).
+#[pyclass(module = "quadgait_env._core")]
+pub struct EnvCoreHandle {
+    inner: EnvCore,
+    obs: Vec<f64>,
+    renderer: Option<Renderer>,
+}
+
+#[pymethods]
+impl EnvCoreHandle {
+    #[new]
+    fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let c = config_from_dict(config)?;
+        let model = Model::new(c.model).map_err(to_py_err)?;
+        let inner = EnvCore::new(Arc::new(c), Arc::new(model)).map_err(to_py_err)?;
+        Ok(EnvCoreHandle {
+            inner,
+            obs: vec![0.0; OBS_DIM],
+            renderer: None,
+        })
+    }
+
+    /// Resets with `seed` (or continuing the generator) and returns the observation.
+    #[pyo3(signature = (seed=None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
+        match seed {
+            Some(s) => self.inner.reset(s),
+            None => self.inner.reset_with_rng(),
+        }
+        self.inner.observation(&mut self.obs);
+        PyArray1::from_slice(py, &self.obs)
+    }
+
+    /// One decision step: `(obs, reward, terminated, truncated, info)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let dim = self.inner.config().action_dim();
+        let a = finite_vector_arg(action, "action", dim)?;
+        let inner = &mut self.inner;
+        let r = py.detach(|| inner.step(&a)).map_err(to_py_err)?;
+        self.inner.observation(&mut self.obs);
+        let info = step_info(py, &r)?;
+        if r.terminated || r.truncated {
+            add_summary(&info, &self.inner.summary())?;
+        }
+        Ok((
+            PyArray1::from_slice(py, &self.obs),
+            r.reward,
+            r.terminated,
+            r.truncated,
+            info,
+        ))
+    }
+
+    /// The episode summary so far.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        add_summary(&d, &self.inner.summary())?;
+        Ok(d)
+    }
+
+    /// Whether the episode ended.
+    #[getter]
+    fn done(&self) -> bool {
+        self.inner.is_done()
+    }
+
+    /// Simulated time of the episode, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.state().time
+    }
+
+    /// World placements of the 17 bodies as (17, 4, 4) homogeneous matrices (m), for rendering.
+    fn body_placements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let data = self.inner.data();
+        let mut flat = Vec::with_capacity(17 * 12);
+        for p in &data.world_placement {
+            for r in 0..3 {
+                flat.extend_from_slice(&[p.rot[(r, 0)], p.rot[(r, 1)], p.rot[(r, 2)], p.trans[r]]);
+            }
+        }
+        PyArray1::from_vec(py, flat).reshape([17, 12])
+    }
+
+    /// An RGB frame (height, width, 3) uint8 of the robot from a camera following the trunk,
+    /// drawn by the headless software renderer (no GPU, display or OpenGL).
+    fn render<'py>(
+        &mut self,
+        py: Python<'py>,
+        width: usize,
+        height: usize,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        if self
+            .renderer
+            .as_ref()
+            .is_none_or(|r| r.width() != width || r.height() != height)
+        {
+            self.renderer = Some(
+                Renderer::new(width, height).map_err(|e| PyValueError::new_err(e.to_string()))?,
+            );
+        }
+        let renderer = self.renderer.as_mut().expect("created above");
+        let boxes = robot_boxes(self.inner.model(), self.inner.data());
+        let p = self.inner.state().base_position;
+        let camera = Camera::follow([p.x, p.y, 0.5 * p.z]);
+        let frame = py.detach(|| renderer.render(&camera, &boxes).to_vec());
+        PyArray1::from_vec(py, frame).reshape([height, width, 3])
+    }
+
+    /// Robot state `(q, v)`.
+    fn qv<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+        let s = self.inner.state();
+        (
+            PyArray1::from_slice(py, &s.q()),
+            PyArray1::from_slice(py, &s.v()),
+        )
+    }
+}
+
+/// N environments stepped in parallel in Rust with the GIL released (see
+/// `quadgait_env.vector.QuadTrotVectorEnv`).
+#[pyclass(module = "quadgait_env._core")]
+pub struct BatchHandle {
+    inner: Batch,
+    dim: usize,
+}
+
+#[pymethods]
+impl BatchHandle {
+    #[new]
+    fn new(config: &Bound<'_, PyDict>, num_envs: usize, num_threads: usize) -> PyResult<Self> {
+        let c = config_from_dict(config)?;
+        let dim = c.action_dim();
+        let inner = Batch::new(c, num_envs, num_threads).map_err(to_py_err)?;
+        Ok(BatchHandle { inner, dim })
+    }
+
+    /// Resets every sub-env (seeds: one per sub-env, or None) and returns the observations.
+    #[pyo3(signature = (seeds=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Option<Vec<u64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.reset(seeds.as_deref()))
+            .map_err(to_py_err)?;
+        let n = self.inner.len();
+        PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])
+    }
+
+    /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k), read
+    /// without copying); returns `(obs, rewards, terminated, truncated, reward_balance,
+    /// reward_energy, reward_fall, was_reset)`.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.inner.len();
+        if actions.shape() != [n, self.dim] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, {}), got {:?}",
+                self.dim,
+                actions.shape()
+            )));
+        }
+        let slice = actions
+            .as_slice()
+            .map_err(|_| PyValueError::new_err("actions must be C-contiguous float64"))?;
+        let inner = &mut self.inner;
+        py.detach(|| inner.step(slice)).map_err(to_py_err)?;
+        let r = &self.inner.results;
+        let rewards: Vec<f64> = r.iter().map(|x| x.reward).collect();
+        let terminated: Vec<bool> = r.iter().map(|x| x.terminated).collect();
+        let truncated: Vec<bool> = r.iter().map(|x| x.truncated).collect();
+        let terms: Vec<f64> = r
+            .iter()
+            .flat_map(|x| {
+                [
+                    x.reward_balance,
+                    x.reward_energy,
+                    x.reward_fall,
+                    if x.diverged { 1.0 } else { 0.0 },
+                ]
+            })
+            .collect();
+        Ok((
+            PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])?,
+            PyArray1::from_vec(py, rewards),
+            PyArray1::from_vec(py, terminated),
+            PyArray1::from_vec(py, truncated),
+            PyArray1::from_vec(py, terms).reshape([n, 4])?,
+            PyArray1::from_slice(py, &self.inner.was_reset),
+        ))
+    }
+
+    /// Same-step reset of the sub-envs whose episode just ended: `(obs, reset_mask)`.
+    fn reset_finished<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+        let mask = self.inner.reset_finished();
+        let n = self.inner.len();
+        Ok((
+            PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])?,
+            PyArray1::from_vec(py, mask),
+        ))
+    }
+
+    /// The episode summary of sub-env `i` (valid right after its episode ended).
+    fn summary<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.summaries.get(i).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "i = {i} is invalid: expected 0..{}",
+                self.inner.len()
+            ))
+        })?;
+        let d = PyDict::new(py);
+        add_summary(&d, s)?;
+        Ok(d)
+    }
+}
+
+/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1]),
+/// episode `i` reset with `seeds[i]`, on `num_threads` workers with the GIL released; returns
+/// one summary dict per episode.
+#[pyfunction]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    actions: PyReadonlyArray2<'py, f64>,
+    seeds: Vec<u64>,
+    num_threads: usize,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let c = config_from_dict(config)?;
+    let dim = c.action_dim();
+    if actions.shape() != [seeds.len(), dim] {
+        return Err(PyValueError::new_err(format!(
+            "params must have shape ({}, {dim}), got {:?}",
+            seeds.len(),
+            actions.shape()
+        )));
+    }
+    let a = actions.to_vec()?;
+    let out = py
+        .detach(|| evaluate_batch(c, &a, &seeds, num_threads))
+        .map_err(to_py_err)?;
+    out.iter()
+        .map(|s| {
+            let d = PyDict::new(py);
+            add_summary(&d, s)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// Registers the env classes and functions in the native module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<EnvCoreHandle>()?;
+    m.add_class::<BatchHandle>()?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add("OBS_DIM", OBS_DIM)?;
+    Ok(())
+}
