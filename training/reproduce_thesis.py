@@ -73,6 +73,7 @@ THESIS_TABLES: dict[str, dict[float, tuple[float, float, float]]] = {
         0.6: (2.5, 0.04, 0.24),
     },
 }
+FITNESS_UNITS = {"balance": "N·m", "energy": "J/m", "weighted": "N·m + J/m"}
 SPEED_GROUPS = {
     "slow": (0.0125, 0.025, 0.05),
     "medium": (0.1, 0.2, 0.3),
@@ -201,7 +202,7 @@ def write_figures(out: Path, cells: dict, velocities) -> list[str]:
                 ax.plot(range(1, len(mean) + 1), mean, marker="o", ms=3, label=f"{v:g} m/s")
             ax.set_title(f"Fig. {conv}: {label} velocities")
             ax.set_xlabel("generation")
-            ax.set_ylabel(f"mean {fitness} fitness")
+            ax.set_ylabel(f"mean {fitness} fitness ({FITNESS_UNITS[fitness]})")
             ax.legend(fontsize=8)
             ax.grid(alpha=0.3)
         fig.tight_layout()
