@@ -17,11 +17,13 @@ from quadgait_env._core import (
     JOINT_NAMES,
     LEG_NAMES,
     N_CONTACTS,
+    Rollout,
     Simulator,
     bias_forces,
     forward_dynamics,
     mass_matrix,
     robot_urdf,
+    simulate,
 )
 from quadgait_env.env import QuadTrotEnv
 from quadgait_env.fitness import evaluate
@@ -42,10 +44,12 @@ __all__ = [
     "N_CONTACTS",
     "QuadTrotEnv",
     "QuadTrotVectorEnv",
+    "Rollout",
     "Simulator",
     "bias_forces",
     "evaluate",
     "forward_dynamics",
     "mass_matrix",
     "robot_urdf",
+    "simulate",
 ]

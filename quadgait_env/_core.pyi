@@ -34,6 +34,7 @@ parameter and what is allowed, before any state changes. A diverging simulation 
 ``RuntimeError``; no function returns NaN or inf.
 """
 
+from collections.abc import Mapping, Sequence
 from typing import Any, Final, final
 
 import numpy as np
@@ -44,11 +45,13 @@ __all__ = [
     "JOINT_NAMES",
     "LEG_NAMES",
     "N_CONTACTS",
+    "Rollout",
     "Simulator",
     "bias_forces",
     "forward_dynamics",
     "mass_matrix",
     "robot_urdf",
+    "simulate",
 ]
 
 JOINT_NAMES: Final[list[str]]
@@ -162,7 +165,7 @@ class Simulator:
         contact_stiffness: float = 1e5,
         contact_damping: float = 500.0,
         friction: float = 0.8,
-        friction_epsilon: float = 0.05,
+        friction_epsilon: float = 0.1,
         slip_stiffness: float = 5e4,
         kp: float | ArrayLike | None = None,
         kd: float | ArrayLike | None = None,
@@ -330,3 +333,197 @@ class Simulator:
 
     def __setstate__(self, d: dict[str, Any]) -> None:
         """Pickle support: restores what :meth:`__getstate__` saved."""
+
+@final
+class Rollout:
+    """The record of one :func:`simulate` run: numpy arrays on a common time axis.
+
+    Sample ``k`` is the state at ``time[k]`` (every ``record_interval`` from 0; the last one
+    before ``duration``, or before the fall). Per-step quantities (torques, power, forces, aid
+    torques) are those evaluated at that state, i.e. the ones that acted during the physics
+    step starting there. Frames: *world* is the world frame; *hip* is each leg's hip frame
+    (origin at the hip joint, axes parallel to the trunk: x forward, y left, z up). Legs in
+    the order FL, FR, HL, HR; joints in simulator order (:data:`JOINT_NAMES`). ``len(r)`` is
+    the number of samples ``n``. Not constructible from Python.
+    """
+
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """Sample times, s, shape (n,)."""
+
+    @property
+    def base_position(self) -> NDArray[np.float64]:
+        """Trunk centre position, world frame, m, shape (n, 3)."""
+
+    @property
+    def roll_pitch_yaw(self) -> NDArray[np.float64]:
+        """Trunk roll, pitch, yaw (Z-Y-X Euler angles α, β, γ of §5.4.1), rad, shape (n, 3)."""
+
+    @property
+    def base_velocity(self) -> NDArray[np.float64]:
+        """Trunk centre linear velocity, world frame, m/s, shape (n, 3)."""
+
+    @property
+    def toe_target(self) -> NDArray[np.float64]:
+        """CPG toe-tip targets (eqs. 4.1-4.3), hip frames, m, shape (n, 4, 3)."""
+
+    @property
+    def toe_hip(self) -> NDArray[np.float64]:
+        """Actual toe tips (leg forward kinematics of the joint angles), hip frames, m, shape
+        (n, 4, 3): directly comparable with :attr:`toe_target`."""
+
+    @property
+    def toe_world(self) -> NDArray[np.float64]:
+        """Actual toe tips, world frame, m, shape (n, 4, 3)."""
+
+    @property
+    def joint_angle(self) -> NDArray[np.float64]:
+        """Joint angles, rad, shape (n, 16)."""
+
+    @property
+    def joint_reference(self) -> NDArray[np.float64]:
+        """Servo reference angles (IK of the toe targets, eqs. 3.1-3.15, foot pitch 0), rad,
+        shape (n, 16)."""
+
+    @property
+    def joint_torque(self) -> NDArray[np.float64]:
+        """Servo torques after clipping to ±torque_limit, N·m, shape (n, 16)."""
+
+    @property
+    def joint_power(self) -> NDArray[np.float64]:
+        """Servo mechanical power ``torque * joint rate``, W, shape (n, 16)."""
+
+    @property
+    def foot_force(self) -> NDArray[np.float64]:
+        """Ground reaction on each foot (sum over its 8 corners, eqs. 3.17-3.19), world frame,
+        N, shape (n, 4, 3)."""
+
+    @property
+    def body_contact_force(self) -> NDArray[np.float64]:
+        """Ground reaction on the knees and the trunk together, world frame, N, shape (n, 3);
+        zero unless they touch the ground."""
+
+    @property
+    def aid_torque(self) -> NDArray[np.float64]:
+        """Walking-aid torques ``(u_roll, u_pitch, u_yaw)`` of eq. 5.3, N·m, shape (n, 3);
+        zero when the aid is off."""
+
+    @property
+    def phase(self) -> NDArray[np.float64]:
+        """CPG oscillator phases θ_i of eq. 4.1, rad in [0, 2π), shape (n, 4)."""
+
+    @property
+    def phase_error(self) -> NDArray[np.float64]:
+        """Phase errors relative to FL against the pattern in force (the gait's offsets), rad
+        in (-π, π], shape (n, 4); all 0 when locked."""
+
+    @property
+    def in_swing(self) -> NDArray[np.bool_]:
+        """Whether each leg's reference is in its swing phase, shape (n, 4)."""
+
+    @property
+    def clamped(self) -> NDArray[np.bool_]:
+        """Whether each leg's target was outside the IK workspace or needed a joint angle
+        clipped to its limits, shape (n, 4)."""
+
+    @property
+    def fell(self) -> bool:
+        """Whether the run met the fall criterion (see :func:`simulate`)."""
+
+    @property
+    def fall_time(self) -> float | None:
+        """Time of the first physics step that ended in a fall, s; None if it did not fall."""
+
+    @property
+    def diverged(self) -> bool:
+        """Whether the integration diverged (non-finite accelerations); the run then stops."""
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """Every effective input of the run: gait, switch_to, switch_time, the CPG parameters
+        (step_height, step_size, step_frequency, duty_factor, stance_height, foot_spread,
+        coupling, amplitude_gain; the gait's defaults filled in), changes (as complete
+        parameter dicts), duration, virtual_aid, seed, reset_noise, hold_until_locked,
+        record_interval, dt, max_tilt, min_height."""
+
+    def __len__(self) -> int:
+        """Number of samples."""
+
+def simulate(
+    gait: str = "trot",
+    *,
+    step_height: float | None = None,
+    step_size: float | None = None,
+    step_frequency: float | None = None,
+    duration: float = 20.0,
+    virtual_aid: bool = False,
+    switch_to: str | None = None,
+    switch_time: float | None = None,
+    changes: Sequence[tuple[float, Mapping[str, float]]] | None = None,
+    seed: int = 0,
+    reset_noise: float = 0.005,
+    hold_until_locked: bool = True,
+    duty_factor: float | None = None,
+    stance_height: float | None = None,
+    foot_spread: float | None = None,
+    coupling: float | None = None,
+    amplitude_gain: float | None = None,
+    record_interval: float = 0.01,
+    dt: float = 1e-3,
+    max_tilt: float = 0.5,
+    min_height: float = 0.25,
+) -> Rollout:
+    """Walks the thesis robot with the closed loop of Chapter 4 (Fig. 4.8): at every physics
+    step the Kuramoto CPG (eqs. 4.1-4.3) gives toe-tip targets in the hip frames, the leg IK
+    (eqs. 3.1-3.15, foot kept parallel to the trunk) turns them into servo references, and
+    the dynamics (eq. 3.16, contact eqs. 3.17-3.19) advance; the GIL is released meanwhile.
+
+    The robot starts standing in the nominal stance (toes under the hips), every joint angle
+    perturbed by seeded uniform noise of half-width ``reset_noise`` and the trunk moved so that
+    the lowest foot corner touches the ground; the same seed gives the same bits.
+
+    **Fell**: after every step, ``|roll| > max_tilt`` or ``|pitch| > max_tilt`` (rad) or the
+    trunk centre (the hip plane) lower than ``min_height`` (m) above the ground. Integration
+    stops at the first fall (or divergence); the arrays then end at the last sample before it.
+
+    Args:
+        gait: ``"crawl"`` (or ``"walk"``), ``"trot"``, ``"pace"`` or ``"bound"`` (Fig. 4.4).
+        step_height: toe lift R_z, m, [0, 0.2]. Default: the gait's §4.2 value (crawl 0.025,
+            otherwise 0.05).
+        step_size: step size B of eq. 5.1, m, [0, 0.5]: the trunk's advance per cycle
+            (``v = B f`` without slip); the toes sweep ``duty_factor * B`` in the hip frame.
+            Default: crawl 0.1, otherwise 0.2.
+        step_frequency: f, Hz, (0, 5]. Default: crawl 0.96, otherwise 1.6.
+        duration: simulated time, s, [dt, 600].
+        virtual_aid: whether the torsional spring-dampers of §5.4.1 (eq. 5.3) act on the trunk.
+        switch_to: gait whose connection matrix replaces the initial one at ``switch_time``
+            (§4.3-4.4); phases, amplitudes and the other parameters carry on.
+        switch_time: s, [0, duration]; default 4.0 (the thesis's) when ``switch_to`` is given,
+            not allowed without it.
+        changes: ``(time, {name: value})`` pairs in nondecreasing time order within
+            [0, duration], each applied on top of the parameters in force (names: step_height,
+            step_size, step_frequency, duty_factor, stance_height, foot_spread, coupling,
+            amplitude_gain). The frequency changes at once, the rest smoothly through the
+            CPG's amplitude dynamics (Fig. 4.1).
+        seed: seed of the initial perturbation, an integer in [0, 2**64).
+        reset_noise: half-width of the initial joint-angle noise, rad, [0, 0.05].
+        hold_until_locked: the §4.5 start-up hold: toe targets stay at the nominal stance
+            until every oscillator phase error is below 0.1 rad (the thesis used it for the
+            single-gait runs, not for the transition).
+        duty_factor: fraction of the cycle in stance, [0.3, 0.9]. Default: crawl 0.75,
+            otherwise 0.5.
+        stance_height: hip height above the soles in the nominal stance, m, [0.3, 0.56];
+            default 0.5.
+        foot_spread: outward lateral toe offset from below the hip, m, [0, 0.2]; default 0.
+        coupling: Kuramoto coupling λ of eq. 4.1, rad/s, (0, 50]; default 0.5.
+        amplitude_gain: gain of the critically damped amplitude dynamics (eq. 4.2), 1/s,
+            (0, 100]; default 10.
+        record_interval: sample spacing, s: an integer multiple of ``dt``, at most 1.
+        dt: physics time step, s, [1e-6, 0.01].
+        max_tilt: fall threshold on |roll| and |pitch|, rad, [0.01, 1.5].
+        min_height: fall threshold on the trunk-centre height, m, [0, 1].
+
+    Raises:
+        ValueError: an argument is out of range, NaN or inconsistent; the message starts with
+            its name.
+    """

@@ -188,6 +188,17 @@ def to_params(action: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
     return lo + 0.5 * (np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) + 1.0) * (hi - lo)
 
 
+def action_space(k: int) -> spaces.Box:
+    """The normalised action space of ``k`` dimensions (float32, as Stable-Baselines3
+    recommends; the core reads actions as float64)."""
+    return spaces.Box(-1.0, 1.0, (k,), np.float32)
+
+
+def observation_space() -> spaces.Box:
+    """The observation space: the per-component bounds of the Rust core."""
+    return spaces.Box(np.array(_core.OBS_LOW), np.array(_core.OBS_HIGH), dtype=np.float64)
+
+
 def core_seed(rng: np.random.Generator) -> int:
     """The Rust core's episode seed drawn from a Gymnasium generator (the same derivation in
     the single env and the vector batch, so that they give the same bits)."""
@@ -210,9 +221,10 @@ class QuadTrotEnv(gym.Env):
 
     ## Action Space
 
-    ``Box(-1, 1, (k,), float64)`` over the parameters named by ``action_params``, mapped
-    linearly to physical units: ``x = low + (a + 1) / 2 · (high − low)``. Finite actions
-    outside [−1, 1] are clipped; NaN/inf raise ``ValueError``.
+    ``Box(-1, 1, (k,), float32)`` over the parameters named by ``action_params``, mapped
+    linearly to physical units: ``x = low + (a + 1) / 2 · (high − low)``. Actions of any
+    float dtype are accepted and read as float64; finite actions outside [−1, 1] are clipped;
+    NaN/inf raise ``ValueError`` before anything is simulated.
 
     | name | dims | low | high | unit |
     |---|---|---|---|---|
@@ -229,23 +241,29 @@ class QuadTrotEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(-inf, inf, (61,), float64)``; ``env.unwrapped.observation_structure`` gives the
-    sizes.
+    ``Box(low, high, (61,), float64)``; ``env.unwrapped.observation_structure`` gives the
+    sizes. The bounds are those of each quantity; the components without one (velocities,
+    height, joints) are clamped to ±10⁴ by the Rust core (``OBS_LIMIT``), far above any state of
+    an episode, so that the space is bounded and every observation lies in it.
 
-    | index | observation | unit |
-    |---|---|---|
-    | 0 | commanded velocity | m/s |
-    | 1–3 | trunk roll, pitch, yaw (Z-Y-X Euler angles) | rad |
-    | 4–6 | trunk angular velocity, base frame | rad/s |
-    | 7–9 | trunk linear velocity, base frame | m/s |
-    | 10 | trunk centre height | m |
-    | 11–26 | joint angles (``quadgait_env.JOINT_NAMES`` order) | rad |
-    | 27–42 | joint rates | rad/s |
-    | 43–46 | sin of the CPG phases (FL, FR, HL, HR) | – |
-    | 47–50 | cos of the CPG phases | – |
-    | 51–54 | foot contact flags (any corner of the foot touching) | 0/1 |
-    | 55–57 | CPG step height (m), step frequency (Hz), step size (m) | |
-    | 58–60 | CPG stance height (m), duty factor (–), foot spread (m) | |
+    | index | observation | low, high | unit |
+    |---|---|---|---|
+    | 0 | commanded velocity | 0, 1 | m/s |
+    | 1–3 | trunk roll, pitch, yaw (Z-Y-X Euler angles) | ±π, ±π/2, ±π | rad |
+    | 4–6 | trunk angular velocity, base frame | ±10⁴ | rad/s |
+    | 7–9 | trunk linear velocity, base frame | ±10⁴ | m/s |
+    | 10 | trunk centre height | ±10⁴ | m |
+    | 11–26 | joint angles (``quadgait_env.JOINT_NAMES`` order) | ±10⁴ | rad |
+    | 27–42 | joint rates | ±10⁴ | rad/s |
+    | 43–46 | sin of the CPG phases (FL, FR, HL, HR) | ±1 | – |
+    | 47–50 | cos of the CPG phases | ±1 | – |
+    | 51–54 | foot contact flags (any corner of the foot touching) | 0, 1 | 0/1 |
+    | 55 | CPG step height | 0, 0.2 | m |
+    | 56 | CPG step frequency | 0, 5 | Hz |
+    | 57 | CPG step size | 0, 0.5 | m |
+    | 58 | CPG stance height | 0.3, 0.56 | m |
+    | 59 | CPG duty factor | 0.3, 0.9 | – |
+    | 60 | CPG foot spread | 0, 0.2 | m |
 
     ## Rewards
 
@@ -339,8 +357,8 @@ class QuadTrotEnv(gym.Env):
         self.render_size = (int(w), int(h))
         self.action_params = tuple(self._config["action_params"])
         k = sum(ACTION_DIMS[n] for n in self.action_params)
-        self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (_core.OBS_DIM,), np.float64)
+        self.action_space = action_space(k)
+        self.observation_space = observation_space()
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
         self.dt = self._config["decision_steps"] * self._config["dt"]
         self._figure = None

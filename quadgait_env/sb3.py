@@ -38,6 +38,8 @@ class QuadTrotSB3VecEnv(VecEnv):
         )
         self._actions: np.ndarray | None = None
         self._started = False
+        config = self.batch.config
+        self._decision_interval = config["decision_steps"] * config["dt"]
 
     def reset(self) -> np.ndarray:
         seed = self._seeds[0] if self._seeds and self._seeds[0] is not None else None
@@ -71,7 +73,11 @@ class QuadTrotSB3VecEnv(VecEnv):
                 infos[i].update({k: summary[k] for k in SUMMARY_KEYS})
                 infos[i]["terminal_observation"] = obs[i].copy()
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-                infos[i]["episode"] = {"r": -summary["fitness"], "t": summary["simulated_time"]}
+                infos[i]["episode"] = {
+                    "r": -summary["fitness"],
+                    "l": int(round(summary["simulated_time"] / self._decision_interval)),
+                    "t": summary["simulated_time"],
+                }
             obs, _ = core.reset_finished()
         return obs, rewards.astype(np.float32), dones, infos
 

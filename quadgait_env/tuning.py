@@ -11,16 +11,61 @@ import argparse
 import json
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from quadgait_env.env import ACTION_BOUNDS, ACTION_DIMS, to_action
 from quadgait_env.fitness import evaluate
 from quadgait_env.ga import THESIS_GENES, GAConfig, GAResult, run, step_size_constraint
 
+#: Names of the thesis's tuned parameters (the env's default ``action_params``).
+THESIS_GENES_NAMES = tuple(name for name, _, _ in THESIS_GENES)
 #: The step-size range of eq. 5.2, m.
 STEP_SIZE_RANGE = (0.01, 0.25)
+
+
+def feasible_action_box(
+    velocity: float | np.ndarray, action_params: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The normalised action box that keeps eq. 5.2's step size in range.
+
+    When the step size is not an action it follows from eq. 5.1, ``l_s = v / f``, and the
+    thesis's constraint ``0.01 <= l_s <= 0.25`` m (the GA's :func:`step_size_constraint`)
+    becomes ``v / 0.25 <= f <= v / 0.01`` Hz: the step-frequency interval shrinks with the
+    velocity. Otherwise the box is the full [-1, 1].
+
+    Parameters
+    ----------
+    velocity : float or array (n,)
+        Commanded velocity, m/s (> 0).
+    action_params : sequence of str
+        The env's ``action_params``.
+
+    Returns
+    -------
+    low, high : arrays (k,) or (n, k)
+        Bounds in normalised action units.
+    """
+    v = np.asarray(velocity, dtype=np.float64)
+    if np.any(~np.isfinite(v)) or np.any(v <= 0):
+        raise ValueError(f"velocity = {velocity!r} is invalid: expected numbers > 0 m/s")
+    names = tuple(action_params)
+    k = sum(ACTION_DIMS[n] for n in names)
+    low = np.full((*v.shape, k), -1.0)
+    high = np.full((*v.shape, k), 1.0)
+    if "step_size" not in names and "step_frequency" in names:
+        j = sum(ACTION_DIMS[n] for n in names[: names.index("step_frequency")])
+        f_lo, f_hi = ACTION_BOUNDS["step_frequency"]
+        lo = np.clip(v / STEP_SIZE_RANGE[1], f_lo, f_hi)
+        hi = np.clip(v / STEP_SIZE_RANGE[0], f_lo, f_hi)
+        if np.any(lo >= hi):
+            raise ValueError(f"velocity = {velocity!r} leaves no feasible step frequency")
+        low[..., j] = 2.0 * (lo - f_lo) / (f_hi - f_lo) - 1.0
+        high[..., j] = 2.0 * (hi - f_lo) / (f_hi - f_lo) - 1.0
+    return low, high
 
 
 @dataclass
@@ -31,6 +76,10 @@ class CachedEvaluator:
     reset noise for all), so the fitness is a deterministic function of the parameters and a
     chromosome seen before is looked up instead of simulated again — the thesis's GA keeps
     re-evaluating its elites and collapses onto few distinct chromosomes.
+
+    ``batch`` (a :class:`quadgait_env.parallel.PopulationEvaluator`) runs the new episodes,
+    e.g. on Ray workers; by default they run in-process through :func:`evaluate`, with the
+    same bits.
     """
 
     velocity: float
@@ -43,6 +92,7 @@ class CachedEvaluator:
     episodes_simulated: int = 0
     simulated_seconds: float = 0.0
     simulation_wall: float = 0.0
+    batch: Callable[..., tuple[np.ndarray, list[dict[str, Any]]]] | None = None
 
     def __call__(self, params: np.ndarray) -> np.ndarray:
         rows = [tuple(float(x) for x in row) for row in np.asarray(params)]
@@ -50,14 +100,19 @@ class CachedEvaluator:
         todo = list(dict.fromkeys(r for r in rows if r not in self.cache))
         if todo:
             start = time.perf_counter()
-            fit, infos = evaluate(
-                np.array(todo),
-                seed=[self.seed] * len(todo),
-                num_threads=self.num_threads,
-                target_velocity=self.velocity,
-                fitness=self.fitness,
-                **self.env_kwargs,
-            )
+            kwargs = dict(target_velocity=self.velocity, fitness=self.fitness, **self.env_kwargs)
+            if self.batch is None:
+                fit, infos = evaluate(
+                    np.array(todo),
+                    seed=[self.seed] * len(todo),
+                    num_threads=self.num_threads,
+                    **kwargs,
+                )
+            else:
+                names = self.env_kwargs.get("action_params", THESIS_GENES_NAMES)
+                fit, infos = self.batch(
+                    to_action(np.array(todo), names), [self.seed] * len(todo), **kwargs
+                )
             self.simulation_wall += time.perf_counter() - start
             for row, f, info in zip(todo, fit, infos, strict=True):
                 self.cache[row] = (float(f), info)
@@ -131,6 +186,7 @@ def tune(
     episode_seed: int = 0,
     num_threads: int = 0,
     progress: bool = False,
+    batch: Callable[..., tuple[np.ndarray, list[dict[str, Any]]]] | None = None,
     **env_kwargs: Any,
 ) -> TuningResult:
     """Runs the thesis GA (Table 5.1 by default) for one commanded velocity and fitness.
@@ -140,12 +196,15 @@ def tune(
     [0.01, 0.25] m (eq. 5.2) are discarded (§2.3). Each individual is one ``QuadTrot-v0``
     episode with its parameters held constant and the virtual aid on (unless
     ``virtual_aid=False`` is passed), lasting 7.5 s: six steps at the slowest frequency
-    (§5.4.2).
+    (§5.4.2). ``batch`` (e.g. a Ray :class:`quadgait_env.parallel.PopulationEvaluator`)
+    runs the episodes of each generation; the result does not depend on it.
     """
     if not (math.isfinite(velocity) and 0 < velocity <= 1.0):
         raise ValueError(f"velocity = {velocity!r} is invalid: expected a number in (0, 1] m/s")
     config = config or GAConfig()
-    evaluator = CachedEvaluator(velocity, fitness, episode_seed, num_threads, dict(env_kwargs))
+    evaluator = CachedEvaluator(
+        velocity, fitness, episode_seed, num_threads, dict(env_kwargs), batch=batch
+    )
     start = time.perf_counter()
     result = run(
         evaluator,

@@ -6,13 +6,19 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from quadgait_env import _core
-from quadgait_env.env import ACTION_DIMS, OBSERVATION_STRUCTURE, core_seed, make_config
+from quadgait_env.env import (
+    ACTION_DIMS,
+    OBSERVATION_STRUCTURE,
+    action_space,
+    core_seed,
+    make_config,
+    observation_space,
+)
 
 #: Episode-summary keys that appear in ``infos`` (with a ``_key`` mask) when an episode ends.
 SUMMARY_KEYS = (
@@ -64,15 +70,20 @@ class QuadTrotVectorEnv(VectorEnv):
             raise ValueError(
                 f"num_threads = {num_threads!r} is invalid: expected an integer in [0, 256]"
             )
-        kwargs.pop("render_mode", None)
+        render_mode = kwargs.pop("render_mode", None)
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode = {render_mode!r} is invalid: the native batch does not render "
+                "(render a single QuadTrot-v0, or use vectorization_mode='sync')"
+            )
         self._kwargs = dict(kwargs)
         self._config = make_config(**kwargs)
         self._core = _core.BatchHandle(self._config, int(num_envs), int(num_threads))
         self.num_envs = int(num_envs)
         self.num_threads = int(num_threads)
         k = sum(ACTION_DIMS[n] for n in self._config["action_params"])
-        self.single_action_space = spaces.Box(-1.0, 1.0, (k,), np.float64)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (_core.OBS_DIM,), np.float64)
+        self.single_action_space = action_space(k)
+        self.single_observation_space = observation_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.observation_structure = dict(OBSERVATION_STRUCTURE)

@@ -24,6 +24,7 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
         data.contact_position[i] = p;
         if p.z > 0.0 {
             data.contact_next.active[i] = false;
+            data.contact_next.anchor[i] = state.contact.anchor[i];
             data.contact_force[i] = Vec3::zeros();
             continue;
         }

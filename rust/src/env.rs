@@ -15,14 +15,13 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::cpg::{Cpg, CpgParams, Gait, FOOT_PITCH_TARGET};
+use crate::cpg::{CpgParams, Gait};
 use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::fitness::{Fitness, FitnessAccumulator};
-use crate::ik::leg_ik;
 use crate::model::{Model, ModelParams, FOOT_POINTS, N_JOINTS, N_LEGS};
-use crate::pose::{leg_geometry, standing_state};
-use crate::sim::{step, Controls};
+use crate::pose::standing_state;
 use crate::state::{Data, State};
+use crate::walk::{walk_step, FallCriterion, Walker};
 
 /// A CPG parameter an action can set, with its bounds (physical units).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -217,6 +216,46 @@ impl EnvConfig {
 /// Number of observation components (see [`EnvCore::observation`]).
 pub const OBS_DIM: usize = 61;
 
+/// Magnitude bound of the observation components that have no physical bound (trunk
+/// velocities and height, joint angles and rates; m, m/s, rad, rad/s): they are clamped to
+/// ±`OBS_LIMIT`, so that the observation space is bounded. Far above any state of an
+/// episode (joint rates stay below ~100 rad/s); only the last finite state of a diverged
+/// simulation can reach it.
+pub const OBS_LIMIT: f64 = 1e4;
+
+/// Observation components clamped to ±[`OBS_LIMIT`].
+const OBS_UNBOUNDED: std::ops::Range<usize> = 4..43;
+
+/// Lower and upper bound of every observation component (see [`EnvCore::observation`]):
+/// the commanded-velocity range of [`EnvConfig::validate`], the ranges of the Z-Y-X Euler
+/// angles, ±1 for sin/cos, 0/1 contact flags, the ranges [`CpgParams::validate`] accepts for
+/// the CPG parameters, and ±[`OBS_LIMIT`] for the rest.
+pub fn observation_bounds() -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let mut low = [0.0; OBS_DIM];
+    let mut high = [0.0; OBS_DIM];
+    let ranges: [(std::ops::Range<usize>, f64, f64); 13] = [
+        (0..1, 0.0, 1.0),
+        (1..2, -PI, PI),
+        (2..3, -FRAC_PI_2, FRAC_PI_2),
+        (3..4, -PI, PI),
+        (OBS_UNBOUNDED, -OBS_LIMIT, OBS_LIMIT),
+        (43..51, -1.0, 1.0),
+        (51..55, 0.0, 1.0),
+        (55..56, 0.0, 0.2),
+        (56..57, 0.0, 5.0),
+        (57..58, 0.0, 0.5),
+        (58..59, 0.3, 0.56),
+        (59..60, 0.3, 0.9),
+        (60..61, 0.0, 0.2),
+    ];
+    for (range, lo, hi) in ranges {
+        low[range.clone()].fill(lo);
+        high[range].fill(hi);
+    }
+    (low, high)
+}
+
 /// What one decision step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepResult {
@@ -292,8 +331,8 @@ pub struct EnvCore {
     model: std::sync::Arc<Model>,
     state: State,
     data: Data,
-    cpg: Cpg,
-    controls: Controls,
+    walker: Walker,
+    fall: FallCriterion,
     acc: FitnessAccumulator,
     rng: ChaCha8Rng,
     target_velocity: f64,
@@ -314,16 +353,19 @@ impl EnvCore {
     ) -> Result<EnvCore, Error> {
         config.validate()?;
         let state = standing_state(&model, config.cpg.stance_height, config.cpg.foot_spread)?;
-        let cpg = Cpg::new(config.cpg, config.gait)
-            .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
+        let walker = Walker::new(&model, config.cpg, config.gait)?;
+        let fall = FallCriterion {
+            max_tilt: config.fall_tilt,
+            min_height: config.fall_height,
+        };
         let mut env = EnvCore {
-            controls: Controls::holding(state.joint_positions, config.virtual_aid),
+            walker,
+            fall,
             acc: FitnessAccumulator::new(&state),
             config,
             model,
             state,
             data: Data::default(),
-            cpg,
             rng: ChaCha8Rng::seed_from_u64(0),
             target_velocity: 0.0,
             decisions: 0,
@@ -392,8 +434,7 @@ impl EnvCore {
             lo
         };
         self.state = state;
-        self.cpg = Cpg::new(c.cpg, c.gait).expect("validated CPG parameters");
-        self.controls = Controls::holding(state.joint_positions, c.virtual_aid);
+        self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.acc = FitnessAccumulator::new(&state);
         self.decisions = 0;
         self.shares = (0.0, 0.0);
@@ -466,48 +507,54 @@ impl EnvCore {
             ));
         }
         let (params, offsets) = self.action_to_cpg(action);
-        self.cpg
-            .set_params(params)
-            .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
+        self.walker.set_params(params)?;
         if let Some(o) = offsets {
-            self.cpg
+            self.walker
+                .cpg
                 .set_offsets(o)
                 .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
         }
         self.step_size = params.step_size;
         let dt = self.model.dt();
-        let geometry = leg_geometry(&self.model);
+        let aid = self.config.virtual_aid;
         let mut result = StepResult {
             step_size: params.step_size,
             ..StepResult::zero()
         };
         for _ in 0..self.config.decision_steps {
-            self.cpg.step(dt);
-            let targets = self.cpg.toe_targets();
-            for (l, target) in targets.iter().enumerate().take(N_LEGS) {
-                let sol = leg_ik(&geometry, *target, FOOT_PITCH_TARGET);
-                self.controls.joint_reference[4 * l..4 * l + 4].copy_from_slice(&sol.q);
-            }
-            if step(&self.model, &mut self.state, &mut self.data, &self.controls).is_err() {
+            let stepped = walk_step(
+                &self.model,
+                &mut self.state,
+                &mut self.data,
+                &mut self.walker,
+                aid,
+            );
+            if stepped.is_err() {
                 self.diverged = true;
                 break;
             }
             self.acc.add_step(dt, &self.data, &self.state);
-            if self.has_fallen() {
+            if self.fall.has_fallen(&self.state) {
                 self.fell = true;
                 break;
             }
         }
         self.decisions += 1;
         let c = &self.config;
-        let scale = self.acc.time / c.episode_duration();
+        result.terminated = self.fell || self.diverged;
+        result.diverged = self.diverged;
+        result.truncated = !result.terminated && self.decisions >= c.episode_decisions;
+        // t / T; exactly 1 at the end of a complete episode (the summed time step drifts by
+        // ulps from T), so that its fitness is exactly the thesis fitness f(T).
+        let scale = if result.truncated {
+            1.0
+        } else {
+            self.acc.time / c.episode_duration()
+        };
         let shares = (scale * self.acc.balance(), scale * self.acc.energy());
         result.reward_balance = -(shares.0 - self.shares.0);
         result.reward_energy = -(shares.1 - self.shares.1);
         self.shares = shares;
-        result.terminated = self.fell || self.diverged;
-        result.diverged = self.diverged;
-        result.truncated = !result.terminated && self.decisions >= c.episode_decisions;
         if result.terminated {
             result.reward_fall = -c.fall_penalty;
         }
@@ -515,14 +562,6 @@ impl EnvCore {
         result.reward = wb * result.reward_balance + we * result.reward_energy + result.reward_fall;
         self.done = result.terminated || result.truncated;
         Ok(result)
-    }
-
-    fn has_fallen(&self) -> bool {
-        let [roll, pitch, _] = self.state.roll_pitch_yaw();
-        let c = &self.config;
-        roll.abs() > c.fall_tilt
-            || pitch.abs() > c.fall_tilt
-            || self.state.base_position.z < c.fall_height
     }
 
     /// The episode's fitness values so far (final once the episode ended).
@@ -569,6 +608,8 @@ impl EnvCore {
     /// | 47–50 | cos of the CPG phases | – |
     /// | 51–54 | foot contact flags (any foot corner touching) | 0/1 |
     /// | 55–60 | CPG step height (m), step frequency (Hz), step size (m), stance height (m), duty factor, foot spread (m) | |
+    ///
+    /// Components 4–42 are clamped to ±[`OBS_LIMIT`] (see [`observation_bounds`]).
     pub fn observation(&self, out: &mut [f64]) {
         let s = &self.state;
         out[0] = self.target_velocity;
@@ -578,7 +619,7 @@ impl EnvCore {
         out[10] = s.base_position.z;
         out[11..27].copy_from_slice(&s.joint_positions);
         out[27..43].copy_from_slice(&s.joint_velocities);
-        let phases = self.cpg.phases();
+        let phases = self.walker.cpg.phases();
         for l in 0..N_LEGS {
             let (sn, cs) = phases[l].sin_cos();
             out[43 + l] = sn;
@@ -588,7 +629,7 @@ impl EnvCore {
                 .any(|a| *a);
             out[51 + l] = if touching { 1.0 } else { 0.0 };
         }
-        let p = self.cpg.params();
+        let p = self.walker.cpg.params();
         out[55..61].copy_from_slice(&[
             p.step_height,
             p.step_frequency,
@@ -597,10 +638,71 @@ impl EnvCore {
             p.duty_factor,
             p.foot_spread,
         ]);
+        for x in &mut out[OBS_UNBOUNDED] {
+            *x = x.clamp(-OBS_LIMIT, OBS_LIMIT);
+        }
     }
 
     /// Servo references in use, rad.
     pub fn joint_references(&self) -> [f64; N_JOINTS] {
-        self.controls.joint_reference
+        self.walker.joint_reference()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+
+    #[test]
+    fn observation_bounds_of_the_cpg_parameters_are_the_validated_ranges() {
+        let (low, high) = observation_bounds();
+        type Setter = fn(&mut CpgParams, f64);
+        let fields: [(usize, Setter); 6] = [
+            (55, |p, v| p.step_height = v),
+            (56, |p, v| p.step_frequency = v),
+            (57, |p, v| p.step_size = v),
+            (58, |p, v| p.stance_height = v),
+            (59, |p, v| p.duty_factor = v),
+            (60, |p, v| p.foot_spread = v),
+        ];
+        for (i, set) in fields {
+            let with = |v: f64| {
+                let mut p = CpgParams::TROT;
+                set(&mut p, v);
+                p.validate()
+            };
+            assert!(with(high[i]).is_ok(), "component {i}");
+            assert!(with(high[i] + 1e-9).is_err(), "component {i}");
+            assert!(with(low[i] - 1e-9).is_err(), "component {i}");
+        }
+    }
+
+    #[test]
+    fn observations_lie_within_the_bounds() {
+        let config = Arc::new(EnvConfig {
+            action_params: vec![ActionParam::PhaseOffsets, ActionParam::DutyFactor],
+            decision_steps: 50,
+            ..EnvConfig::default()
+        });
+        let model = Arc::new(Model::new(config.model).unwrap());
+        let mut env = EnvCore::new(config, model).unwrap();
+        let (low, high) = observation_bounds();
+        let mut obs = [0.0; OBS_DIM];
+        for k in 0..20 {
+            let a = (k as f64 * 0.7).sin();
+            if env.step(&[a, -a, 2.0 * a, 3.0 * a]).unwrap().terminated {
+                break;
+            }
+            env.observation(&mut obs);
+            for i in 0..OBS_DIM {
+                assert!(
+                    (low[i]..=high[i]).contains(&obs[i]),
+                    "component {i} = {}",
+                    obs[i]
+                );
+            }
+        }
     }
 }

@@ -137,8 +137,10 @@ mod tests {
     fn integrals_match_constant_inputs() {
         let mut state = State::default();
         let mut acc = FitnessAccumulator::new(&state);
-        let mut data = Data::default();
-        data.aid_torque = [1.0, -2.0, 0.5];
+        let mut data = Data {
+            aid_torque: [1.0, -2.0, 0.5],
+            ..Data::default()
+        };
         data.joint_power[0] = 10.0;
         data.joint_power[5] = -6.0;
         let dt = 1e-3;

@@ -23,12 +23,15 @@ pub mod pose;
 pub mod python;
 #[cfg(feature = "python")]
 pub mod python_env;
+#[cfg(feature = "python")]
+pub mod python_walk;
 pub mod render;
 pub mod servo;
 pub mod sim;
 pub mod spatial;
 pub mod state;
 pub mod urdf;
+pub mod walk;
 
 pub use error::Error;
 pub use model::{Model, ModelParams};

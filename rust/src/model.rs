@@ -129,8 +129,10 @@ pub struct ContactParams {
     pub damping: f64,
     /// B_xy, dimensionless friction coefficient scaling f_z (eq. 3.18).
     pub friction: f64,
-    /// ε of eq. 3.18, m/s: below this slip speed friction fades out linearly, which keeps
-    /// the explicit integration stable.
+    /// ε of eq. 3.18, m/s. Below this slip speed the friction acts as a viscous damper of
+    /// coefficient ≈ B_xy f_z / ε; 0.1 m/s keeps its explicit integration at dt = 1 ms stable
+    /// through landing impacts (f_z of several kN on a point). At 0.05 m/s a passive drop
+    /// showed a growing, sign-flipping hip-abduction oscillation during the impact.
     pub friction_epsilon: f64,
     /// K_xy, horizontal anti-slip spring to the touchdown point, N/m per point (eq. 3.19).
     pub slip_stiffness: f64,
@@ -142,7 +144,7 @@ impl Default for ContactParams {
             stiffness: 1.0e5,
             damping: 500.0,
             friction: 0.8,
-            friction_epsilon: 0.05,
+            friction_epsilon: 0.1,
             slip_stiffness: 5.0e4,
         }
     }

@@ -239,7 +239,7 @@ impl Simulator {
 impl Simulator {
     #[new]
     #[pyo3(signature = (*, dt=1e-3, gravity=9.81, contact_stiffness=1e5, contact_damping=500.0,
-        friction=0.8, friction_epsilon=0.05, slip_stiffness=5e4, kp=None, kd=None,
+        friction=0.8, friction_epsilon=0.1, slip_stiffness=5e4, kp=None, kd=None,
         torque_limit=None, joint_damping=1.0, aid_stiffness=250.0, aid_damping=1500.0,
         trunk_mass=50.0, virtual_aid=false, stance_height=0.5))]
     #[allow(clippy::too_many_arguments)]
@@ -559,6 +559,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robot_urdf, m)?)?;
     m.add_class::<Simulator>()?;
     crate::python_env::register(m)?;
+    crate::python_walk::register(m)?;
     m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
     m.add("BODY_NAMES", BODY_NAMES.to_vec())?;
     m.add("LEG_NAMES", LEG_NAMES.to_vec())?;

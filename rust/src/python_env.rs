@@ -13,7 +13,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::batch::{evaluate as evaluate_batch, Batch};
-use crate::env::{ActionParam, EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
+use crate::env::{
+    observation_bounds, ActionParam, EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM,
+};
 use crate::fitness::Fitness;
 use crate::model::Model;
 use crate::python::{finite_vector_arg, to_py_err};
@@ -276,8 +278,9 @@ impl BatchHandle {
     }
 
     /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k), read
-    /// without copying); returns `(obs, rewards, terminated, truncated, reward_balance,
-    /// reward_energy, reward_fall, was_reset)`.
+    /// without copying); returns `(obs (n, OBS_DIM), rewards, terminated, truncated, terms,
+    /// was_reset)`, where the rows of `terms` (n, 4) are `(reward_balance, reward_energy,
+    /// reward_fall, diverged as 0/1)`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -330,6 +333,7 @@ impl BatchHandle {
     }
 
     /// Same-step reset of the sub-envs whose episode just ended: `(obs, reset_mask)`.
+    #[allow(clippy::type_complexity)]
     fn reset_finished<'py>(
         &mut self,
         py: Python<'py>,
@@ -395,5 +399,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BatchHandle>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add("OBS_DIM", OBS_DIM)?;
+    let (low, high) = observation_bounds();
+    m.add("OBS_LOW", low.to_vec())?;
+    m.add("OBS_HIGH", high.to_vec())?;
     Ok(())
 }

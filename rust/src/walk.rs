@@ -1,0 +1,516 @@
+//! Closed-loop walking: CPG → inverse kinematics → joint servo references → dynamics, stepped
+//! together at every physics step (thesis Chapter 4, Fig. 4.8).
+//!
+//! [`Walker::update_references`] turns the CPG's toe-tip targets (eqs. 4.1–4.3,
+//! [`Cpg::toe_targets`], hip frames) into 16 servo reference angles with the closed-form leg
+//! IK of §3.1 (eqs. 3.1–3.15, [`crate::ik::leg_ik`]) at the foot pitch target `mu = 0`
+//! ([`FOOT_PITCH_TARGET`]: the foot stays parallel to the trunk, so it lands flat when the
+//! trunk is level). Each [`walk_step`] of `dt` (s) runs one physics step ([`step`]: contacts
+//! eqs. 3.17–3.19, PD servos, optional walking aid eq. 5.3, dynamics eq. 3.16) with the
+//! references of the CPG at the state's time `t`, which act during `[t, t + dt]` (consistent
+//! with the explicit force evaluation of the step), then advances the CPG by the same `dt`
+//! and recomputes the references for `t + dt`.
+//!
+//! [`Walker`] is `Copy` (a [`Cpg`] plus its last references and their diagnostics), so a GA
+//! clones `(State, Walker)` pairs cheaply. Step frequency, height and size can be changed at
+//! any time ([`Walker::set_params`], smoothed by the CPG's amplitude dynamics), the gait by
+//! [`Cpg::set_gait`] (§4.3–4.4) and the §4.5 start-up hold by
+//! [`Cpg::set_hold_until_locked`], all on [`Walker::cpg`].
+//!
+//! # Step size
+//! [`CpgParams::step_size`] is the thesis's `B` of eq. 5.1 (`v = B f`): the trunk's advance
+//! per cycle, the stance stroke being `duty_factor · B`. With the §4.2 values read as the
+//! stroke instead, the trot (0.2 m, 1.6 Hz, duty 0.5) would ask for a peak fore-aft trunk
+//! acceleration of `(stroke/2) (π f / duty)²` ≈ 10 m/s² (cosine stance profile), beyond the
+//! friction cone (μ = 0.8) and the hip torque limits: that trot is irregular and does not
+//! converge in `dt`, while the eq. 5.1 reading walks within 25 % of `B f`
+//! (`rust/tests/walk.rs`).
+//!
+//! [`simulate`] runs a whole scenario (optional gait switch, seeded initial perturbation, fall
+//! detection) and returns a [`Rollout`] sampled on a common time axis: the engine behind the
+//! Python `quadgait_env.simulate` and the Chapter 4 figures.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::cpg::{Cpg, CpgError, CpgParams, Gait, FOOT_PITCH_TARGET};
+use crate::dynamics::forward_kinematics;
+use crate::error::{check_range, Error};
+use crate::ik::{leg_fk, leg_ik};
+use crate::model::{Model, FOOT_POINTS, KNEE_POINTS_START, N_CONTACTS, N_JOINTS, N_LEGS};
+use crate::pose::{leg_geometry, standing_state};
+use crate::sim::{step, Controls};
+use crate::spatial::Vec3;
+use crate::state::{Data, State};
+
+/// The thesis's manually tuned parameters of §4.2 for `gait`: [`CpgParams::CRAWL`] (0.025 m,
+/// 0.1 m, 0.96 Hz, duty 0.75) for the crawl ([`Gait::Walk`]), [`CpgParams::TROT`] (0.05 m,
+/// 0.2 m, 1.6 Hz, duty 0.5) for every other gait.
+pub fn thesis_params(gait: Gait) -> CpgParams {
+    if gait == Gait::Walk {
+        CpgParams::CRAWL
+    } else {
+        CpgParams::TROT
+    }
+}
+
+/// Converts a CPG parameter error into the crate's [`Error::InvalidParameter`].
+fn cpg_error(e: CpgError) -> Error {
+    let open = if e.min_exclusive { '(' } else { '[' };
+    let unit = if e.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", e.unit)
+    };
+    Error::invalid(
+        e.parameter,
+        e.value,
+        &format!("a finite number in {open}{}, {}]{unit}", e.min, e.max),
+    )
+}
+
+/// The CPG-driven reference generator of Fig. 4.8 with the outputs of its last update.
+///
+/// `Copy`: 4 oscillators and a few arrays, no heap.
+#[derive(Clone, Copy, Debug)]
+pub struct Walker {
+    /// The oscillator network (eqs. 4.1–4.3). Change gait or the §4.5 hold on it at any time;
+    /// the references follow from the next [`walk_step`] (or [`Walker::update_references`]).
+    pub cpg: Cpg,
+    toe_targets: [[f64; 3]; N_LEGS],
+    clamped: [bool; N_LEGS],
+    joint_reference: [f64; N_JOINTS],
+}
+
+impl Walker {
+    /// A walker for `gait` with validated `params` (CPG initial state as documented on
+    /// [`Cpg`]), its references already computed for `model`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first bad CPG parameter.
+    pub fn new(model: &Model, params: CpgParams, gait: Gait) -> Result<Walker, Error> {
+        let cpg = Cpg::new(params, gait).map_err(cpg_error)?;
+        let mut walker = Walker {
+            cpg,
+            toe_targets: [[0.0; 3]; N_LEGS],
+            clamped: [false; N_LEGS],
+            joint_reference: [0.0; N_JOINTS],
+        };
+        walker.update_references(model);
+        Ok(walker)
+    }
+
+    /// Replaces the CPG parameters ([`Cpg::set_params`]): frequency acts at once on eq. 4.1,
+    /// step height/size, stance height, spread and duty factor move there smoothly.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the bad parameter; the old ones are kept.
+    pub fn set_params(&mut self, params: CpgParams) -> Result<(), Error> {
+        self.cpg.set_params(params).map_err(cpg_error)
+    }
+
+    /// Recomputes the servo references from the CPG's current toe targets: per leg,
+    /// `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15), each angle then clipped to the model's
+    /// joint limits. A leg is flagged in [`Walker::clamped`] when its target was outside the
+    /// IK workspace or an angle had to be clipped.
+    pub fn update_references(&mut self, model: &Model) {
+        let geometry = leg_geometry(model);
+        self.toe_targets = self.cpg.toe_targets();
+        for (l, target) in self.toe_targets.iter().enumerate() {
+            let sol = leg_ik(&geometry, *target, FOOT_PITCH_TARGET);
+            let mut clamped = sol.clamped;
+            for (k, &q) in sol.q.iter().enumerate() {
+                let j = 4 * l + k;
+                let clipped = q.clamp(model.joint_lower[j], model.joint_upper[j]);
+                clamped |= clipped != q;
+                self.joint_reference[j] = clipped;
+            }
+            self.clamped[l] = clamped;
+        }
+    }
+
+    /// Toe-tip targets of the last update, m, each leg's hip frame (origin at the hip joint,
+    /// axes parallel to the trunk), leg order FL, FR, HL, HR.
+    pub fn toe_targets(&self) -> [[f64; 3]; N_LEGS] {
+        self.toe_targets
+    }
+
+    /// Per leg, whether the last update could not meet its target exactly (IK workspace or
+    /// joint limit, see [`Walker::update_references`]).
+    pub fn clamped(&self) -> [bool; N_LEGS] {
+        self.clamped
+    }
+
+    /// Servo reference angles of the last update, rad, simulator joint order.
+    pub fn joint_reference(&self) -> [f64; N_JOINTS] {
+        self.joint_reference
+    }
+}
+
+/// One closed-loop step of `model.dt()`: one physics step with the servos holding the
+/// walker's current references and the walking aid (§5.4.1) as `aid`, then the CPG advanced
+/// by `dt` and the references recomputed ([`Walker::update_references`]). The walker's
+/// outputs therefore always belong to its CPG's current time, which stays equal to
+/// `state.time` when both start together; a change made on [`Walker::cpg`] reaches the
+/// servos at the next step (or at once after an explicit `update_references`).
+///
+/// # Errors
+/// [`Error::Diverged`] from [`crate::sim::step`]; the state and the walker are then left as
+/// they were before the step.
+pub fn walk_step(
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    walker: &mut Walker,
+    aid: bool,
+) -> Result<(), Error> {
+    let controls = Controls::holding(walker.joint_reference, aid);
+    step(model, state, data, &controls)?;
+    walker.cpg.step(model.dt());
+    walker.update_references(model);
+    Ok(())
+}
+
+/// World-frame toe-tip positions (m), leg order: the point `foot_length` along the foot's x
+/// axis from the ankle, the point the IK targets. Needs
+/// [`crate::dynamics::forward_kinematics`] of the state of interest in `data`.
+pub fn toe_positions_world(model: &Model, data: &Data) -> [[f64; 3]; N_LEGS] {
+    let toe = Vec3::new(model.params.robot.foot_length, 0.0, 0.0);
+    std::array::from_fn(|l| {
+        let p = data.world_placement[4 * l + 4].point(&toe);
+        [p.x, p.y, p.z]
+    })
+}
+
+/// Actual toe-tip positions (m) in each leg's hip frame, from the joint angles by the leg
+/// forward kinematics (inverse of eqs. 3.1–3.15): directly comparable with
+/// [`Walker::toe_targets`].
+pub fn toe_positions_hip(model: &Model, state: &State) -> [[f64; 3]; N_LEGS] {
+    let geometry = leg_geometry(model);
+    std::array::from_fn(|l| {
+        let q = &state.joint_positions;
+        leg_fk(
+            &geometry,
+            [q[4 * l], q[4 * l + 1], q[4 * l + 2], q[4 * l + 3]],
+        )
+        .0
+    })
+}
+
+/// When a run counts as fallen: the trunk tilts too far or sinks too low. Checked after
+/// every physics step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FallCriterion {
+    /// Largest allowed |roll| and |pitch| of the trunk (Z-Y-X Euler angles of §5.4.1), rad.
+    /// Default 0.5 rad (29°): an order of magnitude above the few-degree body angles of
+    /// Figs. 4.9–4.10, and beyond it a 1.2 m trunk has a corner 0.3 m lower than level.
+    pub max_tilt: f64,
+    /// Smallest allowed height of the trunk centre (the hip plane) above the ground, m.
+    /// Default 0.25 m: half the 0.5 m standing height, i.e. the legs have buckled.
+    pub min_height: f64,
+}
+
+impl Default for FallCriterion {
+    fn default() -> Self {
+        FallCriterion {
+            max_tilt: 0.5,
+            min_height: 0.25,
+        }
+    }
+}
+
+impl FallCriterion {
+    /// Whether `state` meets the criterion for a fall.
+    pub fn has_fallen(&self, state: &State) -> bool {
+        let [roll, pitch, _] = state.roll_pitch_yaw();
+        // Written so that a NaN counts as fallen.
+        !(roll.abs() <= self.max_tilt
+            && pitch.abs() <= self.max_tilt
+            && state.base_position.z >= self.min_height)
+    }
+}
+
+/// A change of the CPG parameters during a [`simulate`] run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamChange {
+    /// When it applies, s: at the first step starting at or after it.
+    pub time: f64,
+    /// The new parameters ([`Walker::set_params`]: the frequency acts at once, amplitudes,
+    /// stance and duty factor move there through the CPG's critically damped dynamics).
+    pub params: CpgParams,
+}
+
+/// A walking scenario for [`simulate`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct WalkConfig {
+    /// Initial gait (connection matrix of Fig. 4.4).
+    pub gait: Gait,
+    /// CPG parameters (§4.2's are [`CpgParams::CRAWL`] and [`CpgParams::TROT`]).
+    pub params: CpgParams,
+    /// Simulated duration, s, in (0, 600].
+    pub duration: f64,
+    /// Whether the virtual walking aid of §5.4.1 (eq. 5.3) acts.
+    pub aid: bool,
+    /// Optional gait switch `(gait, time)` (§4.4: crawl → trot at 4 s), time in s within
+    /// `[0, duration]`: the connection matrix is replaced, phases and amplitudes continue.
+    pub switch: Option<(Gait, f64)>,
+    /// Parameter changes (Fig. 4.1: frequency and amplitude modulation), in nondecreasing
+    /// time order within `[0, duration]`.
+    pub changes: Vec<ParamChange>,
+    /// The §4.5 start-up hold: toe references stay at the nominal stance until the
+    /// oscillators lock ([`Cpg::set_hold_until_locked`]).
+    pub hold_until_locked: bool,
+    /// Seed of the initial perturbation.
+    pub seed: u64,
+    /// Initial perturbation: every joint angle of the standing pose gets independent uniform
+    /// noise in `[-reset_noise, reset_noise]`, rad, range [0, 0.05]; the trunk is then lowered
+    /// or raised so that the lowest foot corner touches the ground.
+    pub reset_noise: f64,
+    /// Record interval, s: a positive integer multiple of `dt`, at most 1 s.
+    pub record_interval: f64,
+    /// Fall detection; integration stops at the first fall.
+    pub fall: FallCriterion,
+}
+
+impl WalkConfig {
+    /// The thesis's manually tuned scenario for `gait` (§4.2): [`thesis_params`], 20 s, no
+    /// aid, no switch, the §4.5 hold on, seed 0, 0.005 rad reset noise, 10 ms records, the
+    /// default fall test.
+    pub fn thesis(gait: Gait) -> WalkConfig {
+        WalkConfig {
+            gait,
+            params: thesis_params(gait),
+            duration: 20.0,
+            aid: false,
+            switch: None,
+            changes: Vec::new(),
+            hold_until_locked: true,
+            seed: 0,
+            reset_noise: 0.005,
+            record_interval: 0.01,
+            fall: FallCriterion::default(),
+        }
+    }
+
+    /// Checks every field for a model with time step `dt` (s) and returns the record stride
+    /// in steps.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first bad field and its allowed range.
+    pub fn validate(&self, dt: f64) -> Result<usize, Error> {
+        self.params.validate().map_err(cpg_error)?;
+        check_range("duration", self.duration, dt, 600.0)?;
+        if let Some((_, time)) = self.switch {
+            check_range("switch_time", time, 0.0, self.duration)?;
+        }
+        let mut earliest = 0.0;
+        for (i, change) in self.changes.iter().enumerate() {
+            earliest = check_range(
+                &format!("changes[{i}].time"),
+                change.time,
+                earliest,
+                self.duration,
+            )?;
+            change.params.validate().map_err(|e| {
+                let mut e = cpg_error(e);
+                if let Error::InvalidParameter { name, .. } = &mut e {
+                    *name = format!("changes[{i}].{name}");
+                }
+                e
+            })?;
+        }
+        check_range("reset_noise", self.reset_noise, 0.0, 0.05)?;
+        check_range("record_interval", self.record_interval, dt, 1.0)?;
+        let stride = (self.record_interval / dt).round();
+        if (stride * dt - self.record_interval).abs() > 1e-9 * self.record_interval {
+            return Err(Error::invalid(
+                "record_interval",
+                self.record_interval,
+                &format!("an integer multiple of dt = {dt} s"),
+            ));
+        }
+        check_range("max_tilt", self.fall.max_tilt, 0.01, 1.5)?;
+        check_range("min_height", self.fall.min_height, 0.0, 1.0)?;
+        Ok(stride as usize)
+    }
+}
+
+/// Everything [`simulate`] recorded, sample `k` at `time[k]`. Per-step quantities (torques,
+/// forces, power, aid) are those evaluated at that sample's state, i.e. the ones that acted
+/// during the step starting there. Frames: "world" is the world frame, "hip" each leg's hip
+/// frame (axes parallel to the trunk). Leg order FL, FR, HL, HR; joints in simulator order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Rollout {
+    /// Sample times, s.
+    pub time: Vec<f64>,
+    /// Trunk centre position, world, m.
+    pub base_position: Vec<[f64; 3]>,
+    /// Trunk roll, pitch, yaw (Z-Y-X Euler angles of §5.4.1), rad.
+    pub roll_pitch_yaw: Vec<[f64; 3]>,
+    /// Trunk linear velocity, world, m/s.
+    pub base_velocity: Vec<[f64; 3]>,
+    /// CPG toe-tip targets, hip frames, m.
+    pub toe_target: Vec<[[f64; 3]; N_LEGS]>,
+    /// Actual toe tips, hip frames, m ([`toe_positions_hip`]).
+    pub toe_hip: Vec<[[f64; 3]; N_LEGS]>,
+    /// Actual toe tips, world, m ([`toe_positions_world`]).
+    pub toe_world: Vec<[[f64; 3]; N_LEGS]>,
+    /// Joint angles, rad.
+    pub joint_angle: Vec<[f64; N_JOINTS]>,
+    /// Servo references, rad.
+    pub joint_reference: Vec<[f64; N_JOINTS]>,
+    /// Servo torques after clipping, N·m.
+    pub joint_torque: Vec<[f64; N_JOINTS]>,
+    /// Servo mechanical power `τ q̇`, W.
+    pub joint_power: Vec<[f64; N_JOINTS]>,
+    /// Ground reaction on each foot (sum over its 8 corners, eqs. 3.17–3.19), world, N.
+    pub foot_force: Vec<[[f64; 3]; N_LEGS]>,
+    /// Ground reaction on the knees and the trunk together (nonzero only when they touch the
+    /// ground), world, N.
+    pub body_contact_force: Vec<[f64; 3]>,
+    /// Walking-aid torques `(u_roll, u_pitch, u_yaw)` of eq. 5.3, N·m (zero when off).
+    pub aid_torque: Vec<[f64; 3]>,
+    /// CPG phases θ_i of eq. 4.1, rad in [0, 2π).
+    pub phase: Vec<[f64; N_LEGS]>,
+    /// CPG phase errors relative to FL and the current pattern ([`Cpg::phase_errors`]), rad.
+    pub phase_error: Vec<[f64; N_LEGS]>,
+    /// Whether each leg's reference is in swing.
+    pub in_swing: Vec<[bool; N_LEGS]>,
+    /// Whether each leg's reference was clamped ([`Walker::clamped`]).
+    pub clamped: Vec<[bool; N_LEGS]>,
+    /// Whether the run met the [`FallCriterion`].
+    pub fell: bool,
+    /// Time of the first step that ended in a fall, s (`None` if it did not fall).
+    pub fall_time: Option<f64>,
+    /// Whether the integration diverged ([`Error::Diverged`]); the run then stops too.
+    pub diverged: bool,
+}
+
+impl Rollout {
+    fn record(&mut self, model: &Model, state: &State, data: &Data, walker: &Walker) {
+        self.time.push(state.time);
+        let p = state.base_position;
+        self.base_position.push([p.x, p.y, p.z]);
+        self.roll_pitch_yaw.push(state.roll_pitch_yaw());
+        let v = state.base_orientation * state.base_linear_velocity;
+        self.base_velocity.push([v.x, v.y, v.z]);
+        self.toe_target.push(walker.toe_targets());
+        self.toe_hip.push(toe_positions_hip(model, state));
+        self.toe_world.push(toe_positions_world(model, data));
+        self.joint_angle.push(state.joint_positions);
+        self.joint_reference.push(walker.joint_reference());
+        self.joint_torque.push(data.joint_torque);
+        self.joint_power.push(data.joint_power);
+        let mut feet = [[0.0; 3]; N_LEGS];
+        for (l, foot) in feet.iter_mut().enumerate() {
+            let sum: Vec3 = data.contact_force[FOOT_POINTS * l..FOOT_POINTS * (l + 1)]
+                .iter()
+                .sum();
+            *foot = [sum.x, sum.y, sum.z];
+        }
+        self.foot_force.push(feet);
+        let body: Vec3 = data.contact_force[KNEE_POINTS_START..N_CONTACTS]
+            .iter()
+            .sum();
+        self.body_contact_force.push([body.x, body.y, body.z]);
+        self.aid_torque.push(data.aid_torque);
+        self.phase.push(walker.cpg.phases());
+        self.phase_error.push(walker.cpg.phase_errors());
+        self.in_swing.push(walker.cpg.in_swing());
+        self.clamped.push(walker.clamped());
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+}
+
+/// The initial state of [`simulate`]: the standing pose of [`standing_state`] at the CPG's
+/// stance height and spread (toes at the nominal stance of §4.2), every joint angle perturbed
+/// by seeded uniform noise of half-width `reset_noise` (rad), and the trunk moved vertically
+/// so that the lowest foot corner is exactly on the ground.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] if the stance is out of range.
+pub fn initial_state(
+    model: &Model,
+    params: &CpgParams,
+    seed: u64,
+    reset_noise: f64,
+) -> Result<State, Error> {
+    let mut state = standing_state(model, params.stance_height, params.foot_spread)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for q in state.joint_positions.iter_mut() {
+        *q += reset_noise * rng.random_range(-1.0..=1.0);
+    }
+    let mut data = Data::default();
+    forward_kinematics(model, &state, &mut data);
+    let lowest = (0..KNEE_POINTS_START)
+        .map(|i| {
+            data.world_placement[model.contact_body[i]]
+                .point(&model.contact_point[i])
+                .z
+        })
+        .fold(f64::INFINITY, f64::min);
+    state.base_position.z -= lowest;
+    Ok(state)
+}
+
+/// Runs a walking scenario from [`initial_state`]: [`walk_step`] at every physics step, the
+/// optional gait switch and parameter changes applied at the first step starting at or after
+/// their times, a sample
+/// recorded every `record_interval` from t = 0 (the last one before `duration`), and the fall
+/// test after every step. At a fall or a divergence integration stops: the arrays then end
+/// at the last sample before it and [`Rollout::fell`], [`Rollout::fall_time`] or
+/// [`Rollout::diverged`] say why.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] from [`WalkConfig::validate`].
+pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
+    let dt = model.dt();
+    let stride = config.validate(dt)?;
+    let mut state = initial_state(model, &config.params, config.seed, config.reset_noise)?;
+    let mut walker = Walker::new(model, config.params, config.gait)?;
+    walker.cpg.set_hold_until_locked(config.hold_until_locked);
+    let mut data = Data::default();
+    let steps = (config.duration / dt).round() as usize;
+    let mut switch = config.switch;
+    let mut changes = config.changes.iter().peekable();
+    let mut rollout = Rollout::default();
+    let samples = steps.div_ceil(stride);
+    rollout.time.reserve(samples);
+    for i in 0..steps {
+        // Half a step of slack so that an event time on the grid is not missed by rounding.
+        let due = |time: f64| state.time + 0.5 * dt >= time;
+        if let Some((gait, time)) = switch {
+            if due(time) {
+                walker.cpg.set_gait(gait);
+                switch = None;
+            }
+        }
+        while let Some(change) = changes.next_if(|c| due(c.time)) {
+            walker.set_params(change.params)?;
+        }
+        let (before, before_walker) = (state, walker);
+        if walk_step(model, &mut state, &mut data, &mut walker, config.aid).is_err() {
+            rollout.diverged = true;
+            break;
+        }
+        if i % stride == 0 {
+            // `data` holds the kinematics and forces evaluated at `before`.
+            rollout.record(model, &before, &data, &before_walker);
+        }
+        if config.fall.has_fallen(&state) {
+            rollout.fell = true;
+            rollout.fall_time = Some(state.time);
+            break;
+        }
+    }
+    Ok(rollout)
+}
