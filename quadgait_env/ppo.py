@@ -198,21 +198,19 @@ class PPOResult:
 
     def save(self, path: str | Path) -> None:
         """Writes ``path.zip`` (the policy) and ``path.vecnormalize.pkl`` (the normaliser)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.model.save(path.with_suffix(".zip"))
-        self.normalizer.save(str(path.with_suffix(".vecnormalize.pkl")))
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        self.model.save(f"{path}.zip")
+        self.normalizer.save(f"{path}.vecnormalize.pkl")
 
 
 def load(path: str | Path, **env_kwargs: Any) -> tuple[PPO, VecNormalize]:
     """Loads a policy saved by :meth:`PPOResult.save` (``env_kwargs`` rebuild the env the
     normaliser wraps; only its action/observation spaces matter)."""
-    path = Path(path)
     venv = make_vec_env(1, **env_kwargs)
-    normalizer = VecNormalize.load(str(path.with_suffix(".vecnormalize.pkl")), venv)
+    normalizer = VecNormalize.load(f"{path}.vecnormalize.pkl", venv)
     normalizer.training = False
     normalizer.norm_reward = False
-    return PPO.load(path.with_suffix(".zip"), device="cpu"), normalizer
+    return PPO.load(f"{path}.zip", device="cpu"), normalizer
 
 
 def train(

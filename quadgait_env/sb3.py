@@ -7,6 +7,7 @@ Stable-Baselines3 is an optional dependency: this module imports it lazily.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,10 @@ class QuadTrotSB3VecEnv(VecEnv):
     observation; the last observation of the finished episode is in
     ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` tells a
     truncation from a termination. The episode summary (``fitness`` …) is in ``infos[i]``
-    too. Keywords are those of :class:`quadgait_env.QuadTrotEnv` plus ``num_threads``.
+    too, and ``infos[i]["episode"]`` as SB3's ``Monitor`` writes it (``r`` the return =
+    −fitness, ``l`` the length in decisions, ``t`` wall-clock seconds since the env was made),
+    which SB3's ``ep_rew_mean`` / ``ep_len_mean`` logging reads. Keywords are those of
+    :class:`quadgait_env.QuadTrotEnv` plus ``num_threads``.
     """
 
     def __init__(self, num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> None:
@@ -38,14 +42,15 @@ class QuadTrotSB3VecEnv(VecEnv):
         )
         self._actions: np.ndarray | None = None
         self._started = False
-        config = self.batch.config
-        self._decision_interval = config["decision_steps"] * config["dt"]
+        self._lengths = np.zeros(num_envs, dtype=np.int64)
+        self._t_start = time.perf_counter()
 
     def reset(self) -> np.ndarray:
         seed = self._seeds[0] if self._seeds and self._seeds[0] is not None else None
         seeds = None if (seed is None and self._started) else sub_env_seeds(seed, self.num_envs)
         self._started = True
         obs = self.batch._core.reset(seeds)
+        self._lengths[:] = 0
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -58,6 +63,7 @@ class QuadTrotSB3VecEnv(VecEnv):
         core = self.batch._core
         obs, rewards, terminated, truncated, terms, _ = core.step(self._actions)
         dones = terminated | truncated
+        self._lengths += 1
         infos: list[dict[str, Any]] = [
             {
                 "reward_balance": float(terms[i, 0]),
@@ -75,9 +81,10 @@ class QuadTrotSB3VecEnv(VecEnv):
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
                 infos[i]["episode"] = {
                     "r": -summary["fitness"],
-                    "l": int(round(summary["simulated_time"] / self._decision_interval)),
-                    "t": summary["simulated_time"],
+                    "l": int(self._lengths[i]),
+                    "t": time.perf_counter() - self._t_start,
                 }
+                self._lengths[i] = 0
             obs, _ = core.reset_finished()
         return obs, rewards.astype(np.float32), dones, infos
 

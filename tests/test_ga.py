@@ -46,9 +46,7 @@ def test_decode_range_ends_and_monotone():
     np.testing.assert_array_equal(decode(zeros, THESIS_GENES, BITS), LOW)
     np.testing.assert_array_equal(decode(ones, THESIS_GENES, BITS), HIGH)
     k = np.arange(2**BITS)
-    values = decode(
-        encode_integers(np.stack([k, k[::-1]], axis=1), BITS), THESIS_GENES, BITS
-    )
+    values = decode(encode_integers(np.stack([k, k[::-1]], axis=1), BITS), THESIS_GENES, BITS)
     assert np.all(np.diff(values[:, 0]) > 0)
     assert np.all(np.diff(values[:, 1]) < 0)
     np.testing.assert_allclose(values[:, 0], LOW[0] + (HIGH[0] - LOW[0]) * k / 31)
@@ -68,9 +66,7 @@ def test_crossover_preserves_parent_bits():
         c1, c2 = single_point_crossover(a, b, rng)
         assert np.all((c1 == a) | (c1 == b))
         assert np.all((c2 == a) | (c2 == b))
-        np.testing.assert_array_equal(
-            np.sort([c1, c2], axis=0), np.sort([a, b], axis=0)
-        )
+        np.testing.assert_array_equal(np.sort([c1, c2], axis=0), np.sort([a, b], axis=0))
 
 
 def test_crossover_is_single_inner_cut():
@@ -146,9 +142,7 @@ def test_feasible_constraint_holds_in_every_generation():
 def test_fallback_keeps_every_generation_feasible():
     only = decode(encode_integers(np.array([3, 7]), BITS), THESIS_GENES, BITS)
     config = GAConfig(max_retries=2000)
-    ga = BinaryGA(
-        THESIS_GENES, config, seed=0, feasible=lambda p: bool(np.all(p == only))
-    )
+    ga = BinaryGA(THESIS_GENES, config, seed=0, feasible=lambda p: bool(np.all(p == only)))
     drive(ga, bowl, 3)
     for record in ga.history:
         assert np.all(record.genes == only)

@@ -32,7 +32,7 @@ def test_thesis_gaits_walk_20_s_without_the_aid(gait, height, size, frequency):
     assert not p["virtual_aid"] and not r.fell and not r.diverged and r.fall_time is None
     assert len(r) == 2000 and r.time[-1] == pytest.approx(19.99)
     np.testing.assert_array_equal(r.aid_torque, 0.0)
-    # Eq. 5.1, v = B f, within 25 % (measured: 1.19 for both; see rust/tests/walk.rs).
+    # Eq. 5.1, v = B f, within 25 % (measured: crawl 1.18, trot 1.17; see rust/tests/walk.rs).
     assert mean_speed(r) / (size * frequency) == pytest.approx(1.0, abs=0.25)
 
 

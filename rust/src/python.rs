@@ -23,6 +23,12 @@ use crate::spatial::Vec3;
 use crate::state::{Data, State};
 use crate::urdf::robot_urdf as urdf;
 
+/// The default model, built once.
+fn thesis_model() -> &'static Model {
+    static MODEL: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
+    MODEL.get_or_init(Model::thesis)
+}
+
 /// Converts a core error to the Python exception the conventions prescribe.
 pub fn to_py_err(e: Error) -> PyErr {
     match e {
@@ -35,6 +41,12 @@ pub fn to_py_err(e: Error) -> PyErr {
 /// the error on a wrong shape or a non-numeric value. Non-finite values are checked by the
 /// callers that need to.
 pub fn vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
+    // Fast path: a float64 ndarray of the right shape (any strides) is read directly.
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+        if arr.shape() == [len] {
+            return Ok(arr.readonly().as_array().iter().copied().collect());
+        }
+    }
     let np = obj.py().import("numpy")?;
     let not_numbers = || {
         PyValueError::new_err(format!(
@@ -177,9 +189,8 @@ fn forward_dynamics<'py>(
     }
     let mut joint_tau = [0.0; N_JOINTS];
     joint_tau.copy_from_slice(&tau[6..]);
-    let model = Model::thesis();
     let mut data = Data::default();
-    let acc = fd(&model, &state, &joint_tau, &mut data).map_err(to_py_err)?;
+    let acc = fd(thesis_model(), &state, &joint_tau, &mut data).map_err(to_py_err)?;
     finite_result("forward_dynamics", &acc)?;
     Ok(PyArray1::from_slice(py, &acc))
 }
@@ -188,7 +199,7 @@ fn forward_dynamics<'py>(
 #[pyfunction]
 fn mass_matrix<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let state = state_from_py(q, &PyArray1::from_slice(py, &[0.0; N_DOF]).into_any())?;
-    let h = mm(&Model::thesis(), &state);
+    let h = mm(thesis_model(), &state);
     finite_result("mass_matrix", h.as_slice())?;
     let flat: Vec<f64> = (0..N_DOF)
         .flat_map(|r| (0..N_DOF).map(move |c| (r, c)))
@@ -205,7 +216,7 @@ fn bias_forces<'py>(
     v: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let state = state_from_py(q, v)?;
-    let b = bias_vector(&Model::thesis(), &state);
+    let b = bias_vector(thesis_model(), &state);
     finite_result("bias_forces", b.as_slice())?;
     Ok(PyArray1::from_slice(py, b.as_slice()))
 }
@@ -213,7 +224,7 @@ fn bias_forces<'py>(
 /// URDF of the default (thesis) model.
 #[pyfunction]
 fn robot_urdf() -> String {
-    urdf(&Model::thesis())
+    urdf(thesis_model())
 }
 
 /// The quadruped simulator: model, state and controls (see the `.pyi` stub for the docs).

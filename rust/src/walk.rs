@@ -26,9 +26,9 @@
 //! converge in `dt`, while the eq. 5.1 reading walks within 25 % of `B f`
 //! (`rust/tests/walk.rs`).
 //!
-//! [`simulate`] runs a whole scenario (optional gait switch, seeded initial perturbation, fall
-//! detection) and returns a [`Rollout`] sampled on a common time axis: the engine behind the
-//! Python `quadgait_env.simulate` and the Chapter 4 figures.
+//! [`simulate`] runs a whole scenario (optional gait switch and parameter changes, seeded
+//! initial perturbation, fall detection) and returns a [`Rollout`] sampled on a common time
+//! axis: the engine behind the Python `quadgait_env.simulate` and the Chapter 4 figures.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

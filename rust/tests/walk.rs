@@ -104,7 +104,7 @@ fn walks_without_aid(gait: Gait) -> Rollout {
     );
     // The lead's criterion. Without slip the trunk would move at exactly B f; servo
     // compliance lets the stance feet run on behind the hip at the end of stance, which
-    // lengthens the effective stroke (measured: crawl 1.19, trot 1.19).
+    // lengthens the effective stroke (measured: crawl 1.18, trot 1.17).
     assert!((v / (b * f) - 1.0).abs() < 0.25, "{gait}: v = {v}");
     r
 }
@@ -118,10 +118,12 @@ fn thesis_crawl_walks_forward_for_20_s_without_the_aid() {
         r.base_position[last][1],
         r.roll_pitch_yaw[last][2],
     );
-    // Measured over seeds 0–7: lateral −0.17 … −0.27 m after 2.0 m, yaw −0.07 … −0.15 rad,
-    // almost all of it picked up while the amplitudes rise (2–4 s). Bounds: twice that.
-    assert!(y.abs() < 0.25 * x, "lateral drift {y} after {x}");
-    assert!(yaw.abs() < 0.3, "yaw drift {yaw}");
+    // Measured over seeds 0–7: lateral −0.28 … −0.32 m after 2.0 m, yaw −0.17 … −0.20 rad: a
+    // steady right turn of ≈ 0.01 rad/s. The 2.5 cm swing scuffs the ground in 31 % of the
+    // swing samples (the loaded stance legs sag by a few mm); at 5 cm lift the scuffing halves
+    // and the yaw drift falls to −0.016 rad. Bounds: about twice the measured values.
+    assert!(y.abs() < 0.3 * x, "lateral drift {y} after {x}");
+    assert!(yaw.abs() < 0.4, "yaw drift {yaw}");
 }
 
 #[test]
@@ -133,7 +135,7 @@ fn thesis_trot_walks_forward_for_20_s_without_the_aid() {
         r.base_position[last][1],
         r.roll_pitch_yaw[last][2],
     );
-    // Measured over seeds 0–7: |lateral| <= 0.03 m after 6.9 m, |yaw| <= 0.012 rad. Bounds
+    // Measured over seeds 0–7: |lateral| <= 0.032 m after 6.7 m, |yaw| <= 0.012 rad. Bounds
     // about three times that.
     assert!(y.abs() < 0.015 * x, "lateral drift {y} after {x}");
     assert!(yaw.abs() < 0.04, "yaw drift {yaw}");
@@ -144,8 +146,8 @@ fn trot_is_smoother_than_crawl_at_equal_step_parameters() {
     // §4.5: "the trot gait is more balanced than crawl gait". Compared here with everything
     // but the connection matrix equal (the crawl's §4.2 step parameters, duty 0.75), as in
     // the transition of §4.4. With each gait's own §4.2 parameters the slow, short crawl is
-    // the smoother one instead (measured RMS roll/pitch: crawl 0.0110/0.0064 rad, trot at
-    // 1.6 Hz with twice the step 0.0151/0.0115 rad): the comparison of Figs. 4.9–4.10 mixes
+    // the smoother one instead (measured RMS roll/pitch: crawl 0.0114/0.0065 rad, trot at
+    // 1.6 Hz with twice the step 0.0156/0.0121 rad): the comparison of Figs. 4.9–4.10 mixes
     // the gait with a doubled step height and size and a 1.7× faster cycle.
     let model = Model::thesis();
     let crawl = simulate(&model, &WalkConfig::thesis(Gait::Walk)).unwrap();
@@ -162,7 +164,7 @@ fn trot_is_smoother_than_crawl_at_equal_step_parameters() {
         let c = rms_angle(&crawl, axis, STEADY_FROM, 19.99);
         let t = rms_angle(&trot, axis, STEADY_FROM, 19.99);
         eprintln!("equal parameters, RMS {name}: crawl {c:.4} rad, trot {t:.4} rad");
-        // Measured: roll 0.0110 vs 0.0015, pitch 0.0064 vs 0.0009 rad. Half the crawl's
+        // Measured: roll 0.0114 vs 0.0015, pitch 0.0065 vs 0.0009 rad. Half the crawl's
         // value leaves a wide margin and still says "clearly smoother".
         assert!(t < 0.5 * c, "{name}: trot {t} vs crawl {c}");
     }
@@ -189,7 +191,7 @@ fn crawl_to_trot_switch_at_4_s_does_not_fall_and_locks_within_two_cycles() {
     let after = first_sample_at(&r, 4.0);
     assert!(pairwise_phase_error(&r.phase[after], trot) > 1.5);
     // ...and within two cycles of the 0.96 Hz oscillators it is locked to it (0.1 rad is the
-    // CPG's lock tolerance; measured 0.06 rad).
+    // CPG's lock tolerance; measured 0.03 rad).
     let locked = first_sample_at(&r, 4.0 + 2.0 / 0.96);
     let error = pairwise_phase_error(&r.phase[locked], trot);
     eprintln!("pairwise phase error two cycles after the switch: {error:.4} rad");
@@ -198,7 +200,7 @@ fn crawl_to_trot_switch_at_4_s_does_not_fall_and_locks_within_two_cycles() {
     let k = first_sample_at(&r, 8.0);
     assert_eq!(r.in_swing[k][0], r.in_swing[k][3]);
     assert_eq!(r.in_swing[k][1], r.in_swing[k][2]);
-    // It keeps walking forward in the new gait (measured 0.14 m/s; B f = 0.096 m/s).
+    // It keeps walking forward in the new gait (measured 0.11 m/s; B f = 0.096 m/s).
     assert!(mean_speed(&r, 6.0) > 0.75 * 0.1 * 0.96);
 }
 
@@ -214,7 +216,7 @@ fn halving_dt_changes_the_trot_speed_by_less_than_2_percent() {
     };
     let (coarse, fine) = (speed(1e-3), speed(5e-4));
     eprintln!("trot speed: dt = 1 ms {coarse:.5} m/s, dt = 0.5 ms {fine:.5} m/s");
-    // Measured: 0.3796 vs 0.3778 m/s (0.5 %).
+    // Measured: 0.3732 vs 0.3713 m/s (0.5 %).
     assert!((coarse / fine - 1.0).abs() < 0.02, "{coarse} vs {fine}");
 }
 
