@@ -109,7 +109,7 @@ def mujoco_model():
         hip.inertia = [1e-9, 1e-9, 1e-9]
         hip.explicitinertial = True
     sim = qg.Simulator()
-    for name, q0 in zip(qg.JOINT_NAMES, sim.joint_positions, strict=True):
+    for name in qg.JOINT_NAMES:
         act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.gainprm[0] = 2000.0
         act.biastype = mujoco.mjtBias.mjBIAS_AFFINE

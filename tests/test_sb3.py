@@ -77,8 +77,9 @@ def test_ppo_trains_saves_loads_and_predicts(tmp_path):
     before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(total_timesteps=2048)
     assert model.num_timesteps == 2048
-    # Episodes were logged (SB3 reads infos["episode"]: return and length).
-    assert len(model.ep_info_buffer) >= 8 * 2048 // (8 * 10) - 8
+    # Episodes were logged (SB3 reads infos["episode"]: return and length): 204 episodes of
+    # 10 decisions fill SB3's window of the last 100.
+    assert len(model.ep_info_buffer) == 100
     assert {e["l"] for e in model.ep_info_buffer} == {10}
     changed = [
         not (a == b.detach()).all() for a, b in zip(before, model.policy.parameters(), strict=True)
