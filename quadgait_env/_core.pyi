@@ -42,14 +42,20 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "BODY_NAMES",
+    "BatchHandle",
+    "EnvCoreHandle",
     "JOINT_NAMES",
     "LEG_NAMES",
     "N_CONTACTS",
+    "OBS_DIM",
+    "OBS_HIGH",
+    "OBS_LOW",
     "Rollout",
     "Simulator",
     "bias_forces",
     "forward_dynamics",
     "mass_matrix",
+    "evaluate",
     "robot_urdf",
     "simulate",
 ]
@@ -66,6 +72,23 @@ LEG_NAMES: Final[list[str]]
 
 N_CONTACTS: Final[int]
 """Number of ground-contact points: 32 foot corners + 8 knee points + 8 trunk corners = 48."""
+
+OBS_DIM: Final[int]
+"""Number of components of a ``QuadTrot-v0`` observation: 61 (layout in
+:class:`quadgait_env.QuadTrotEnv`)."""
+
+OBS_LOW: Final[list[float]]
+"""Lower bound of each of the :data:`OBS_DIM` observation components, in its unit (m/s, rad,
+rad/s, m, Hz, ...): 0 for the commanded velocity, -π, -π/2, -π for roll, pitch, yaw, -1 for
+the CPG phase sin/cos, 0 for contact flags and CPG parameters (0.3 for stance height and duty
+factor), and -1e4 for the velocities, trunk height, joint angles and rates, which the core
+clamps to ±1e4."""
+
+OBS_HIGH: Final[list[float]]
+"""Upper bound of each observation component (see :data:`OBS_LOW`): 1 m/s for the commanded
+velocity, π, π/2, π for roll, pitch, yaw, 1 for sin/cos and contact flags, 0.2 m, 5 Hz,
+0.5 m, 0.56 m, 0.9, 0.2 m for the CPG step height, step frequency, step size, stance height,
+duty factor and foot spread, and 1e4 for the clamped components."""
 
 def forward_dynamics(q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
     """Accelerations of the free-floating default (thesis) robot: eq. 3.16 solved with no
@@ -526,4 +549,150 @@ def simulate(
     Raises:
         ValueError: an argument is out of range, NaN or inconsistent; the message starts with
             its name.
+    """
+
+@final
+class EnvCoreHandle:
+    """One ``QuadTrot-v0`` environment in Rust (episode logic, rewards, fitness, rendering);
+    :class:`quadgait_env.QuadTrotEnv` wraps it and documents the observation, reward and
+    episode semantics. A new handle is reset with seed 0.
+
+    Args:
+        config: the configuration dict built by ``quadgait_env.env.make_config`` (physical
+            units; validated again here).
+
+    Raises:
+        ValueError: a missing or invalid configuration entry, naming it.
+    """
+
+    def __new__(cls, config: dict[str, Any]) -> EnvCoreHandle: ...
+    def reset(self, seed: int | None = None) -> NDArray[np.float64]:
+        """Starts an episode and returns its first observation, shape (:data:`OBS_DIM`,).
+
+        Args:
+            seed: seeds the episode's generator (joint-angle noise, commanded velocity),
+                an integer in [0, 2**64); ``None`` continues the current generator.
+        """
+
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """One decision: holds the CPG parameters of ``action`` (normalised to [-1, 1],
+        clipped; shape (k,)) for ``decision_steps`` physics steps.
+
+        Returns:
+            ``(obs, reward, terminated, truncated, info)``: ``info`` has ``reward_balance``,
+            ``reward_energy``, ``reward_fall``, ``diverged`` and ``step_size`` (m), plus the
+            episode summary (:meth:`summary`) at the episode's end.
+
+        Raises:
+            ValueError: wrong shape, NaN/inf (nothing is simulated), or the episode has
+                ended (reset first).
+        """
+
+    def summary(self) -> dict[str, Any]:
+        """The episode summary so far: ``fitness`` (= -return), ``fitness_balance`` (N·m),
+        ``fitness_energy`` (J/m), ``fitness_weighted``, ``mean_velocity`` (m/s),
+        ``velocity_error`` (m/s), ``cost_of_transport``, ``mean_power`` (W),
+        ``target_velocity`` (m/s), ``simulated_time`` (s), ``fell``, ``diverged``."""
+
+    @property
+    def done(self) -> bool:
+        """Whether the episode has ended (a step then needs a reset)."""
+
+    @property
+    def time(self) -> float:
+        """Simulated time of the episode, s."""
+
+    def body_placements(self) -> NDArray[np.float64]:
+        """World placements of the 17 bodies (:data:`BODY_NAMES` order), shape (17, 12):
+        row ``b`` is body ``b``'s 3×4 matrix ``[R | p]`` (rotation world_R_body, position
+        in m), row-major."""
+
+    def render(self, width: int, height: int) -> NDArray[np.uint8]:
+        """An RGB frame, shape (height, width, 3), from a camera following the trunk, drawn
+        by the headless software renderer (no GPU, display or OpenGL).
+
+        Raises:
+            ValueError: a size the renderer refuses.
+        """
+
+    def qv(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The robot state ``(q, v)``, shapes (23,) and (22,) (module layout)."""
+
+@final
+class BatchHandle:
+    """``num_envs`` ``QuadTrot-v0`` environments stepped in parallel in Rust (rayon, GIL
+    released), with Gymnasium's NEXT_STEP autoreset; wrapped by
+    :class:`quadgait_env.QuadTrotVectorEnv` and the SB3 adapter. Sub-env ``i`` gives the same
+    bits as an :class:`EnvCoreHandle` with the same seeds, on any number of threads.
+
+    Args:
+        config: the configuration dict built by ``quadgait_env.env.make_config``.
+        num_envs: number of sub-environments, >= 1.
+        num_threads: worker threads (0 = one per core).
+
+    Raises:
+        ValueError: an invalid configuration entry, ``num_envs`` or ``num_threads``.
+    """
+
+    def __new__(cls, config: dict[str, Any], num_envs: int, num_threads: int) -> BatchHandle: ...
+    def reset(self, seeds: Sequence[int] | None = None) -> NDArray[np.float64]:
+        """Resets every sub-env (sub-env ``i`` with ``seeds[i]``, or continuing its
+        generator) and returns the observations, shape (num_envs, :data:`OBS_DIM`).
+
+        Raises:
+            ValueError: ``seeds`` does not have ``num_envs`` entries.
+        """
+
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+    ]:
+        """Steps every sub-env with its row of ``actions`` (C-contiguous float64, shape
+        (num_envs, k), normalised to [-1, 1]); a sub-env whose episode ended at the previous
+        step is reset instead (its action ignored, reward 0, not done).
+
+        Returns:
+            ``(obs (n, OBS_DIM), rewards (n,), terminated (n,), truncated (n,), terms (n, 4),
+            was_reset (n,))``; the rows of ``terms`` are ``(reward_balance, reward_energy,
+            reward_fall, diverged as 0/1)``.
+
+        Raises:
+            ValueError: wrong shape, not C-contiguous float64, or NaN/inf (checked before
+                any sub-env is stepped).
+        """
+
+    def reset_finished(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Resets at once the sub-envs whose episode ended at the last step (the same-step
+        reset of Stable-Baselines3), continuing their generators: ``(obs (n, OBS_DIM),
+        reset_mask (n,))``. Their next step is then a normal one."""
+
+    def summary(self, i: int) -> dict[str, Any]:
+        """The episode summary of sub-env ``i`` (keys of :meth:`EnvCoreHandle.summary`),
+        valid right after its episode ended.
+
+        Raises:
+            ValueError: ``i`` out of range.
+        """
+
+def evaluate(
+    config: dict[str, Any], actions: NDArray[np.float64], seeds: Sequence[int], num_threads: int
+) -> list[dict[str, Any]]:
+    """Runs one whole episode per row of ``actions`` (float64, shape (n, k), normalised to
+    [-1, 1]) with the action held constant, episode ``i`` reset with ``seeds[i]``, on
+    ``num_threads`` workers (0 = one per core) with the GIL released; bit for bit what n
+    :class:`EnvCoreHandle` episodes give.
+
+    Returns:
+        One episode summary per row (keys of :meth:`EnvCoreHandle.summary`).
+
+    Raises:
+        ValueError: shape mismatch with ``seeds``, NaN/inf or an invalid configuration.
     """

@@ -13,7 +13,11 @@ Rust with the GIL released, so a machine's cores are used without process hops; 
 a serialisation round trip per 0.25 s decision for ~61 floats per env. Ray pays off for
 black-box methods, whose unit of work is a whole episode (:mod:`quadgait_env.parallel`).
 
-Needs ``stable-baselines3`` (``pip install 'quadgait-env[rl]'``).
+Command line: ``python -m quadgait_env.ppo --velocity 0.3 --out runs/ppo`` (``--velocity 0.0125
+0.6`` for the conditioned policy): SB3 progress bar, TensorBoard logs in ``runs/ppo/tensorboard``,
+the policy in ``runs/ppo/policy.zip`` + ``policy.vecnormalize.pkl`` (:func:`load`).
+
+Needs ``stable-baselines3`` (``pip install "quadgait-env[rl]"``).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
@@ -34,14 +39,17 @@ from quadgait_env.sb3 import make_vec_env
 from quadgait_env.tuning import feasible_action_box
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
-#: decisions (8 x 60 = 480 = 16 episodes of 30 decisions).
+#: decisions (8 x 60 = 480 = 16 episodes of 30 decisions). Chosen by a sweep of five settings
+#: on one cell (thesis2d, energy, 0.3 m/s, seed 0, 3000 s): SB3's defaults (lr 3e-4,
+#: gamma 0.99) barely moved from the initial policy in 12 000 decisions; lr 1e-3 with gamma 0.9
+#: (the telescoping rewards make far-ahead credit noise) gave the best final fitness.
 PPO_DEFAULTS: dict[str, Any] = {
     "n_steps": 60,
     "n_epochs": 10,
-    "learning_rate": 3e-4,
-    "gamma": 1.0,
+    "learning_rate": 1e-3,
+    "gamma": 0.9,
     "gae_lambda": 0.95,
-    "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.0},
+    "policy_kwargs": {"net_arch": [64, 64]},
 }
 
 
@@ -223,6 +231,7 @@ def train(
     tensorboard_log: str | None = None,
     progress_bar: bool = False,
     ppo_kwargs: dict[str, Any] | None = None,
+    torch_threads: int | None = 1,
     **env_kwargs: Any,
 ) -> PPOResult:
     """Trains PPO on ``QuadTrot-v0`` within a simulated-time budget.
@@ -248,6 +257,10 @@ def train(
         SB3's progress bar.
     ppo_kwargs : dict, optional
         Overrides of :data:`PPO_DEFAULTS`.
+    torch_threads : int or None
+        Torch threads while training (restored afterwards; None = leave torch's setting). One
+        by default: the small MLP gains nothing from more, and extra threads compete with the
+        Rust batch for the cores (on 2 busy cores training ran several times slower).
     **env_kwargs
         Other ``QuadTrot-v0`` keywords (``fitness``, ``action_params`` …).
 
@@ -289,7 +302,13 @@ def train(
         **kwargs,
     )
     trace = _Trace(normalizer, eval_velocities, env_kwargs, dt)
-    model.learn(total_timesteps=steps, callback=trace, progress_bar=progress_bar)
+    threads = torch.get_num_threads()
+    if torch_threads is not None:
+        torch.set_num_threads(int(torch_threads))
+    try:
+        model.learn(total_timesteps=steps, callback=trace, progress_bar=progress_bar)
+    finally:
+        torch.set_num_threads(threads)
     normalizer.training = False
     normalizer.norm_reward = False
     trace.record()
@@ -302,3 +321,55 @@ def train(
         episodes=trace.episodes,
         trace=trace.trace,
     )
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser(description="Train PPO on QuadTrot-v0 and score it.")
+    parser.add_argument(
+        "--velocity",
+        type=float,
+        nargs="+",
+        required=True,
+        help="m/s; two values train a velocity-conditioned policy on [low, high]",
+    )
+    parser.add_argument("--fitness", choices=("balance", "energy", "weighted"), default="energy")
+    parser.add_argument("--action-params", nargs="+", default=["step_height", "step_frequency"])
+    parser.add_argument("--budget-seconds", type=float, default=3000.0, help="simulated s")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, help="folder for the model and TensorBoard logs")
+    args = parser.parse_args(argv)
+    if len(args.velocity) > 2:
+        parser.error("--velocity takes one value or (low, high)")
+    target = args.velocity[0] if len(args.velocity) == 1 else tuple(args.velocity)
+    try:
+        result = train(
+            target,
+            budget_seconds=args.budget_seconds,
+            seed=args.seed,
+            tensorboard_log=str(Path(args.out) / "tensorboard"),
+            progress_bar=True,
+            fitness=args.fitness,
+            action_params=args.action_params,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    result.save(Path(args.out) / "policy")
+    print(
+        json.dumps(
+            {
+                "fitness": {f"{v:g}": f for v, f in result.fitness.items()},
+                "steps": result.steps,
+                "simulated_seconds": result.simulated_seconds,
+                "episodes": result.episodes,
+                "model": str(Path(args.out) / "policy"),
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

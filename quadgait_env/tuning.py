@@ -87,6 +87,7 @@ class CachedEvaluator:
     seed: int = 0
     num_threads: int = 0
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    use_cache: bool = True
     cache: dict[tuple[float, ...], tuple[float, dict[str, Any]]] = field(default_factory=dict)
     episodes_requested: int = 0
     episodes_simulated: int = 0
@@ -97,7 +98,10 @@ class CachedEvaluator:
     def __call__(self, params: np.ndarray) -> np.ndarray:
         rows = [tuple(float(x) for x in row) for row in np.asarray(params)]
         self.episodes_requested += len(rows)
-        todo = list(dict.fromkeys(r for r in rows if r not in self.cache))
+        if self.use_cache:
+            todo = list(dict.fromkeys(r for r in rows if r not in self.cache))
+        else:
+            todo = rows
         if todo:
             start = time.perf_counter()
             kwargs = dict(target_velocity=self.velocity, fitness=self.fitness, **self.env_kwargs)
@@ -115,6 +119,8 @@ class CachedEvaluator:
                 )
             self.simulation_wall += time.perf_counter() - start
             for row, f, info in zip(todo, fit, infos, strict=True):
+                if row in self.cache and self.cache[row][0] != float(f):
+                    raise RuntimeError(f"non-deterministic fitness for {row}")
                 self.cache[row] = (float(f), info)
                 self.simulated_seconds += info["simulated_time"]
             self.episodes_simulated += len(todo)

@@ -11,10 +11,10 @@ from quadgait_env.tuning import feasible_action_box  # noqa: E402
 
 
 def test_trains_saves_and_reloads_identically(tmp_path):
-    result = ppo.train(0.3, budget_seconds=960, seed=0, num_envs=4, fitness="energy")
-    assert result.steps == 3840 and result.simulated_seconds == pytest.approx(960.0)
-    assert result.episodes == 3840 // 30
-    assert [t["steps"] for t in result.trace] == [0, 960, 1920, 2880, 3840]
+    result = ppo.train(0.3, budget_seconds=480, seed=0, num_envs=4, fitness="energy")
+    assert result.steps == 1920 and result.simulated_seconds == pytest.approx(480.0)
+    assert result.episodes == 1920 // 30
+    assert [t["steps"] for t in result.trace] == list(range(0, 1921, 240))  # every rollout
     assert np.isfinite(result.fitness[0.3]) and result.fitness[0.3] > 0
     result.save(tmp_path / "policy_0.3")
     model, normalizer = ppo.load(tmp_path / "policy_0.3", target_velocity=0.3, fitness="energy")

@@ -200,11 +200,8 @@ def run_ppo(
 ):
     """PPO on ``budget_seconds`` simulated seconds; model saved under ``out/models``. The
     policy is traced at ``eval_velocities`` and finally also scored at ``extra_velocities``."""
-    import torch
-
     from quadgait_env import ppo
 
-    torch.set_num_threads(1)
     tag = f"ppo_{space}_{fitness_name}_{_vtag(target)}_{seed}"
     result = ppo.train(
         target,

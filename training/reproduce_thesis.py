@@ -98,7 +98,9 @@ def cell_path(out: Path, fitness: str, velocity: float) -> Path:
     return out / "cells" / f"{fitness}_{velocity:g}.json"
 
 
-def run_cells(out: Path, velocities, config: GAConfig, seed: int, progress: bool) -> dict:
+def run_cells(
+    out: Path, velocities, config: GAConfig, seed: int, progress: bool, use_cache: bool = True
+) -> dict:
     """Runs (or loads, when already finished) every (fitness, velocity) GA cell."""
     from tqdm import tqdm
 
@@ -113,7 +115,7 @@ def run_cells(out: Path, velocities, config: GAConfig, seed: int, progress: bool
         if path.exists():
             cells[(fitness, velocity)] = json.loads(path.read_text())
             continue
-        result = tune(velocity, fitness, config=config, seed=seed)
+        result = tune(velocity, fitness, config=config, seed=seed, use_cache=use_cache)
         record = result.to_dict()
         write_atomic(path, json.dumps(record))
         cells[(fitness, velocity)] = record
@@ -357,6 +359,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--generations", type=int, help="GA generations (default 20; quick 5)")
     parser.add_argument("--seed", type=int, default=0, help="GA seed")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="simulate every requested episode (repeated chromosomes too): for timing",
+    )
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -367,13 +374,18 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     meta_path = out / "run.json"
-    meta = {"velocities": list(velocities), "generations": generations, "seed": args.seed}
+    meta = {
+        "velocities": list(velocities),
+        "generations": generations,
+        "seed": args.seed,
+        "cache": not args.no_cache,
+    }
     if meta_path.exists() and json.loads(meta_path.read_text()) != meta:
         parser.error(f"{out} holds a run with other settings ({meta_path}); use another --out")
     write_atomic(meta_path, json.dumps(meta))
 
     start = time.perf_counter()
-    cells = run_cells(out, velocities, config, args.seed, not args.no_progress)
+    cells = run_cells(out, velocities, config, args.seed, not args.no_progress, not args.no_cache)
     ga_wall = time.perf_counter() - start
     write_tables(out, cells, velocities)
     figures = write_figures(out, cells, velocities)

@@ -198,7 +198,8 @@ impl EnvCoreHandle {
         self.inner.state().time
     }
 
-    /// World placements of the 17 bodies as (17, 4, 4) homogeneous matrices (m), for rendering.
+    /// World placements of the 17 bodies, (17, 12): row `b` is body `b`'s 3×4 `[R | p]`
+    /// (world_R_body, position in m), row-major.
     fn body_placements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let data = self.inner.data();
         let mut flat = Vec::with_capacity(17 * 12);
