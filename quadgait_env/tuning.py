@@ -193,6 +193,7 @@ def tune(
     num_threads: int = 0,
     progress: bool = False,
     batch: Callable[..., tuple[np.ndarray, list[dict[str, Any]]]] | None = None,
+    use_cache: bool = True,
     **env_kwargs: Any,
 ) -> TuningResult:
     """Runs the thesis GA (Table 5.1 by default) for one commanded velocity and fitness.
@@ -203,13 +204,21 @@ def tune(
     episode with its parameters held constant and the virtual aid on (unless
     ``virtual_aid=False`` is passed), lasting 7.5 s: six steps at the slowest frequency
     (§5.4.2). ``batch`` (e.g. a Ray :class:`quadgait_env.parallel.PopulationEvaluator`)
-    runs the episodes of each generation; the result does not depend on it.
+    runs the episodes of each generation; the result does not depend on it. With
+    ``use_cache=False`` every requested episode is simulated (a repeated chromosome must then
+    reproduce its fitness bit for bit, else ``RuntimeError``).
     """
     if not (math.isfinite(velocity) and 0 < velocity <= 1.0):
         raise ValueError(f"velocity = {velocity!r} is invalid: expected a number in (0, 1] m/s")
     config = config or GAConfig()
     evaluator = CachedEvaluator(
-        velocity, fitness, episode_seed, num_threads, dict(env_kwargs), batch=batch
+        velocity,
+        fitness,
+        episode_seed,
+        num_threads,
+        dict(env_kwargs),
+        use_cache=use_cache,
+        batch=batch,
     )
     start = time.perf_counter()
     result = run(
