@@ -10,12 +10,10 @@ from quadgait_env.parallel import PopulationEvaluator
 from quadgait_env.tuning import feasible_action_box
 from training import benchmark as bm
 
-pytest.importorskip("cma")
-pytest.importorskip("stable_baselines3")
-
 
 def test_local_and_ray_backends_agree_bit_for_bit():
     ray = pytest.importorskip("ray")
+    pytest.importorskip("cma")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         remote = PopulationEvaluator("ray")
@@ -53,6 +51,8 @@ def test_ga_genes_cover_every_action_dimension():
 
 
 def test_quick_benchmark_runs_end_to_end_and_resumes(tmp_path):
+    pytest.importorskip("cma")
+    pytest.importorskip("stable_baselines3")
     args = ["--out", str(tmp_path), "--quick", "--no-progress"]
     assert bm.main(args) == 0
     rows = list(csv.DictReader((tmp_path / "benchmark.csv").open()))
@@ -81,3 +81,12 @@ def test_quick_benchmark_runs_end_to_end_and_resumes(tmp_path):
         assert again.get(key) == before[runs[0].name].get(key)
     if "fitness_by_velocity" in again:
         assert again["fitness_by_velocity"] == before[runs[0].name]["fitness_by_velocity"]
+
+
+def test_cached_evaluator_gives_the_same_bits_through_a_population_evaluator():
+    from quadgait_env.tuning import CachedEvaluator
+
+    params = np.array([[0.03, 2.5], [0.0658, 1.2], [0.1, 0.8]])
+    direct = CachedEvaluator(0.2, "balance")(params)
+    batched = CachedEvaluator(0.2, "balance", batch=PopulationEvaluator("local"))(params)
+    np.testing.assert_array_equal(direct, batched)

@@ -309,4 +309,9 @@ def test_record_video_writes_an_episode(tmp_path):
     run_episode(env, seed=0)
     env.close()
     videos = list(folder.glob("*.mp4"))
-    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+    assert len(videos) == 1
+    import imageio.v2 as imageio  # a moviepy dependency
+
+    reader = imageio.get_reader(videos[0])
+    assert reader.get_meta_data()["size"] == (160, 160)
+    assert reader.count_frames() == 11  # the reset frame and one per decision

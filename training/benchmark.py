@@ -461,8 +461,8 @@ def write_plots(out: Path, rows, settings) -> list[str]:
                 ax.grid(alpha=0.3, which="both")
                 ax.legend(fontsize=7)
         fig.suptitle(
-            "Best fitness vs budget: median and min–max over seeds (PPO: its deterministic "
-            "policy at each rollout)",
+            f"{fitness}: best-so-far fitness vs budget, median and min–max over seeds\n"
+            "(PPO: its deterministic policy after each rollout)",
             fontsize=9,
         )
         fig.tight_layout()

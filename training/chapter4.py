@@ -105,7 +105,14 @@ def fig_oscillator(r: Rollout, out: Path) -> None:
     for ax in (ax_z, ax_x):
         for change, text in ((6.0, "f: 1.6 → 1.0 Hz"), (11.0, "h: 5 → 8 cm, B: 20 → 10 cm")):
             ax.axvline(change, color="grey", linestyle="--", linewidth=1)
-            ax.text(change + 0.1, 0.97, text, transform=ax.get_xaxis_transform(), va="top")
+            ax.text(
+                change + 0.1,
+                0.97,
+                text,
+                transform=ax.get_xaxis_transform(),
+                va="top",
+                bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none"},
+            )
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(alpha=0.3)
     ax_z.set_ylabel("z, hip frame [cm]")

@@ -19,12 +19,13 @@
 //!
 //! # Step size
 //! [`CpgParams::step_size`] is the thesis's `B` of eq. 5.1 (`v = B f`): the trunk's advance
-//! per cycle, the stance stroke being `duty_factor · B`. With the §4.2 values read as the
-//! stroke instead, the trot (0.2 m, 1.6 Hz, duty 0.5) would ask for a peak fore-aft trunk
-//! acceleration of `(stroke/2) (π f / duty)²` ≈ 10 m/s² (cosine stance profile), beyond the
-//! friction cone (μ = 0.8) and the hip torque limits: that trot is irregular and does not
-//! converge in `dt`, while the eq. 5.1 reading walks within 25 % of `B f`
-//! (`rust/tests/walk.rs`).
+//! per cycle, the stance stroke being `duty_factor · B`. Read as the stroke instead, the §4.2
+//! trot (0.2 m, 1.6 Hz, duty 0.5) asks for a peak fore-aft trunk acceleration of
+//! `(stroke/2) (π f / duty)²` ≈ 10 m/s² (cosine stance profile, both stance legs in phase),
+//! beyond the friction cone (μ = 0.8) and the 250 N·m hip torque limit: in that reading the
+//! trot saturated hip2 17 % of the time, walked at 1.8 `B f` and changed speed by 3–11 % from
+//! dt = 1 to 0.5 to 0.25 ms (irregular), while with `B` as the stride it walks at 1.17 `B f`
+//! and converges in `dt` (`rust/tests/walk.rs`).
 //!
 //! [`simulate`] runs a whole scenario (optional gait switch and parameter changes, seeded
 //! initial perturbation, fall detection) and returns a [`Rollout`] sampled on a common time
