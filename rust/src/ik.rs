@@ -91,11 +91,26 @@ pub struct IkSolution {
 
 /// Wraps an angle (rad) to (-pi, pi].
 fn wrap_pi(angle: f64) -> f64 {
+    // Fast path: angles already in range (the usual case) are returned exactly, without the
+    // costly floating-point remainder.
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
     let wrapped = angle.rem_euclid(TAU);
     if wrapped > PI {
         wrapped - TAU
     } else {
         wrapped
+    }
+}
+
+/// `sqrt(x² + y²)`; the overflow-safe (and much slower) `hypot` only for huge inputs.
+#[inline]
+fn norm2(x: f64, y: f64) -> f64 {
+    if x.abs() < 1e150 && y.abs() < 1e150 {
+        (x * x + y * y).sqrt()
+    } else {
+        x.hypot(y)
     }
 }
 
@@ -129,7 +144,7 @@ pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
 
     // (3.1): the leg plane contains the hip x axis and the toe; in that plane
     // the toe sits at (x, -rho).
-    let rho = y.hypot(z);
+    let rho = norm2(y, z);
     let q1 = if rho > 0.0 { wrap_pi(y.atan2(-z)) } else { 0.0 };
 
     // (3.3): ankle point in the leg plane (forward, up coordinates).
@@ -138,7 +153,7 @@ pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
     let (sin_mu, cos_mu) = mu.sin_cos();
     let ankle_x = x - c * cos_mu;
     let ankle_z = -rho + c * sin_mu;
-    let distance = ankle_x.hypot(ankle_z);
+    let distance = norm2(ankle_x, ankle_z);
 
     let (min_reach, max_reach) = ((a - b).abs(), a + b);
     let degenerate = distance <= DEGENERATE_DISTANCE;
