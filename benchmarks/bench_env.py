@@ -22,6 +22,7 @@ d. the Python-side cost of a step, as a share of the physics (Rust) time of a de
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import json
 import os
 import platform
@@ -190,11 +191,19 @@ def machine() -> dict[str, object]:
         )
     except (OSError, subprocess.CalledProcessError, StopIteration):
         model = platform.processor()
+    try:
+        commit = subprocess.run(
+            ["git", "describe", "--always", "--dirty"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
     return {
+        "commit": commit,
         "cpu": model,
         "nproc": os.cpu_count(),
         "python": platform.python_version(),
         "gymnasium": gym.__version__,
+        "mujoco": importlib.metadata.version("mujoco"),
         "load_average_start": os.getloadavg(),
     }
 

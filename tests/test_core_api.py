@@ -325,10 +325,12 @@ def test_huge_finite_inputs_never_return_nan():
 
 # Absurd servo gains with the largest allowed time step: a genuinely unstable explicit
 # integration (the joint mode's dt * sqrt(kp / inertia) >> 2), which blows up in a few steps.
+# Explicitly unstable servos (K_p dt² / I and K_d dt / I far above 2); each one runs at least
+# one step before the speed bound of sim.rs (1e3 m/s or rad/s) reports the divergence.
 DIVERGING = [
-    {"dt": 0.01, "kp": 1e6, "kd": 0.0, "torque_limit": 1e300},
+    {"dt": 0.01, "kp": 1e4, "kd": 0.0, "torque_limit": 1e300},
     {"dt": 0.005, "kp": 1e8, "kd": 0.0, "torque_limit": 1e3},
-    {"dt": 0.002, "kp": 1e14, "kd": 1e3, "torque_limit": 1e300},
+    {"dt": 0.003, "kp": 1e4, "kd": 60.0, "torque_limit": 1e300},
 ]
 ARRAY_GETTERS = [
     "q",
@@ -392,12 +394,9 @@ def test_divergence_raises_and_restores_the_pre_step_state(params):
     assert_same(snapshot(other), before)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: energy() of the last finite state before a divergence can be NaN "
-    "(|v| ~ 1e153 overflows in the kinetic energy); see the report",
-)
 def test_energy_after_divergence_is_not_nan():
+    # A step whose result exceeds the speed bound of sim.rs counts as diverged, so the state
+    # kept is never one whose energy overflows.
     sim = diverging_sim({"dt": 0.005, "kp": 1e8, "kd": 0.0, "torque_limit": 1e3}, offset=0.1)
     run_to_divergence(sim)
     assert not np.isnan(sim.energy()).any()

@@ -141,10 +141,10 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
             assert reward == expected + info["reward_fall"]
         last = infos[-1]
         fit = last["fitness"]
-        # The terms telescope: Σ r = −f exactly in real arithmetic. In floats every reward
-        # carries ≤ 3 roundings (the difference of stored shares, the weighting, the sum),
-        # f ≤ 3 and the exact sum (fsum) 1: |Σ r + f| ≤ 4 eps (Σ|terms| + |f|), a bound with
-        # a factor 2 of slack.
+        # The terms telescope: Σ r = −f exactly in real arithmetic. In floats each reward
+        # carries ≤ 3 roundings of eps/2 (the difference of the stored shares, the weighting,
+        # the sum of the terms), f ≤ 3 and fsum's correctly rounded total 1, so
+        # |Σ r + f| ≤ 2 eps (Σ|terms| + |f|); the bound below leaves a factor 2 of slack.
         magnitude = sum(
             abs(w_b * i["reward_balance"]) + abs(w_e * i["reward_energy"]) + abs(i["reward_fall"])
             for i in infos
@@ -169,10 +169,8 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
             last["fitness_weighted"]
             == 0.3 * last["fitness_balance"] + 0.02 * last["fitness_energy"]
         )
-        # f_E (eq. 6.1) = P̄ / max(V̄, 0.005): one division apart.
-        assert last["fitness_energy"] == pytest.approx(
-            last["mean_power"] / max(last["mean_velocity"], 0.005), rel=2 * EPS
-        )
+        # f_E (eq. 6.1) = P̄ / max(V̄, 0.005 m/s): the same IEEE division, bit for bit.
+        assert last["fitness_energy"] == last["mean_power"] / max(last["mean_velocity"], 0.005)
     assert ended["fell"] and ended["complete"], ended
 
 

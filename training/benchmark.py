@@ -26,8 +26,11 @@ Parameter spaces:
 * **thesis2d** — step height, step frequency (step size by eq. 5.1; the GA's eq. 5.2 step-size
   constraint becomes a velocity-dependent frequency interval for CMA-ES and PPO,
   :func:`quadgait_env.tuning.feasible_action_box`);
-* **rich8d** — step height, step frequency, step size, stance height, duty factor and the
+* **rich8d** — step height, step frequency, stance height, duty factor, foot spread and the
   three phase offsets (FR, HL, HR, in [-pi, pi]); the GA gets a 5-bit gene for each (40 bits).
+  The step size stays tied to the command by eq. 5.1 (with the same constraint as thesis2d):
+  a free step size would make the commanded velocity irrelevant — the energy fitness has no
+  velocity-tracking term, so every velocity would be the same problem.
 
 Default grid (about 20 minutes on 2 cores): fitness "energy" (eq. 6.1, J/m), velocities 0.1,
 0.3, 0.6 m/s, seeds 0, 1, 2, both spaces, four methods. ``--quick`` (CI, < 1 min): thesis2d,
@@ -64,9 +67,9 @@ SPACES: dict[str, tuple[str, ...]] = {
     "rich8d": (
         "step_height",
         "step_frequency",
-        "step_size",
         "stance_height",
         "duty_factor",
+        "foot_spread",
         "phase_offsets",
     ),
 }
@@ -129,13 +132,18 @@ def run_ga(space, fitness, velocity, seed, budget_episodes, batch, episode_secon
     """The thesis GA (Table 5.1 operators, 20 per generation) on ``budget_episodes``."""
     generations = budget_episodes // 20
     config = GAConfig(generations=generations)
-    feasible = step_size_constraint(velocity, 1, *STEP_SIZE_RANGE) if space == "thesis2d" else None
+    names = SPACES[space]
+    feasible = (
+        None
+        if "step_size" in names
+        else step_size_constraint(velocity, names.index("step_frequency"), *STEP_SIZE_RANGE)
+    )
     ga = BinaryGA(ga_genes(space), config, seed, feasible)
     evaluator = CachedEvaluator(
         velocity,
         fitness,
         EPISODE_SEED,
-        env_kwargs={"action_params": SPACES[space]},
+        env_kwargs={"action_params": names},
         batch=batch,
     )
     trace = []

@@ -33,14 +33,20 @@ impl Controls {
     }
 }
 
+/// Base or joint speed (m/s or rad/s) beyond which a step counts as diverged: a thousand times
+/// anything the robot can do, far below where energies or forces overflow.
+pub const MAX_SPEED: f64 = 1e3;
+/// Distance from the world origin (m) beyond which a step counts as diverged.
+pub const MAX_DISTANCE: f64 = 1e6;
+
 /// Advances `state` by one time step `model.dt()`.
 ///
 /// Semi-implicit (symplectic) Euler: `v ← v + dt a(q, v)`, then `q ← q ⊕ dt v` with the new
 /// velocity; the base orientation is advanced by the exact rotation `exp(dt ω_B)` in the base
 /// frame and renormalised, and the base position by `dt R_B v_B`.
 ///
-/// On a non-finite acceleration or result the state is left unchanged and
-/// [`Error::Diverged`] is returned. On success `data` holds the contact forces, joint torques
+/// On a non-finite acceleration, or a result that is non-finite or beyond [`MAX_SPEED`] /
+/// [`MAX_DISTANCE`], the state is left unchanged and [`Error::Diverged`] is returned. On success `data` holds the contact forces, joint torques
 /// and powers and aid torques that acted during the step.
 pub fn step(
     model: &Model,
@@ -84,7 +90,11 @@ pub fn step(
         .all(|x| x.is_finite())
         && orientation.coords.iter().all(|x| x.is_finite())
         && q.iter().chain(qd.iter()).all(|x| x.is_finite());
-    if !finite {
+    let bounded = lin.amax() < MAX_SPEED
+        && ang.amax() < MAX_SPEED
+        && position.amax() < MAX_DISTANCE
+        && qd.iter().all(|x| x.abs() < MAX_SPEED);
+    if !(finite && bounded) {
         return Err(Error::Diverged { time: state.time });
     }
     state.base_linear_velocity = lin;
