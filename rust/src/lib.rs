@@ -6,7 +6,16 @@
 //!
 //! The layout follows Pinocchio's split: an immutable [`model::Model`], a cheap `Copy`
 //! [`state::State`], and scratch [`state::Data`] sized once. Frames, leg and joint order are
-//! documented once, in [`model`].
+//! documented once, in [`model`]. One idea per module:
+//!
+//! * physics: [`spatial`] (6-D algebra), [`dynamics`] (ABA, RNEA, eq. 3.16), [`contact`]
+//!   (eqs. 3.17–3.19), [`servo`], [`aid`] (eq. 5.3), [`sim`] (one integration step);
+//! * gait generation: [`cpg`] (eqs. 4.1–4.3), [`ik`] (eqs. 3.1–3.15), [`walk`] (the closed
+//!   loop CPG → IK → servos → dynamics), [`pose`];
+//! * learning front end: [`fitness`] (eqs. 5.4, 6.1, 7.1), [`env`] (the `QuadTrot-v0` episode),
+//!   [`batch`] (rayon batch and batch fitness evaluation);
+//! * output: [`urdf`], [`render`] (headless software renderer); Python bindings behind the
+//!   `python` feature.
 
 pub mod aid;
 pub mod batch;
