@@ -12,7 +12,7 @@
 //!   (eqs. 3.17–3.19), [`servo`], [`aid`] (eq. 5.3), [`sim`] (one integration step);
 //! * gait generation: [`cpg`] (eqs. 4.1–4.3), [`ik`] (eqs. 3.1–3.15), [`walk`] (the closed
 //!   loop CPG → IK → servos → dynamics), [`pose`];
-//! * learning front end: [`fitness`] (eqs. 5.4, 6.1, 7.1), [`env`] (the `QuadTrot-v0` episode),
+//! * learning front end: [`fitness`] (eqs. 5.4, 6.1, 7.1), [`mod@env`] (the `QuadTrot-v0` episode),
 //!   [`batch`] (rayon batch and batch fitness evaluation);
 //! * output: [`urdf`], [`render`] (headless software renderer); Python bindings behind the
 //!   `python` feature.

@@ -118,7 +118,7 @@ impl Default for RobotParams {
 
 /// Penalty ground-contact parameters (§3.3, eqs. 3.17–3.19), per contact point.
 ///
-/// The thesis adapts K_z online (ref. [65]); quadgait uses a fixed K_z chosen so that the
+/// The thesis adapts K_z online (its ref. 65); quadgait uses a fixed K_z chosen so that the
 /// standing robot sinks about 0.6 mm and a foot's contact mode (≈ 50 Hz) is resolved by the
 /// default time step.
 #[derive(Clone, Copy, Debug, PartialEq)]
