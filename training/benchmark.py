@@ -32,9 +32,9 @@ Parameter spaces:
   a free step size would make the commanded velocity irrelevant — the energy fitness has no
   velocity-tracking term, so every velocity would be the same problem.
 
-Default grid (about 20 minutes on 2 cores): fitness "energy" (eq. 6.1, J/m), velocities 0.1,
-0.3, 0.6 m/s, seeds 0, 1, 2, both spaces, four methods. ``--quick`` (CI, < 1 min): thesis2d,
-0.3 m/s, seeds 0, 1, 40 episodes.
+Default grid (993 s on 2 shared cores, load average 4-7): fitness "energy" (eq. 6.1, J/m),
+velocities 0.1, 0.3, 0.6 m/s, seeds 0, 1, 2, both spaces, four methods. ``--quick`` (CI,
+< 1 min): thesis2d, 0.3 m/s, seeds 0, 1, 40 episodes.
 
 Outputs: ``DIR/runs/*.json`` (one per finished run, atomic: an interrupted benchmark resumes),
 ``DIR/models/`` (PPO policies, reloadable with :func:`quadgait_env.ppo.load`),
