@@ -128,9 +128,19 @@ def make_config(
         raise ValueError(f"action_params = {action_params!r} is invalid: names must be distinct")
     if not isinstance(virtual_aid, (bool, np.bool_)):
         raise ValueError(f"virtual_aid = {virtual_aid!r} is invalid: expected True or False")
+    if fitness == "balance" and not virtual_aid:
+        gym.logger.warn(
+            "fitness='balance' with virtual_aid=False: f_B (eq. 5.4) is built from the aid's "
+            "torques, so every reward is 0"
+        )
     dt = _finite_float("dt", dt, 1e-5, 5e-3)
     decision_interval = _finite_float("decision_interval", decision_interval, dt, 10.0)
     decision_steps = int(round(decision_interval / dt))
+    if decision_steps > 100_000:
+        raise ValueError(
+            f"decision_interval = {decision_interval!r} is invalid: expected at most "
+            f"100000 physics steps of dt = {dt} s, i.e. <= {100_000 * dt:g} s"
+        )
     if abs(decision_steps * dt - decision_interval) > 1e-9:
         raise ValueError(
             f"decision_interval = {decision_interval!r} is invalid: "
@@ -154,7 +164,7 @@ def make_config(
         "cpg": GAIT_DEFAULTS[gait],
         "decision_steps": decision_steps,
         "episode_decisions": episode_decisions,
-        "reset_noise": _finite_float("reset_noise", reset_noise, 0.0, 0.2),
+        "reset_noise": _finite_float("reset_noise", reset_noise, 0.0, 0.05),
         "fall_tilt": _finite_float("fall_tilt", fall_tilt, 0.05, 1.5),
         "fall_height": _finite_float("fall_height", fall_height, 0.0, 0.5),
         "fall_penalty": _finite_float("fall_penalty", fall_penalty, 0.0, 1e9),
@@ -217,7 +227,8 @@ class QuadTrotEnv(gym.Env):
     from the commanded velocity by eq. 5.1 (``l_s = v / f``). The reward is the thesis's
     fitness: the walking aid's torques (balance, eq. 5.4), the actuator energy per metre
     (eq. 6.1) or their weighted sum (eq. 7.1). Each decision holds the parameters for
-    ``decision_interval`` seconds of the closed loop (1 ms physics steps, all in Rust).
+    ``decision_interval`` seconds of the closed loop (physics steps of ``dt``, default 1 ms,
+    all in Rust).
 
     ## Action Space
 
@@ -236,8 +247,11 @@ class QuadTrotEnv(gym.Env):
     | foot_spread | 1 | 0 | 0.1 | m, outward toe offset |
     | phase_offsets | 3 | −π | π | rad, FR, HL, HR relative to FL |
 
-    The step size is the stride: the trunk advances one step size per gait cycle without slip,
-    so eq. 5.1 ``v = l_s f`` holds kinematically.
+    The step size is the stride: without slip the trunk would advance one step size per gait
+    cycle, so that eq. 5.1 ``v = l_s f`` holds kinematically. In the dynamics the robot walks
+    faster than commanded (about 1.2 × at the thesis trot, up to ~1.4 × at high frequencies:
+    the trunk coasts at touchdown); ``info["mean_velocity"]`` and ``info["velocity_error"]``
+    report it, and f_E is per metre actually travelled.
 
     ## Observation Space
 
@@ -277,7 +291,8 @@ class QuadTrotEnv(gym.Env):
       torques change sign), N·m;
     - ``reward_energy = −Δ[(t/T) f_E(t)]``: f_E (eq. 6.1) ``= P̄ / V̄``, the mean of
       ``Σ_j |τ_j q̇_j|`` (W) over the mean forward velocity (m/s, floored at 0.005), J/m;
-    - ``reward_fall = −fall_penalty`` on the step where the robot falls, else 0.
+    - ``reward_fall = −fall_penalty`` on the step where the robot falls or the simulation
+      diverges, else 0.
 
     The terms telescope, so the **episode return is exactly minus the episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
@@ -301,7 +316,8 @@ class QuadTrotEnv(gym.Env):
 
     At the end, ``info`` carries ``fitness`` (= −return), ``fitness_balance`` (f_B),
     ``fitness_energy`` (f_E), ``fitness_weighted`` (eq. 7.1), ``mean_velocity``,
-    ``velocity_error``, ``cost_of_transport`` (P̄ / (m g V̄)), ``mean_power``, ``fell``.
+    ``velocity_error``, ``cost_of_transport`` (P̄ / (m g V̄)), ``mean_power``,
+    ``target_velocity``, ``simulated_time``, ``fell`` and ``diverged``.
 
     ## Arguments
 

@@ -27,9 +27,9 @@ def evaluate(
     ----------
     params : array (n, k)
         CPG parameters in the order of ``action_params`` — physical units (m, Hz, rad …)
-        unless ``normalized``, in which case they are actions in [-1, 1]. Physical values are
-        mapped to actions with :func:`quadgait_env.env.to_action` and must lie within the
-        action bounds.
+        unless ``normalized``, in which case they are actions (values outside [-1, 1] are
+        clipped, as the env clips actions). Physical values are mapped to actions with
+        :func:`quadgait_env.env.to_action` and must lie within the action bounds.
     seed : int or sequence of n ints
         Episode ``i`` is reset exactly as ``QuadTrotEnv.reset(seed=seed + i)`` (or
         ``seed[i]``), so ``evaluate`` returns bit for bit what n env episodes with those
@@ -46,6 +46,10 @@ def evaluate(
     infos : list of n dicts
         The episode summaries (f_B, f_E, weighted, mean velocity, cost of transport, fell …).
     """
+    if not isinstance(num_threads, (int, np.integer)) or not 0 <= num_threads <= 256:
+        raise ValueError(
+            f"num_threads = {num_threads!r} is invalid: expected an integer in [0, 256]"
+        )
     config = make_config(**kwargs)
     names = config["action_params"]
     x = np.atleast_2d(np.asarray(params, dtype=np.float64))
@@ -69,6 +73,10 @@ def evaluate(
             )
         actions = to_action(x, names)
     n = x.shape[0]
+    seed_list = [seed] if isinstance(seed, (int, np.integer)) else list(seed)
+    for s in seed_list:
+        if not isinstance(s, (int, np.integer)) or s < 0:
+            raise ValueError(f"seed = {s!r} is invalid: expected integers >= 0")
     if isinstance(seed, (int, np.integer)):
         seeds = sub_env_seeds(int(seed), n)
     else:

@@ -56,7 +56,11 @@ class QuadTrotSB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        a = np.asarray(actions, dtype=np.float64)
+        shape = (self.num_envs, *self.action_space.shape)
+        if a.shape != shape and a.shape != (self.num_envs * self.action_space.shape[0],):
+            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+        a = a.reshape(shape)
         self._actions = np.ascontiguousarray(np.clip(a, -1.0, 1.0))
 
     def step_wait(self):

@@ -210,6 +210,12 @@ def tune(
     """
     if not (math.isfinite(velocity) and 0 < velocity <= 1.0):
         raise ValueError(f"velocity = {velocity!r} is invalid: expected a number in (0, 1] m/s")
+    for key in ("action_params", "target_velocity", "fitness"):
+        if key in env_kwargs:
+            raise ValueError(
+                f"{key} cannot be passed to tune(): the GA's genes are (step_height, "
+                "step_frequency) and velocity/fitness are its own arguments"
+            )
     config = config or GAConfig()
     evaluator = CachedEvaluator(
         velocity,

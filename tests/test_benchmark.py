@@ -55,7 +55,7 @@ def test_quick_benchmark_runs_end_to_end_and_resumes(tmp_path):
     pytest.importorskip("stable_baselines3")
     args = ["--out", str(tmp_path), "--quick", "--no-progress"]
     assert bm.main(args) == 0
-    rows = list(csv.DictReader((tmp_path / "benchmark.csv").open()))
+    rows = list(csv.DictReader((tmp_path / "benchmark.csv").read_text().splitlines()))
     assert {r["method"] for r in rows} == set(bm.METHODS)
     assert len(rows) == 2 * len(bm.METHODS)
     for r in rows:

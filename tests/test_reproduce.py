@@ -12,7 +12,7 @@ def test_quick_reproduction_writes_everything_and_resumes(tmp_path, monkeypatch)
     args = ["--out", str(tmp_path), "--quick", "--generations", "2", "--no-progress"]
     assert rt.main(args) == 0
     for name in ("table_5_2", "table_6_1", "table_7_1"):
-        rows = list(csv.DictReader((tmp_path / f"{name}.csv").open()))
+        rows = list(csv.DictReader((tmp_path / f"{name}.csv").read_text().splitlines()))
         assert [float(r["velocity"]) for r in rows] == [0.05, 0.3]
         for r in rows:
             f, h, size = float(r["step_frequency"]), float(r["step_height"]), float(r["step_size"])
@@ -20,7 +20,7 @@ def test_quick_reproduction_writes_everything_and_resumes(tmp_path, monkeypatch)
             assert abs(size - float(r["velocity"]) / f) < 1e-9  # eq. 5.1
             assert 0.01 <= size <= 0.25  # eq. 5.2, offspring outside it are discarded
         assert (tmp_path / f"{name}.md").exists()
-    validation = list(csv.DictReader((tmp_path / "no_aid_validation.csv").open()))
+    validation = list(csv.DictReader((tmp_path / "no_aid_validation.csv").read_text().splitlines()))
     assert len(validation) == 6
     assert (tmp_path / "findings.md").read_text().startswith("# Findings")
     summary = json.loads((tmp_path / "summary.json").read_text())

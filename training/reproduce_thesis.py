@@ -250,7 +250,8 @@ def no_aid_validation(out: Path, cells: dict, velocities) -> list[dict[str, Any]
                 np.array([[c["step_height"], c["step_frequency"]]]),
                 seed=[0],
                 target_velocity=v,
-                fitness=fitness,
+                # Scored by energy: without the aid f_B is 0; the dynamics do not depend on it.
+                fitness="energy",
                 virtual_aid=False,
             )
             info = infos[0]

@@ -52,8 +52,16 @@ impl Batch {
         let config = Arc::new(config);
         let env = EnvCore::new(config, model)?;
         let summary = env.summary();
+        // Distinct generators even before a seeded reset (sub-env i starts from seed i).
+        let envs = (0..n)
+            .map(|i| {
+                let mut e = env.clone();
+                e.reset(i as u64);
+                e
+            })
+            .collect();
         Ok(Batch {
-            envs: vec![env; n],
+            envs,
             pending_reset: vec![false; n],
             pool: thread_pool(threads)?,
             observations: vec![0.0; n * OBS_DIM],
@@ -71,11 +79,6 @@ impl Batch {
     /// Whether the batch is empty (never: construction requires n ≥ 1).
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
-    }
-
-    /// The sub-environments.
-    pub fn envs(&self) -> &[EnvCore] {
-        &self.envs
     }
 
     /// Resets every sub-env, sub-env `i` with `seeds[i]` (or continuing its generator).

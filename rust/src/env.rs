@@ -18,7 +18,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::cpg::{CpgParams, Gait};
 use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::fitness::{Fitness, FitnessAccumulator};
-use crate::model::{Model, ModelParams, FOOT_POINTS, N_JOINTS, N_LEGS};
+use crate::model::{Model, ModelParams, FOOT_POINTS, N_LEGS};
 use crate::pose::standing_state;
 use crate::state::{Data, State};
 use crate::walk::{walk_step, FallCriterion, Walker};
@@ -150,14 +150,6 @@ impl EnvConfig {
         self.action_params.iter().map(|p| p.dims()).sum()
     }
 
-    /// Lower and upper physical bounds of every action dimension.
-    pub fn action_bounds(&self) -> Vec<(f64, f64)> {
-        self.action_params
-            .iter()
-            .flat_map(|p| std::iter::repeat_n(p.bounds(), p.dims()))
-            .collect()
-    }
-
     /// Checks every field; the error names the parameter and its allowed range.
     pub fn validate(&self) -> Result<(), Error> {
         self.model.validate()?;
@@ -199,7 +191,7 @@ impl EnvConfig {
                 "at least one decision interval",
             ));
         }
-        check_range("reset_noise", self.reset_noise, 0.0, 0.2)?;
+        check_range("reset_noise", self.reset_noise, 0.0, 0.05)?;
         check_range("fall_tilt", self.fall_tilt, 0.05, 1.5)?;
         check_range("fall_height", self.fall_height, 0.0, 0.5)?;
         check_non_negative("fall_penalty", self.fall_penalty)?;
@@ -352,6 +344,13 @@ impl EnvCore {
         model: std::sync::Arc<Model>,
     ) -> Result<EnvCore, Error> {
         config.validate()?;
+        if model.params != config.model {
+            return Err(Error::invalid(
+                "model",
+                "a model built from other parameters than config.model",
+                "Model::new(config.model)",
+            ));
+        }
         let state = standing_state(&model, config.cpg.stance_height, config.cpg.foot_spread)?;
         let walker = Walker::new(&model, config.cpg, config.gait)?;
         let fall = FallCriterion {
@@ -444,6 +443,9 @@ impl EnvCore {
         self.diverged = false;
         crate::dynamics::forward_kinematics(&self.model, &self.state, &mut self.data);
         crate::contact::apply_contacts(&self.model, &self.state, &mut self.data);
+        // The feet start on the ground: latch their touchdown now, so the first observation's
+        // contact flags are right (the first step would latch the same points).
+        self.state.contact = self.data.contact_next;
     }
 
     /// The CPG parameters an action gives (clipped to bounds; eq. 5.1 for the step size when
@@ -578,8 +580,9 @@ impl EnvCore {
             fitness: wb * self.shares.0 + we * self.shares.1 + penalty,
             fitness_balance: self.acc.balance(),
             fitness_energy: self.acc.energy(),
-            fitness_weighted: c.balance_weight * self.acc.balance()
-                + c.energy_weight * self.acc.energy(),
+            fitness_weighted: self
+                .acc
+                .value(Fitness::Weighted, c.balance_weight, c.energy_weight),
             mean_velocity: v,
             velocity_error: v - self.target_velocity,
             cost_of_transport: self
@@ -641,11 +644,6 @@ impl EnvCore {
         for x in &mut out[OBS_UNBOUNDED] {
             *x = x.clamp(-OBS_LIMIT, OBS_LIMIT);
         }
-    }
-
-    /// Servo references in use, rad.
-    pub fn joint_references(&self) -> [f64; N_JOINTS] {
-        self.walker.joint_reference()
     }
 }
 

@@ -551,12 +551,17 @@ impl Simulator {
             state.contact.anchor[i] = [anchor[2 * i], anchor[2 * i + 1]];
         }
         let (reference, servos, aid): ([f64; N_JOINTS], bool, bool) = get("controls")?.extract()?;
+        crate::error::check_finite("state time", &[state.time]).map_err(to_py_err)?;
+        crate::error::check_finite("state contact_anchor", &anchor).map_err(to_py_err)?;
+        crate::error::check_finite("state controls reference", &reference).map_err(to_py_err)?;
+        let stance_height: f64 = get("stance_height")?.extract()?;
+        crate::error::check_range("stance_height", stance_height, 0.3, 0.56).map_err(to_py_err)?;
         let mut inner = RustSimulator::new(model, state);
         inner.controls.joint_reference = reference;
         inner.controls.servos = servos;
         inner.controls.aid = aid;
         self.inner = inner;
-        self.stance_height = get("stance_height")?.extract()?;
+        self.stance_height = stance_height;
         Ok(())
     }
 }
