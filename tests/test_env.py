@@ -175,7 +175,8 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
 
 
 def test_without_the_walking_aid_the_balance_fitness_is_zero():
-    env = QuadTrotEnv(**SHORT, virtual_aid=False)
+    with pytest.warns(UserWarning, match="virtual_aid=False"):
+        env = QuadTrotEnv(**SHORT, virtual_aid=False)
     ep = run_episode(env, seed=0)
     assert ep["infos"][-1]["fitness_balance"] == 0.0
     assert ep["rewards"] == [0.0] * len(ep["rewards"])

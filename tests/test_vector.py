@@ -193,6 +193,7 @@ def test_ten_thousand_random_actions_never_give_nan_or_crash():
         "episode_duration": 0.2,
         "target_velocity": (0.0, 1.0),
         "virtual_aid": False,
+        "fitness": "energy",
         "fall_height": 0.48,
         "gait": "bound",
         "action_params": (
