@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "ACTION_BOUNDS",
     "BODY_NAMES",
     "BatchHandle",
     "EnvCoreHandle",
@@ -76,6 +77,10 @@ N_CONTACTS: Final[int]
 OBS_DIM: Final[int]
 """Number of components of a ``QuadTrot-v0`` observation: 61 (layout in
 :class:`quadgait_env.QuadTrotEnv`)."""
+
+ACTION_BOUNDS: Final[dict[str, tuple[float, float]]]
+"""Physical (low, high) of each ``QuadTrot-v0`` action parameter, by name (m, Hz, rad, or
+dimensionless for the duty factor): the single source of ``quadgait_env.env.ACTION_BOUNDS``."""
 
 OBS_LOW: Final[list[float]]
 """Lower bound of each of the :data:`OBS_DIM` observation components, in its unit (m/s, rad,

@@ -13,16 +13,9 @@ from gymnasium import spaces
 
 from quadgait_env import _core
 
-#: Physical bounds of each action parameter (thesis eq. 5.2 for the first three).
-ACTION_BOUNDS: dict[str, tuple[float, float]] = {
-    "step_height": (0.03, 0.1),
-    "step_frequency": (0.8, 2.5),
-    "step_size": (0.01, 0.25),
-    "stance_height": (0.42, 0.54),
-    "duty_factor": (0.4, 0.8),
-    "foot_spread": (0.0, 0.1),
-    "phase_offsets": (-math.pi, math.pi),
-}
+#: Physical bounds of each action parameter (thesis eq. 5.2 for the first three), read from
+#: the Rust core that applies them.
+ACTION_BOUNDS: dict[str, tuple[float, float]] = dict(_core.ACTION_BOUNDS)
 #: Units of each action parameter.
 ACTION_UNITS = {
     "step_height": "m",

@@ -43,18 +43,20 @@ pub enum ActionParam {
 }
 
 impl ActionParam {
+    /// Every action parameter with its Python name, in documentation order.
+    pub const ALL: [(&'static str, ActionParam); 7] = [
+        ("step_height", ActionParam::StepHeight),
+        ("step_frequency", ActionParam::StepFrequency),
+        ("step_size", ActionParam::StepSize),
+        ("stance_height", ActionParam::StanceHeight),
+        ("duty_factor", ActionParam::DutyFactor),
+        ("foot_spread", ActionParam::FootSpread),
+        ("phase_offsets", ActionParam::PhaseOffsets),
+    ];
+
     /// Parses the Python name.
     pub fn parse(name: &str) -> Option<ActionParam> {
-        Some(match name {
-            "step_height" => ActionParam::StepHeight,
-            "step_frequency" => ActionParam::StepFrequency,
-            "step_size" => ActionParam::StepSize,
-            "stance_height" => ActionParam::StanceHeight,
-            "duty_factor" => ActionParam::DutyFactor,
-            "foot_spread" => ActionParam::FootSpread,
-            "phase_offsets" => ActionParam::PhaseOffsets,
-            _ => return None,
-        })
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, p)| *p)
     }
 
     /// Number of action dimensions it takes.

@@ -403,5 +403,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let (low, high) = observation_bounds();
     m.add("OBS_LOW", low.to_vec())?;
     m.add("OBS_HIGH", high.to_vec())?;
+    let bounds = PyDict::new(m.py());
+    for (name, param) in ActionParam::ALL {
+        bounds.set_item(name, param.bounds())?;
+    }
+    m.add("ACTION_BOUNDS", bounds)?;
     Ok(())
 }
