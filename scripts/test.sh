@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The README's test command: Rust unit/integration tests, then the Python suite.
+# The README's test command: Rust unit/integration tests (the `ci` profile: release
+# optimisation without fat LTO, so the crate rebuilds in under a minute), then the Python suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo test --release
+cargo test --profile ci
 python3 -m pytest

@@ -3,9 +3,9 @@
 //! call. Results are recorded in BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadgait::dynamics::forward_dynamics;
-use quadgait::model::{Model, N_JOINTS};
-use quadgait::pose::standing_state;
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::dynamics::forward_dynamics;
+use quadgait::physics::model::{Model, N_JOINTS};
 use quadgait::{step, Controls, Data};
 use std::hint::black_box;
 

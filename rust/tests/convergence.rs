@@ -8,9 +8,9 @@
 //! is the scale below which a dropped robot's final posture is "the same". The numbers are
 //! printed (`cargo test --release --test convergence -- --nocapture`).
 
-use quadgait::model::{Model, ModelParams, N_JOINTS, N_LEGS};
-use quadgait::pose::standing_state;
-use quadgait::state::{Data, State};
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::model::{Model, ModelParams, N_JOINTS, N_LEGS};
+use quadgait::physics::state::{Data, State};
 use quadgait::{step, Controls};
 
 /// Stance height, m.

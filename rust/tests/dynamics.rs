@@ -2,12 +2,12 @@
 //! on random states, and the free-floating conservation laws.
 
 use nalgebra::{DVector, UnitQuaternion};
-use quadgait::dynamics::{
+use quadgait::physics::dynamics::{
     bias_vector, forward_dynamics, forward_kinematics, kinetic_energy, mass_matrix, world_momentum,
 };
-use quadgait::model::{Model, ModelParams, N_DOF, N_JOINTS};
-use quadgait::spatial::Vec3;
-use quadgait::state::{Data, State};
+use quadgait::physics::model::{Model, ModelParams, N_DOF, N_JOINTS};
+use quadgait::physics::spatial::Vec3;
+use quadgait::physics::state::{Data, State};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -9,11 +9,13 @@
 //! `cargo test --release --test physics -- --nocapture`).
 
 use nalgebra::{UnitQuaternion, Vector3};
-use quadgait::contact::contact_potential_energy;
-use quadgait::dynamics::{forward_kinematics, kinetic_energy, potential_energy};
-use quadgait::model::{Model, ModelParams, KNEE_POINTS_START, N_BODIES, N_CONTACTS, N_JOINTS};
-use quadgait::pose::standing_state;
-use quadgait::state::{Data, State};
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::contact::contact_potential_energy;
+use quadgait::physics::dynamics::{forward_kinematics, kinetic_energy, potential_energy};
+use quadgait::physics::model::{
+    Model, ModelParams, KNEE_POINTS_START, N_BODIES, N_CONTACTS, N_JOINTS,
+};
+use quadgait::physics::state::{Data, State};
 use quadgait::{step, Controls};
 
 /// Stance height of every scenario, m (hips 0.5 m above the soles).

@@ -7,15 +7,15 @@
 //! its limit cycle. Values measured when these tests were written are quoted next to each
 //! bound; run with `--nocapture` to see the current ones.
 
-use quadgait::cpg::{connection_matrix, CpgParams, Gait};
-use quadgait::dynamics::forward_kinematics;
-use quadgait::ik::{leg_fk, leg_ik};
-use quadgait::model::{Model, ModelParams, N_JOINTS};
-use quadgait::pose::{leg_geometry, stance_joint_angles};
-use quadgait::walk::{
+use quadgait::gait::closed_loop::{
     initial_state, simulate, thesis_params, toe_positions_hip, toe_positions_world, walk_step,
     ParamChange, Rollout, WalkConfig, Walker,
 };
+use quadgait::gait::cpg::{connection_matrix, CpgParams, Gait};
+use quadgait::gait::ik::{leg_fk, leg_ik};
+use quadgait::gait::pose::{leg_geometry, stance_joint_angles};
+use quadgait::physics::dynamics::forward_kinematics;
+use quadgait::physics::model::{Model, ModelParams, N_JOINTS};
 use quadgait::{Data, Error};
 use std::f64::consts::{PI, TAU};
 
@@ -267,7 +267,7 @@ fn changing_step_size_and_frequency_mid_run_reaches_the_gait_started_with_them()
     walker.set_params(new).unwrap();
     let x10 = x_at(10.0, &mut state, &mut walker);
     let x20 = x_at(20.0, &mut state, &mut walker);
-    assert!(!quadgait::walk::FallCriterion::default().has_fallen(&state));
+    assert!(!quadgait::gait::closed_loop::FallCriterion::default().has_fallen(&state));
     let v_after = (x20 - x10) / 10.0;
     eprintln!(
         "trot B, f changed at 8 s (after {x8:.2} m): v = {v_after:.4} m/s, started with them: \

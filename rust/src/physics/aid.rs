@@ -1,9 +1,9 @@
 //! The virtual walking aid (thesis §5.4.1, eq. 5.3): torsional spring-dampers that pull the
 //! trunk's roll α, pitch β and yaw γ back towards zero.
 
-use crate::model::Model;
-use crate::spatial::{Force, Vec3};
-use crate::state::{Data, State};
+use crate::physics::model::Model;
+use crate::physics::spatial::{Force, Vec3};
+use crate::physics::state::{Data, State};
 
 /// Roll, pitch and yaw angles (rad) and their rates (rad/s) of the trunk.
 ///

@@ -1,11 +1,11 @@
 //! Penalty ground contact (thesis §3.3, eqs. 3.17–3.19) on the model's contact points.
 
-use crate::model::{Model, N_CONTACTS};
-use crate::spatial::{Force, Vec3};
-use crate::state::{Data, State};
+use crate::physics::model::{Model, N_CONTACTS};
+use crate::physics::spatial::{Force, Vec3};
+use crate::physics::state::{Data, State};
 
 /// Computes the ground reaction on every contact point and adds it to the bodies' external
-/// wrenches. Needs [`crate::dynamics::forward_kinematics`]. For a point at or below the
+/// wrenches. Needs [`crate::physics::dynamics::forward_kinematics`]. For a point at or below the
 /// ground (z ≤ 0), with world velocity `ṗ`:
 ///
 /// * eq. 3.17: `f_z = max(0, −K_z z − B_z ż)`: the ground pushes, never pulls;
@@ -56,7 +56,7 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
 
 /// Elastic energy stored in the contact springs, J: `½ K_z z²` for every point below the
 /// ground plus `½ K_xy ‖p_xy − p̂_xy‖²` for every point in contact. Needs
-/// [`crate::dynamics::forward_kinematics`]. Part of the mechanical energy whose decay the
+/// [`crate::physics::dynamics::forward_kinematics`]. Part of the mechanical energy whose decay the
 /// passive-drop test checks.
 pub fn contact_potential_energy(model: &Model, state: &State, data: &Data) -> f64 {
     let c = &model.params.contact;

@@ -1,4 +1,4 @@
-//! pyo3 bindings of the closed-loop walk ([`crate::walk`]): `quadgait_env._core.simulate` and
+//! pyo3 bindings of the closed-loop walk ([`crate::gait::closed_loop`]): `quadgait_env._core.simulate` and
 //! its `Rollout` record. Every argument is validated before anything is simulated; errors
 //! name the parameter and its allowed range (`ValueError`). The run itself releases the GIL.
 
@@ -7,13 +7,13 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::cpg::CpgParams;
-use crate::cpg::Gait;
-use crate::model::{Model, ModelParams};
-use crate::python::to_py_err;
-use crate::walk::{
+use crate::gait::closed_loop::{
     simulate as run, thesis_params, FallCriterion, ParamChange, Rollout as RustRollout, WalkConfig,
 };
+use crate::gait::cpg::CpgParams;
+use crate::gait::cpg::Gait;
+use crate::physics::model::{Model, ModelParams};
+use crate::python::convert::to_py_err;
 
 /// CPG parameters settable by name (keyword arguments and `changes` entries).
 const CPG_FIELDS: [&str; 8] = [

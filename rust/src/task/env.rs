@@ -5,7 +5,7 @@
 //! velocity, then at every decision the action sets CPG parameters (held for
 //! `decision_steps` physics steps of the closed loop CPG → IK → servos → dynamics). The
 //! reward of a decision is minus that interval's share of the selected thesis fitness
-//! ([`crate::fitness`]): with `F(t) = (t / T) f(t)`, where `f(t)` is the fitness of the
+//! ([`crate::task::fitness`]): with `F(t) = (t / T) f(t)`, where `f(t)` is the fitness of the
 //! episode so far and `T` the episode duration, the balance and energy terms are
 //! `r_B = −ΔF_B` and `r_E = −ΔF_E`, so that they telescope: over an episode that runs to `T`,
 //! `Σ r_B = −f_B` and `Σ r_E = −f_E` exactly. `reward = w_B r_B + w_E r_E + r_fall`, with
@@ -15,13 +15,13 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::cpg::{CpgParams, Gait};
 use crate::error::{check_non_negative, check_positive, check_range, Error};
-use crate::fitness::{Fitness, FitnessAccumulator};
-use crate::model::{Model, ModelParams, FOOT_POINTS, N_LEGS};
-use crate::pose::standing_state;
-use crate::state::{Data, State};
-use crate::walk::{walk_step, FallCriterion, Walker};
+use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
+use crate::gait::cpg::{CpgParams, Gait};
+use crate::gait::pose::standing_state;
+use crate::physics::model::{Model, ModelParams, FOOT_POINTS, N_LEGS};
+use crate::physics::state::{Data, State};
+use crate::task::fitness::{Fitness, FitnessAccumulator};
 
 /// A CPG parameter an action can set, with its bounds (physical units).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -443,8 +443,8 @@ impl EnvCore {
         self.done = false;
         self.fell = false;
         self.diverged = false;
-        crate::dynamics::forward_kinematics(&self.model, &self.state, &mut self.data);
-        crate::contact::apply_contacts(&self.model, &self.state, &mut self.data);
+        crate::physics::dynamics::forward_kinematics(&self.model, &self.state, &mut self.data);
+        crate::physics::contact::apply_contacts(&self.model, &self.state, &mut self.data);
         // The feet start on the ground: latch their touchdown now, so the first observation's
         // contact flags are right (the first step would latch the same points).
         self.state.contact = self.data.contact_next;

@@ -5,8 +5,8 @@
 use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::error::{check_finite, Error};
-use crate::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
-use crate::spatial::{Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3};
+use crate::physics::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
+use crate::physics::spatial::{Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3};
 
 /// Contact memory of eq. 3.19: for each contact point, whether it touched the ground at the
 /// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).

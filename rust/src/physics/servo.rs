@@ -1,8 +1,8 @@
 //! Joint actuation: a PD position servo per joint with a torque limit, passive joint friction
 //! and joint-limit stops.
 
-use crate::model::{Model, N_JOINTS};
-use crate::state::{Data, State};
+use crate::physics::model::{Model, N_JOINTS};
+use crate::physics::state::{Data, State};
 
 /// Computes the joint torques (N·m) applied to the dynamics and records the actuator part.
 ///

@@ -6,10 +6,10 @@
 //! a [`Gait`]. Each leg's phase is turned into a toe-tip target in its hip
 //! frame H (origin at the hip joint, axes parallel to the trunk frame:
 //! x forward, y left, z up; metres), with amplitudes that follow eq. (4.2).
-//! Joint references come from [`crate::ik::leg_ik`] with the foot pitch
+//! Joint references come from [`crate::gait::ik::leg_ik`] with the foot pitch
 //! target [`FOOT_PITCH_TARGET`].
 
-use crate::ik::{LegGeometry, FOOT_HALF_HEIGHT};
+use crate::gait::ik::{LegGeometry, FOOT_HALF_HEIGHT};
 use std::error::Error;
 use std::f64::consts::{PI, TAU};
 use std::fmt;
@@ -20,7 +20,7 @@ use std::str::FromStr;
 /// under the hip.
 pub const NOMINAL_TOE_X: f64 = LegGeometry::THESIS.foot / 2.0;
 
-/// Foot pitch target `mu` (rad) for [`crate::ik::leg_ik`]: 0 keeps the foot
+/// Foot pitch target `mu` (rad) for [`crate::gait::ik::leg_ik`]: 0 keeps the foot
 /// parallel to the ground when the trunk is level.
 pub const FOOT_PITCH_TARGET: f64 = 0.0;
 
@@ -715,7 +715,7 @@ impl Cpg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ik::leg_ik;
+    use crate::gait::ik::leg_ik;
 
     const DT: f64 = 1e-3;
 

@@ -944,8 +944,11 @@ const ROBOT_COLORS: [[u8; 3]; 4] = [
 
 /// The boxes of `model` placed at the body poses of `data` (after the kinematics of a step),
 /// for [`Renderer::render`]. The massless hip links have no box.
-pub fn robot_boxes(model: &crate::model::Model, data: &crate::state::Data) -> Vec<BoxShape> {
-    let mut boxes = Vec::with_capacity(crate::model::N_BODIES);
+pub fn robot_boxes(
+    model: &crate::physics::model::Model,
+    data: &crate::physics::state::Data,
+) -> Vec<BoxShape> {
+    let mut boxes = Vec::with_capacity(crate::physics::model::N_BODIES);
     for (b, geometry) in model.geometry.iter().enumerate() {
         let Some((center, size)) = geometry else {
             continue;

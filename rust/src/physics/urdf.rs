@@ -4,8 +4,8 @@
 
 use std::fmt::Write;
 
-use crate::model::{Model, BODY_NAMES, JOINT_NAMES};
-use crate::spatial::Vec3;
+use crate::physics::model::{Model, BODY_NAMES, JOINT_NAMES};
+use crate::physics::spatial::Vec3;
 
 fn xyz(v: &Vec3) -> String {
     format!("{:.17e} {:.17e} {:.17e}", v.x, v.y, v.z)

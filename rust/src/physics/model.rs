@@ -31,7 +31,7 @@
 //! hip2 has no length and no mass, so the total mass is 50 + 4 × (4.8 + 3.85 + 3.85) = 100 kg.
 
 use crate::error::{check_non_negative, check_positive, check_range, Error};
-use crate::spatial::{Mat3, OffsetKind, SpatialInertia, Vec3};
+use crate::physics::spatial::{Mat3, OffsetKind, SpatialInertia, Vec3};
 
 /// Number of legs.
 pub const N_LEGS: usize = 4;

@@ -1,4 +1,4 @@
-//! pyo3 bindings of the environment core ([`crate::env`]) and the batch ([`crate::batch`]).
+//! pyo3 bindings of the environment core ([`crate::task::env`]) and the batch ([`crate::task::batch`]).
 //! The Python classes in `quadgait_env.env` / `quadgait_env.vector` validate keyword
 //! arguments and build the configuration dict read here; every value is validated again by
 //! [`EnvConfig::validate`], whose errors become `ValueError`.
@@ -12,14 +12,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::batch::{evaluate as evaluate_batch, Batch};
-use crate::env::{
+use crate::physics::model::Model;
+use crate::python::convert::{finite_vector_arg, to_py_err};
+use crate::render::{robot_boxes, Camera, Renderer};
+use crate::task::batch::{evaluate as evaluate_batch, Batch};
+use crate::task::env::{
     observation_bounds, ActionParam, EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM,
 };
-use crate::fitness::Fitness;
-use crate::model::Model;
-use crate::python::{finite_vector_arg, to_py_err};
-use crate::render::{robot_boxes, Camera, Renderer};
+use crate::task::fitness::Fitness;
 
 fn get<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
     d: &Bound<'py, PyDict>,

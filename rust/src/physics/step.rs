@@ -3,13 +3,13 @@
 
 use nalgebra::UnitQuaternion;
 
-use crate::aid::apply_aid;
-use crate::contact::apply_contacts;
-use crate::dynamics::{aba_from_kinematics, forward_kinematics};
 use crate::error::Error;
-use crate::model::{Model, N_JOINTS};
-use crate::servo::joint_torques;
-use crate::state::{Data, State};
+use crate::physics::aid::apply_aid;
+use crate::physics::contact::apply_contacts;
+use crate::physics::dynamics::{aba_from_kinematics, forward_kinematics};
+use crate::physics::model::{Model, N_JOINTS};
+use crate::physics::servo::joint_torques;
+use crate::physics::state::{Data, State};
 
 /// What drives the robot during a step.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,7 +5,7 @@
 //! `(ω, v_O)`: angular velocity and the velocity of the frame origin O; force vectors
 //! (wrenches) are `(n_O, f)`: moment about O and force. See Featherstone, *Rigid Body Dynamics
 //! Algorithms* (2008), ch. 2. The thesis's Newton–Euler model (eq. 3.16) is written in these
-//! terms by [`crate::dynamics`].
+//! terms by [`crate::physics::dynamics`].
 
 use nalgebra::{Matrix3, Vector3};
 

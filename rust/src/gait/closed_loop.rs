@@ -3,7 +3,7 @@
 //!
 //! [`Walker::update_references`] turns the CPG's toe-tip targets (eqs. 4.1–4.3,
 //! [`Cpg::toe_targets`], hip frames) into 16 servo reference angles with the closed-form leg
-//! IK of §3.1 (eqs. 3.1–3.15, [`crate::ik::leg_ik`]) at the foot pitch target `mu = 0`
+//! IK of §3.1 (eqs. 3.1–3.15, [`crate::gait::ik::leg_ik`]) at the foot pitch target `mu = 0`
 //! ([`FOOT_PITCH_TARGET`]: the foot stays parallel to the trunk, so it lands flat when the
 //! trunk is level). Each [`walk_step`] of `dt` (s) runs one physics step ([`step`]: contacts
 //! eqs. 3.17–3.19, PD servos, optional walking aid eq. 5.3, dynamics eq. 3.16) with the
@@ -34,15 +34,15 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::cpg::{Cpg, CpgError, CpgParams, Gait, FOOT_PITCH_TARGET};
-use crate::dynamics::forward_kinematics;
 use crate::error::{check_range, Error};
-use crate::ik::{leg_fk, leg_ik};
-use crate::model::{Model, FOOT_POINTS, KNEE_POINTS_START, N_CONTACTS, N_JOINTS, N_LEGS};
-use crate::pose::{leg_geometry, standing_state};
-use crate::sim::{step, Controls};
-use crate::spatial::Vec3;
-use crate::state::{Data, State};
+use crate::gait::cpg::{Cpg, CpgError, CpgParams, Gait, FOOT_PITCH_TARGET};
+use crate::gait::ik::{leg_fk, leg_ik};
+use crate::gait::pose::{leg_geometry, standing_state};
+use crate::physics::dynamics::forward_kinematics;
+use crate::physics::model::{Model, FOOT_POINTS, KNEE_POINTS_START, N_CONTACTS, N_JOINTS, N_LEGS};
+use crate::physics::spatial::Vec3;
+use crate::physics::state::{Data, State};
+use crate::physics::step::{step, Controls};
 
 /// The thesis's manually tuned parameters of §4.2 for `gait`: [`CpgParams::CRAWL`] (0.025 m,
 /// 0.1 m, 0.96 Hz, duty 0.75) for the crawl ([`Gait::Walk`]), [`CpgParams::TROT`] (0.05 m,
@@ -156,7 +156,7 @@ impl Walker {
 /// servos at the next step (or at once after an explicit `update_references`).
 ///
 /// # Errors
-/// [`Error::Diverged`] from [`crate::sim::step`]; the state and the walker are then left as
+/// [`Error::Diverged`] from [`crate::physics::step::step`]; the state and the walker are then left as
 /// they were before the step.
 pub fn walk_step(
     model: &Model,
@@ -174,7 +174,7 @@ pub fn walk_step(
 
 /// World-frame toe-tip positions (m), leg order: the point `foot_length` along the foot's x
 /// axis from the ankle, the point the IK targets. Needs
-/// [`crate::dynamics::forward_kinematics`] of the state of interest in `data`.
+/// [`crate::physics::dynamics::forward_kinematics`] of the state of interest in `data`.
 pub fn toe_positions_world(model: &Model, data: &Data) -> [[f64; 3]; N_LEGS] {
     let toe = Vec3::new(model.params.robot.foot_length, 0.0, 0.0);
     std::array::from_fn(|l| {

@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use crate::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
 use crate::error::Error;
-use crate::model::Model;
+use crate::physics::model::Model;
+use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
 
 /// A thread pool of `threads` workers (0 = one per core).
 pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, Error> {

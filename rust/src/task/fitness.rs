@@ -12,7 +12,7 @@
 //! * **f (eq. 7.1)** `= w1 f_B + w2 f_E` (thesis: w1 = w2 = 1; the units are mixed, as in the
 //!   thesis).
 
-use crate::state::{Data, State};
+use crate::physics::state::{Data, State};
 
 /// Floor on the mean forward velocity in f_E (eq. 6.1), m/s.
 pub const VELOCITY_FLOOR: f64 = 0.005;

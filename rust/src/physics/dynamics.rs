@@ -16,11 +16,11 @@
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 use crate::error::Error;
-use crate::model::{Model, N_BODIES, N_DOF, N_JOINTS};
-use crate::spatial::{
+use crate::physics::model::{Model, N_BODIES, N_DOF, N_JOINTS};
+use crate::physics::spatial::{
     AxisRotation, Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3,
 };
-use crate::state::{Data, State};
+use crate::physics::state::{Data, State};
 
 /// Gravitational acceleration in world coordinates, m/s².
 #[inline]

@@ -1,12 +1,12 @@
 //! Named postures: the nominal standing pose built from the CPG's nominal stance (§4.2) by the
 //! closed-form leg inverse kinematics (§3.1).
 
-use crate::cpg::{nominal_stance, FOOT_PITCH_TARGET};
 use crate::error::{check_range, Error};
-use crate::ik::{leg_ik, LegGeometry, FOOT_HALF_HEIGHT};
-use crate::model::{Model, N_JOINTS, N_LEGS};
-use crate::spatial::Vec3;
-use crate::state::State;
+use crate::gait::cpg::{nominal_stance, FOOT_PITCH_TARGET};
+use crate::gait::ik::{leg_ik, LegGeometry, FOOT_HALF_HEIGHT};
+use crate::physics::model::{Model, N_JOINTS, N_LEGS};
+use crate::physics::spatial::Vec3;
+use crate::physics::state::State;
 
 /// Leg link lengths of `model` for the inverse kinematics.
 pub fn leg_geometry(model: &Model) -> LegGeometry {

@@ -1,88 +1,28 @@
-//! pyo3 bindings: the native module `quadgait_env._core` (built by maturin with the `python`
-//! feature). Every entry point validates its arguments and maps [`Error`] to Python
-//! exceptions: `InvalidParameter` → `ValueError`, `Diverged` → `RuntimeError`. Nothing panics
-//! across the boundary: array arguments are converted and checked before any Rust code runs.
+//! Bindings of the physics layer: the rigid-body functions and the `Simulator` class.
 
-use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::contact::contact_potential_energy;
-use crate::dynamics::{
+use crate::error::Error;
+use crate::gait::pose::standing_state;
+use crate::physics::contact::contact_potential_energy;
+use crate::physics::dynamics::{
     bias_vector, forward_dynamics as fd, forward_kinematics, kinetic_energy, mass_matrix as mm,
     potential_energy,
 };
-use crate::error::Error;
-use crate::model::{
-    Model, ModelParams, BODY_NAMES, JOINT_NAMES, LEG_NAMES, N_CONTACTS, N_DOF, N_JOINTS, N_LEGS,
-};
-use crate::pose::standing_state;
-use crate::sim::Simulator as RustSimulator;
-use crate::spatial::Vec3;
-use crate::state::{Data, State};
-use crate::urdf::robot_urdf as urdf;
+use crate::physics::model::{Model, ModelParams, N_CONTACTS, N_DOF, N_JOINTS, N_LEGS};
+use crate::physics::spatial::Vec3;
+use crate::physics::state::{Data, State};
+use crate::physics::step::Simulator as RustSimulator;
+use crate::physics::urdf::robot_urdf as urdf;
+use crate::python::convert::{finite_vector_arg, to_py_err, vector_arg};
 
 /// The default model, built once.
 fn thesis_model() -> &'static Model {
     static MODEL: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
     MODEL.get_or_init(Model::thesis)
-}
-
-/// Converts a core error to the Python exception the conventions prescribe.
-pub fn to_py_err(e: Error) -> PyErr {
-    match e {
-        Error::InvalidParameter { .. } => PyValueError::new_err(e.to_string()),
-        Error::Diverged { .. } => PyRuntimeError::new_err(e.to_string()),
-    }
-}
-
-/// Reads any array-like of numbers as a 1-D `f64` vector of length `len`, naming `name` in
-/// the error on a wrong shape or a non-numeric value. Non-finite values are checked by the
-/// callers that need to.
-pub fn vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
-    // Fast path: a float64 ndarray of the right shape (any strides) is read directly.
-    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
-        if arr.shape() == [len] {
-            return Ok(arr.readonly().as_array().iter().copied().collect());
-        }
-    }
-    let np = obj.py().import("numpy")?;
-    let not_numbers = || {
-        PyValueError::new_err(format!(
-            "{name} must be an array of real numbers of shape ({len},)"
-        ))
-    };
-    // numpy would cast complex to float64 silently dropping the imaginary part.
-    let complex = np
-        .call_method1("iscomplexobj", (obj,))
-        .and_then(|r| r.extract::<bool>())
-        .unwrap_or(false);
-    if complex {
-        return Err(not_numbers());
-    }
-    let arr = np
-        .call_method1("asarray", (obj, "float64"))
-        .map_err(|_| not_numbers())?;
-    let arr = arr
-        .cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| PyValueError::new_err(format!("{name} must be an array of float64")))?;
-    if arr.shape() != [len] {
-        return Err(PyValueError::new_err(format!(
-            "{name} must have shape ({len},), got shape {:?}",
-            arr.shape()
-        )));
-    }
-    // Iterating the view also accepts non-contiguous arrays (slices with a step, columns).
-    Ok(arr.readonly().as_array().iter().copied().collect())
-}
-
-/// Reads a finite 1-D vector (see [`vector_arg`]); NaN or inf raise `ValueError` naming the
-/// first bad index.
-pub fn finite_vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
-    let v = vector_arg(obj, name, len)?;
-    crate::error::check_finite(name, &v).map_err(to_py_err)?;
-    Ok(v)
 }
 
 fn rows<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> Bound<'py, PyArray2<f64>> {
@@ -566,19 +506,12 @@ impl Simulator {
     }
 }
 
-/// The native module.
-#[pymodule]
-fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+/// Adds the physics functions and the `Simulator` class to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(forward_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(mass_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(bias_forces, m)?)?;
     m.add_function(wrap_pyfunction!(robot_urdf, m)?)?;
     m.add_class::<Simulator>()?;
-    crate::python_env::register(m)?;
-    crate::python_walk::register(m)?;
-    m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
-    m.add("BODY_NAMES", BODY_NAMES.to_vec())?;
-    m.add("LEG_NAMES", LEG_NAMES.to_vec())?;
-    m.add("N_CONTACTS", N_CONTACTS)?;
     Ok(())
 }

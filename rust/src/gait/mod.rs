@@ -1,0 +1,8 @@
+//! The gait layer (thesis Chapter 4): the Kuramoto [`cpg`] (eqs. 4.1–4.3), closed-form leg
+//! inverse kinematics [`ik`] (eqs. 3.1–3.15), standing [`pose`]s, and the [`closed_loop`]
+//! CPG → IK → servos → dynamics.
+
+pub mod closed_loop;
+pub mod cpg;
+pub mod ik;
+pub mod pose;
