@@ -1,8 +1,8 @@
 //! Runs a fixed number of standing physics steps; used with `valgrind --tool=callgrind` to
 //! count instructions per step independently of machine noise.
 
-use quadgait::physics::model::Model;
 use quadgait::gait::pose::standing_state;
+use quadgait::physics::model::Model;
 use quadgait::{step, Controls, Data};
 
 fn main() {
