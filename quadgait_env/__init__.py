@@ -25,15 +25,15 @@ from quadgait_env._core import (
     robot_urdf,
     simulate,
 )
-from quadgait_env.env import QuadTrotEnv
-from quadgait_env.fitness import evaluate
-from quadgait_env.vector import QuadTrotVectorEnv
+from quadgait_env.envs.quadtrot import QuadTrotEnv
+from quadgait_env.envs.vector import QuadTrotVectorEnv
+from quadgait_env.evaluation import evaluate
 
 if "QuadTrot-v0" not in gym.registry:
     gym.register(
         id="QuadTrot-v0",
-        entry_point="quadgait_env.env:QuadTrotEnv",
-        vector_entry_point="quadgait_env.vector:QuadTrotVectorEnv",
+        entry_point="quadgait_env.envs.quadtrot:QuadTrotEnv",
+        vector_entry_point="quadgait_env.envs.vector:QuadTrotVectorEnv",
         max_episode_steps=None,
     )
 

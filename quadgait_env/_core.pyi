@@ -80,7 +80,8 @@ OBS_DIM: Final[int]
 
 ACTION_BOUNDS: Final[dict[str, tuple[float, float]]]
 """Physical (low, high) of each ``QuadTrot-v0`` action parameter, by name (m, Hz, rad, or
-dimensionless for the duty factor): the single source of ``quadgait_env.env.ACTION_BOUNDS``."""
+dimensionless for the duty factor): the single source of
+``quadgait_env.envs.quadtrot.ACTION_BOUNDS``."""
 
 OBS_LOW: Final[list[float]]
 """Lower bound of each of the :data:`OBS_DIM` observation components, in its unit (m/s, rad,
@@ -563,7 +564,7 @@ class EnvCoreHandle:
     episode semantics. A new handle is reset with seed 0.
 
     Args:
-        config: the configuration dict built by ``quadgait_env.env.make_config`` (physical
+        config: the configuration dict built by ``quadgait_env.envs.quadtrot.make_config`` (physical
             units; validated again here).
 
     Raises:
@@ -633,7 +634,7 @@ class BatchHandle:
     bits as an :class:`EnvCoreHandle` with the same seeds, on any number of threads.
 
     Args:
-        config: the configuration dict built by ``quadgait_env.env.make_config``.
+        config: the configuration dict built by ``quadgait_env.envs.quadtrot.make_config``.
         num_envs: number of sub-environments, >= 1.
         num_threads: worker threads (0 = one per core).
 

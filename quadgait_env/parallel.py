@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.fitness import evaluate
+from quadgait_env.evaluation import evaluate
 
 BACKENDS = ("local", "ray")
 

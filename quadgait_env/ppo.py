@@ -1,5 +1,5 @@
 """PPO (Stable-Baselines3) on ``QuadTrot-v0`` through the native Rust batch
-(:func:`quadgait_env.sb3.make_vec_env`): a per-velocity policy, or one conditioned on the
+(:func:`quadgait_env.envs.sb3.make_vec_env`): a per-velocity policy, or one conditioned on the
 commanded velocity (``target_velocity=(low, high)``; the velocity is observation 0).
 
 The stack is ``QuadTrotSB3VecEnv -> FeasibleActions -> VecNormalize``: actions are mapped into
@@ -34,8 +34,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
 
-from quadgait_env.env import QuadTrotEnv, make_config
-from quadgait_env.sb3 import make_vec_env
+from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config
+from quadgait_env.envs.sb3 import make_vec_env
 from quadgait_env.tuning import feasible_action_box
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``

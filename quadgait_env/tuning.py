@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.env import ACTION_BOUNDS, ACTION_DIMS, to_action
-from quadgait_env.fitness import evaluate
+from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_action
+from quadgait_env.evaluation import evaluate
 from quadgait_env.ga import THESIS_GENES, GAConfig, GAResult, run, step_size_constraint
 
 #: Names of the thesis's tuned parameters (the env's default ``action_params``).

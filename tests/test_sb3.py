@@ -13,7 +13,7 @@ from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 
 from quadgait_env import QuadTrotEnv  # noqa: E402
-from quadgait_env.sb3 import make_vec_env  # noqa: E402
+from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402
 
 #: Short episodes in which about half the sub-envs fall, at varied steps (see test_vector).
 SAGGY = {

@@ -9,8 +9,8 @@ import pytest
 
 import quadgait_env  # noqa: F401  (registers QuadTrot-v0)
 from quadgait_env import QuadTrotEnv, QuadTrotVectorEnv, evaluate
-from quadgait_env.env import to_action
-from quadgait_env.vector import SUMMARY_KEYS
+from quadgait_env.envs.quadtrot import to_action
+from quadgait_env.envs.vector import SUMMARY_KEYS
 
 #: Short episodes in which about half the sub-envs fall (the trunk sagging 15 mm below the
 #: stance counts as a fall), at varied steps: the sub-envs' episodes end out of step.

@@ -56,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.env import ACTION_BOUNDS, ACTION_DIMS, to_params
+from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_params
 from quadgait_env.ga import THESIS_GENES, BinaryGA, GAConfig, step_size_constraint
 from quadgait_env.parallel import BACKENDS, PopulationEvaluator
 from quadgait_env.tuning import STEP_SIZE_RANGE, CachedEvaluator, feasible_action_box

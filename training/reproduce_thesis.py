@@ -165,7 +165,7 @@ def write_tables(out: Path, cells: dict, velocities) -> None:
 def rollout_angles(fitness: str, velocity: float, params: tuple[float, float], aid: bool):
     """Trunk roll/pitch/yaw every 10 ms over one episode with constant tuned parameters (the
     same episode the GA scored: decisions every 10 ms with the same action change nothing)."""
-    from quadgait_env.env import QuadTrotEnv, to_action
+    from quadgait_env.envs.quadtrot import QuadTrotEnv, to_action
 
     env = QuadTrotEnv(
         target_velocity=velocity,
@@ -240,7 +240,7 @@ def write_figures(out: Path, cells: dict, velocities) -> list[str]:
 
 def no_aid_validation(out: Path, cells: dict, velocities) -> list[dict[str, Any]]:
     """Re-simulates every tuned parameter set without the virtual aid (thesis §1)."""
-    from quadgait_env.fitness import evaluate
+    from quadgait_env.evaluation import evaluate
 
     rows = []
     for fitness in FITNESSES:

@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from quadgait_env import _core
-from quadgait_env.env import (
+from quadgait_env.envs.quadtrot import (
     ACTION_DIMS,
     OBSERVATION_STRUCTURE,
     action_space,

@@ -1,6 +1,6 @@
 """A Stable-Baselines3 ``VecEnv`` over the native batch (same-step reset, with
 ``terminal_observation`` in ``infos``), so that
-``PPO("MlpPolicy", quadgait_env.sb3.make_vec_env(num_envs=8))`` trains with no other glue.
+``PPO("MlpPolicy", quadgait_env.envs.sb3.make_vec_env(num_envs=8))`` trains with no other glue.
 
 Stable-Baselines3 is an optional dependency: this module imports it lazily.
 """
@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.vector import SUMMARY_KEYS, QuadTrotVectorEnv, sub_env_seeds
+from quadgait_env.envs.vector import SUMMARY_KEYS, QuadTrotVectorEnv, sub_env_seeds
 
 try:
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 except ImportError as exc:  # pragma: no cover - exercised only without SB3
     raise ImportError(
-        "quadgait_env.sb3 needs stable-baselines3: pip install 'quadgait-env[rl]'"
+        "quadgait_env.envs.sb3 needs stable-baselines3: pip install 'quadgait-env[rl]'"
     ) from exc
 
 

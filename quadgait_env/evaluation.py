@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from quadgait_env import _core
-from quadgait_env.env import action_bounds, make_config, to_action
-from quadgait_env.vector import sub_env_seeds
+from quadgait_env.envs.quadtrot import action_bounds, make_config, to_action
+from quadgait_env.envs.vector import sub_env_seeds
 
 
 def evaluate(
@@ -29,7 +29,7 @@ def evaluate(
         CPG parameters in the order of ``action_params`` — physical units (m, Hz, rad …)
         unless ``normalized``, in which case they are actions (values outside [-1, 1] are
         clipped, as the env clips actions). Physical values are mapped to actions with
-        :func:`quadgait_env.env.to_action` and must lie within the action bounds.
+        :func:`quadgait_env.envs.quadtrot.to_action` and must lie within the action bounds.
     seed : int or sequence of n ints
         Episode ``i`` is reset exactly as ``QuadTrotEnv.reset(seed=seed + i)`` (or
         ``seed[i]``), so ``evaluate`` returns bit for bit what n env episodes with those
@@ -85,7 +85,7 @@ def evaluate(
             raise ValueError(f"seed has {len(seeds)} entries: expected {n}")
         from gymnasium.utils import seeding
 
-        from quadgait_env.env import core_seed
+        from quadgait_env.envs.quadtrot import core_seed
 
         seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seeds]
     infos = _core.evaluate(config, np.ascontiguousarray(actions), seeds, int(num_threads))
