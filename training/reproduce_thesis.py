@@ -1,180 +1,169 @@
-"""Regenerates the thesis's GA results: Tables 5.2, 6.1 and 7.1, Figures 5.6–7.2, and the
-no-aid validation the thesis promises (§1), from real runs of the simulator.
+"""Regenerates the thesis's GA results: Tables 5.2, 6.1 and 7.1, Figures 5.6–7.2, the
+no-aid validation the thesis promises (§1), and its findings C1–C7, from real runs of the
+simulator.
 
-``python -m training.reproduce_thesis --out DIR [--quick]``
+``python -m training.reproduce_thesis --out DIR [--quick]`` (needs the ``train`` extra for
+matplotlib and tqdm: ``pip install 'quadgait-env[train]'``).
 
 For each fitness (balance 5.4, energy 6.1, weighted 7.1) and each of the nine commanded
 velocities, the thesis GA (Table 5.1) tunes step height and step frequency (step size by
-eq. 5.1). Every finished (fitness, velocity) cell is written atomically to
-``DIR/cells/``; an interrupted run resumes from the last finished cell. Then:
+eq. 5.1), under the :class:`~quadgait_env.experiment.ExperimentOptions` given on the command
+line — by default the thesis text's reading: genes step height and step frequency (§5.2),
+eq. 5.2's intervals for the first generation only (§5.2), a six-step fitness window t_s =
+6/f (§5.4.2). Every finished (fitness, velocity) cell is written atomically to
+``DIR/cells/`` and validated when an interrupted run resumes (:mod:`training.cells`). Then:
 
 * ``DIR/table_5_2.csv``, ``table_6_1.csv``, ``table_7_1.csv`` (+ ``.md``): ours beside the
-  thesis's;
+  thesis's, with the achieved mean speed and a match mark per cell;
 * ``DIR/fig_*.png``: mean fitness per generation (Figs. 5.6, 6.1, 7.1 a–c) and trunk
   roll/pitch/yaw of the tuned gaits at 0.3 and 0.6 m/s (Figs. 5.7, 6.2, 7.2);
 * ``DIR/no_aid_validation.csv``: every tuned set re-simulated without the aid;
-* ``DIR/findings.md``: which of the thesis's observations hold here, from the data.
+* ``DIR/findings.md``: C1–C7 (:mod:`training.findings`), each criterion before its number.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
-import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
+from quadgait_env.results import check_out_dir, file_mode, write_atomic
+from quadgait_env.tuning import add_option_arguments, options_from_args
+from training.cells import run_cells
+from training.findings import Finding, aid_off_grid, all_findings, chapter4_measurements
+from training.thesis_reference import (
+    FIGURE_NUMBERS,
+    FITNESS_UNITS,
+    FITNESSES,
+    MATCH_CRITERION,
+    QUICK_VELOCITIES,
+    SPEED_GROUPS,
+    TABLE_NAMES,
+    THESIS_TABLES,
+    VELOCITIES,
+    matches,
+)
 
-VELOCITIES = (0.0125, 0.025, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
-QUICK_VELOCITIES = (0.05, 0.3, 0.6)
-FITNESSES = ("balance", "energy", "weighted")
-TABLE_NAMES = {"balance": "table_5_2", "energy": "table_6_1", "weighted": "table_7_1"}
-FIGURE_NUMBERS = {"balance": ("5.6", "5.7"), "energy": ("6.1", "6.2"), "weighted": ("7.1", "7.2")}
-#: The thesis's published tables (velocity m/s: step frequency 1/s, step height m, step
-#: size m), Tables 5.2, 6.1 and 7.1 — the reference our results are printed beside.
-THESIS_TABLES: dict[str, dict[float, tuple[float, float, float]]] = {
-    "balance": {
-        0.0125: (0.8, 0.03, 0.0156),
-        0.025: (1.1299, 0.0424, 0.0222),
-        0.05: (0.8, 0.06, 0.0626),
-        0.1: (1.1111, 0.04, 0.09),
-        0.2: (0.8696, 0.08, 0.23),
-        0.3: (1.1111, 0.09, 0.27),
-        0.4: (1.0526, 0.07, 0.38),
-        0.5: (2.451, 0.0941, 0.204),
-        0.6: (2.5, 0.05, 0.24),
-    },
-    "energy": {
-        0.0125: (0.8696, 0.03, 0.0144),
-        0.025: (0.8, 0.03, 0.0312),
-        0.05: (0.9091, 0.03, 0.055),
-        0.1: (0.9542, 0.0324, 0.1048),
-        0.2: (0.9524, 0.03, 0.21),
-        0.3: (2.5, 0.03, 0.12),
-        0.4: (2.5, 0.04, 0.16),
-        0.5: (2.5, 0.06, 0.2),
-        0.6: (2.5, 0.03, 0.24),
-    },
-    "weighted": {
-        0.0125: (0.8, 0.03, 0.0156),
-        0.025: (0.9091, 0.03, 0.0276),
-        0.05: (0.9091, 0.03, 0.055),
-        0.1: (0.8696, 0.03, 0.0114),
-        0.2: (1.1111, 0.03, 0.18),
-        0.3: (2.5, 0.04, 0.12),
-        0.4: (2.5, 0.04, 0.16),
-        0.5: (2.5, 0.04, 0.2),
-        0.6: (2.5, 0.04, 0.24),
-    },
-}
-FITNESS_UNITS = {"balance": "N·m", "energy": "J/m", "weighted": "N·m + J/m"}
-SPEED_GROUPS = {
-    "slow": (0.0125, 0.025, 0.05),
-    "medium": (0.1, 0.2, 0.3),
-    "high": (0.4, 0.5, 0.6),
-}
+__all__ = ["reproduce", "main", "write_tables"]
+
+TABLE_FIELDS = (
+    "velocity",
+    "step_frequency",
+    "step_height",
+    "step_size",
+    "mean_velocity",
+    "fitness",
+    "thesis_step_frequency",
+    "thesis_step_height",
+    "thesis_step_size",
+    "frequency_match",
+    "height_match",
+)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Writes ``text`` to ``path`` atomically (temporary file in the same folder + rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+def save_figure(fig, path: Path) -> None:
+    """Saves a matplotlib figure atomically with the umask's mode (via a temporary file)."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        os.fchmod(fd, file_mode())
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, dpi=110, format="png")
         os.replace(tmp, path)
     except BaseException:
-        os.unlink(tmp)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
         raise
 
 
-def cell_path(out: Path, fitness: str, velocity: float) -> Path:
-    return out / "cells" / f"{fitness}_{velocity:g}.json"
+def table_rows(cells: dict, fitness: str, velocities) -> list[dict[str, Any]]:
+    """One row per velocity: ours, the achieved mean speed, the thesis's, the match marks."""
+    rows = []
+    for v in velocities:
+        c = cells[(fitness, v)]
+        tf, th, ts = THESIS_TABLES[fitness][v]
+        f_ok, h_ok = matches(fitness, v, c["step_frequency"], c["step_height"])
+        rows.append(
+            {
+                "velocity": v,
+                "step_frequency": c["step_frequency"],
+                "step_height": c["step_height"],
+                "step_size": c["step_size"],
+                "mean_velocity": c["mean_velocity"],
+                "fitness": c["best_fitness"],
+                "thesis_step_frequency": tf,
+                "thesis_step_height": th,
+                "thesis_step_size": ts,
+                "frequency_match": f_ok,
+                "height_match": h_ok,
+            }
+        )
+    return rows
 
 
-def run_cells(
-    out: Path, velocities, config: GAConfig, seed: int, progress: bool, use_cache: bool = True
-) -> dict:
-    """Runs (or loads, when already finished) every (fitness, velocity) GA cell."""
-    from tqdm import tqdm
-
-    from quadgait_env.tuning import tune
-
-    cells: dict[tuple[str, float], dict[str, Any]] = {}
-    todo = [(f, v) for f in FITNESSES for v in velocities]
-    bar = tqdm(todo, desc="GA cells", unit="cell", disable=not progress)
-    for fitness, velocity in bar:
-        path = cell_path(out, fitness, velocity)
-        bar.set_postfix(cell=f"{fitness} {velocity:g} m/s")
-        if path.exists():
-            cells[(fitness, velocity)] = json.loads(path.read_text())
-            continue
-        result = tune(velocity, fitness, config=config, seed=seed, use_cache=use_cache)
-        record = result.to_dict()
-        write_atomic(path, json.dumps(record))
-        cells[(fitness, velocity)] = record
-    return cells
-
-
-def write_tables(out: Path, cells: dict, velocities) -> None:
+def write_tables(out: Path, cells: dict, velocities) -> dict[str, int]:
+    """Writes the three tables (CSV + Markdown) and returns the match count of each."""
+    counts = {}
     for fitness in FITNESSES:
         name = TABLE_NAMES[fitness]
-        rows = []
-        for v in velocities:
-            c = cells[(fitness, v)]
-            tf, th, ts = THESIS_TABLES[fitness][v]
-            rows.append(
-                [
-                    v,
-                    c["step_frequency"],
-                    c["step_height"],
-                    c["step_size"],
-                    c["best_fitness"],
-                    tf,
-                    th,
-                    ts,
-                ]
-            )
-        header = [
-            "velocity",
-            "step_frequency",
-            "step_height",
-            "step_size",
-            "fitness",
-            "thesis_step_frequency",
-            "thesis_step_height",
-            "thesis_step_size",
-        ]
-        lines = [",".join(header)] + [",".join(f"{x:.12g}" for x in r) for r in rows]
-        write_atomic(out / f"{name}.csv", "\n".join(lines) + "\n")
+        rows = table_rows(cells, fitness, velocities)
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=TABLE_FIELDS, lineterminator="\n")
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: f"{x:.12g}" if isinstance(x, float) else x for k, x in r.items()})
+        write_atomic(out / f"{name}.csv", buffer.getvalue())
+        counts[fitness] = sum(r["frequency_match"] and r["height_match"] for r in rows)
         md = [
-            "| v (m/s) | f (1/s) | h_s (m) | l_s (m) | fitness "
-            "| thesis f | thesis h_s | thesis l_s |",
-            "|---|---|---|---|---|---|---|---|",
+            f"Match (✓): {MATCH_CRITERION}. {counts[fitness]} of {len(rows)} cells match.",
+            "",
+            "| v (m/s) | f (1/s) | h_s (m) | l_s (m) | achieved v̄ (m/s) | fitness "
+            "| thesis f | thesis h_s | thesis l_s | match |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
-        md += ["| " + " | ".join(f"{x:.4g}" for x in r) + " |" for r in rows]
+        for r in rows:
+            mark = (
+                "✓"
+                if r["frequency_match"] and r["height_match"]
+                else (
+                    "f only" if r["frequency_match"] else ("h only" if r["height_match"] else "✗")
+                )
+            )
+            md.append(
+                f"| {r['velocity']:g} | {r['step_frequency']:.4g} | {r['step_height']:.4g} "
+                f"| {r['step_size']:.4g} | {r['mean_velocity']:.4g} | {r['fitness']:.4g} "
+                f"| {r['thesis_step_frequency']:.4g} | {r['thesis_step_height']:.4g} "
+                f"| {r['thesis_step_size']:.4g} | {mark} |"
+            )
         write_atomic(out / f"{name}.md", "\n".join(md) + "\n")
+    return counts
 
 
-def rollout_angles(fitness: str, velocity: float, params: tuple[float, float], aid: bool):
-    """Trunk roll/pitch/yaw every 10 ms over one episode with constant tuned parameters (the
-    same episode the GA scored: decisions every 10 ms with the same action change nothing)."""
+def rollout_angles(fitness: str, velocity: float, params, options: ExperimentOptions):
+    """Trunk roll/pitch/yaw every 10 ms over one episode with constant tuned parameters, with
+    the aid as tuned; the window is the one the GA scored, rounded up to 10 ms (decisions
+    every 10 ms with the same action change nothing)."""
     from quadgait_env.envs.quadtrot import QuadTrotEnv, to_action
 
+    window = float(options.window_seconds(np.array([params[1]]))[0])
     env = QuadTrotEnv(
         target_velocity=velocity,
         fitness=fitness,
-        virtual_aid=aid,
+        virtual_aid=options.virtual_aid,
         decision_interval=0.01,
-        episode_duration=7.5,
+        episode_duration=np.ceil(window / 0.01 - 1e-9) * 0.01,
     )
-    obs, _ = env.reset(seed=0)
+    obs, _ = env.reset(seed=options.episode_seed)
     action = to_action(np.array(params), env.action_params)
     t, angles = [0.0], [obs[1:4]]
     done = False
@@ -186,7 +175,7 @@ def rollout_angles(fitness: str, velocity: float, params: tuple[float, float], a
     return np.array(t), np.degrees(np.array(angles))
 
 
-def write_figures(out: Path, cells: dict, velocities) -> list[str]:
+def write_figures(out: Path, cells: dict, velocities, options: ExperimentOptions) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -209,7 +198,7 @@ def write_figures(out: Path, cells: dict, velocities) -> list[str]:
             ax.grid(alpha=0.3)
         fig.tight_layout()
         path = out / f"fig_{conv.replace('.', '_')}_{fitness}_mean_fitness.png"
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path)
         plt.close(fig)
         written.append(path.name)
 
@@ -219,7 +208,7 @@ def write_figures(out: Path, cells: dict, velocities) -> list[str]:
         fig, axes = plt.subplots(1, len(shown), figsize=(5.5 * len(shown), 3.4), squeeze=False)
         for ax, v in zip(axes[0], shown, strict=True):
             c = cells[(fitness, v)]
-            t, rpy = rollout_angles(fitness, v, (c["step_height"], c["step_frequency"]), True)
+            t, rpy = rollout_angles(fitness, v, (c["step_height"], c["step_frequency"]), options)
             for k, name in enumerate(("roll", "pitch", "yaw")):
                 ax.plot(t, rpy[:, k], label=name)
             ax.set_title(
@@ -232,14 +221,17 @@ def write_figures(out: Path, cells: dict, velocities) -> list[str]:
             ax.grid(alpha=0.3)
         fig.tight_layout()
         path = out / f"fig_{angles.replace('.', '_')}_{fitness}_trunk_angles.png"
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path)
         plt.close(fig)
         written.append(path.name)
     return written
 
 
-def no_aid_validation(out: Path, cells: dict, velocities) -> list[dict[str, Any]]:
-    """Re-simulates every tuned parameter set without the virtual aid (thesis §1)."""
+def no_aid_validation(
+    out: Path, cells: dict, velocities, options: ExperimentOptions, env_kwargs: dict
+) -> list[dict[str, Any]]:
+    """Re-simulates every tuned parameter set without the virtual aid (thesis §1), in the
+    window the GA scored it."""
     from quadgait_env.evaluation import evaluate
 
     rows = []
@@ -248,11 +240,12 @@ def no_aid_validation(out: Path, cells: dict, velocities) -> list[dict[str, Any]
             c = cells[(fitness, v)]
             _, infos = evaluate(
                 np.array([[c["step_height"], c["step_frequency"]]]),
-                seed=[0],
+                seed=[options.episode_seed],
                 target_velocity=v,
                 # Scored by energy: without the aid f_B is 0; the dynamics do not depend on it.
                 fitness="energy",
-                virtual_aid=False,
+                **{**options.episode_kwargs(c["step_frequency"]), "virtual_aid": False},
+                **env_kwargs,
             )
             info = infos[0]
             rows.append(
@@ -261,117 +254,172 @@ def no_aid_validation(out: Path, cells: dict, velocities) -> list[dict[str, Any]
                     "velocity": v,
                     "step_frequency": c["step_frequency"],
                     "step_height": c["step_height"],
-                    "walks_without_falling": not info["fell"],
+                    "walks_without_falling": not (info["fell"] or info["diverged"]),
                     "fall_time": info["simulated_time"] if info["fell"] else "",
                     "mean_velocity": info["mean_velocity"],
                     "velocity_ratio": info["mean_velocity"] / v,
                     "cost_of_transport": info["cost_of_transport"],
-                    "mean_velocity_with_aid": c["best_info"]["mean_velocity"],
+                    "mean_velocity_with_aid": c["mean_velocity"],
                 }
             )
-    path = out / "no_aid_validation.csv"
-    with tempfile.NamedTemporaryFile("w", dir=out, delete=False, newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(f.name, path)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(out / "no_aid_validation.csv", buffer.getvalue())
     return rows
 
 
-def findings(cells: dict, velocities, validation: list[dict[str, Any]]) -> str:
-    """The thesis's observations, checked against the data (nothing here is fixed text about
-    the outcome: every verdict is computed)."""
-    lines = ["# Findings: which of the thesis's observations hold in quadgait", ""]
+def speed_range(cells: dict) -> tuple[float, float]:
+    """Smallest and largest achieved/commanded mean-speed ratio over the tuned cells (aid as
+    tuned)."""
+    ratios = [c["mean_velocity"] / v for (_, v), c in cells.items()]
+    return min(ratios), max(ratios)
 
-    def verdict(ok: bool) -> str:
-        return "**holds**" if ok else "**does not hold**"
 
-    # 1. Mean fitness converges (Figs. 5.6, 6.1, 7.1).
-    converged = []
-    for (fitness, v), c in cells.items():
-        mean = np.array(c["mean_fitness"])
-        tail = mean[-min(5, len(mean)) :]
-        settled = (tail.max() - tail.min()) <= 0.05 * abs(tail.mean()) + 1e-12
-        converged.append((fitness, v, mean[-1] < mean[0], settled))
-    n_dec = sum(d for *_, d, _ in converged)
-    n_set = sum(s for *_, s in converged)
-    total = len(converged)
-    lines += [
-        f"1. *Mean fitness converges* — {verdict(n_dec == total and n_set >= 0.8 * total)}: the "
-        f"population's mean fitness fell from the first to the last generation in {n_dec} of "
-        f"{total} cells and varied by at most 5 % over the last generations in {n_set} of "
-        f"{total}.",
-    ]
-    # 2. Energy fitness drives the step height to its lower bound (§6.2).
-    heights = [cells[("energy", v)]["step_height"] for v in velocities]
-    at_low = sum(abs(h - 0.03) < 1e-9 for h in heights)
-    lines += [
-        f"2. *Energy fitness drives step height to its lower bound, 0.03 m* (§6.2) — "
-        f"{verdict(at_low >= 0.7 * len(heights))}: energy-tuned step heights "
-        f"{', '.join(f'{h:.3f}' for h in heights)} m; {at_low} of {len(heights)} at 0.03 m.",
-    ]
-    # 3. At high speeds energy and weighted fitness choose the top frequency.
-    high = [v for v in velocities if v >= 0.3]
-    if high:
-        tops = {f: [cells[(f, v)]["step_frequency"] for v in high] for f in ("energy", "weighted")}
-        n_top = sum(abs(x - 2.5) < 1e-9 for xs in tops.values() for x in xs)
-        n_all = sum(len(xs) for xs in tops.values())
-        lines += [
-            f"3. *At high speeds (≥ 0.3 m/s) energy and weighted fitness choose the top "
-            f"frequency, 2.5 Hz* (Tables 6.1, 7.1) — {verdict(n_top >= 0.7 * n_all)}: "
-            + "; ".join(
-                f"{f}: " + ", ".join(f"{x:.3g}" for x in xs) + " Hz" for f, xs in tops.items()
-            )
-            + f" ({n_top} of {n_all} at 2.5 Hz). Above 0.5 m/s eq. 5.2's 0.25 m step-size cap "
-            f"itself forces f ≥ v / 0.25.",
-        ]
-    # 4. Balance prefers longer, slower steps than energy (§6.2).
-    fb = np.array([cells[("balance", v)]["step_frequency"] for v in velocities])
-    fe = np.array([cells[("energy", v)]["step_frequency"] for v in velocities])
-    slower = int(np.sum(fb < fe - 1e-9))
-    same = int(np.sum(np.abs(fb - fe) <= 1e-9))
-    lines += [
-        f"4. *Balance fitness prefers longer, slower steps than energy fitness* (§6.2) — "
-        f"{verdict(slower > len(velocities) / 2)}: the balance-tuned frequency is lower than "
-        f"the energy-tuned one at {slower} of {len(velocities)} velocities (equal at {same}); "
-        f"mean {fb.mean():.2f} Hz vs {fe.mean():.2f} Hz, so mean step size "
-        f"{np.mean(np.array(velocities) / fb):.3f} m vs "
-        f"{np.mean(np.array(velocities) / fe):.3f} m.",
-    ]
-    walks = sum(r["walks_without_falling"] for r in validation)
-    lines += [
-        f"5. *Tuned parameters walk without the aid* (§1, the thesis's promised validation): "
-        f"{walks} of {len(validation)} tuned sets walk the whole episode with the aid removed; "
-        f"see `no_aid_validation.csv` for their speeds and costs of transport.",
+def findings_markdown(
+    findings: list[Finding],
+    counts: dict[str, int],
+    n: int,
+    ratios: tuple[float, float],
+    options: ExperimentOptions,
+) -> str:
+    lines = [
+        "# Findings: which of the thesis's observations hold in quadgait",
         "",
-        "Where an observation fails, the likely reason is that this simulator is not the "
-        "thesis's: its contact model uses a fixed K_z instead of the adaptive one of ref. "
-        "[65], its servo gains and stance are quadgait's documented defaults, its step size "
-        "is the stride (so eq. 5.1 holds kinematically), and eq. 5.2's step-size range is "
-        "enforced (the thesis's own Table 5.2 exceeds it at 0.3 and 0.4 m/s).",
+        f"Options: `{json.dumps(options.to_dict())}`.",
+        "",
+        "Verdicts: *holds* when the stated criterion is met; *partly* when at least half of what "
+        "it asks for is; *does not hold* otherwise; *not testable* when the check could not "
+        "have failed.",
+        "",
+        f"**Tables.** Criterion: {MATCH_CRITERION}. Measured: "
+        + ", ".join(
+            f"Table {TABLE_NAMES[f][6:].replace('_', '.')} {counts[f]}/{n}" for f in FITNESSES
+        )
+        + f" ({sum(counts.values())} of {n * len(FITNESSES)} cells).",
+        "",
+        f"**Speed.** Achieved/commanded mean speed of the tuned gaits (aid on, as tuned): "
+        f"{ratios[0]:.2f}–{ratios[1]:.2f}× (the fitnesses do not score speed"
+        + (f"; speed tolerance {options.speed_tol:g} applied" if options.speed_tol else "")
+        + ").",
+        "",
     ]
+    lines += [f.markdown() for f in findings]
     return "\n".join(lines) + "\n"
 
 
+def reproduce(
+    out: Path,
+    velocities,
+    config: GAConfig,
+    seed: int,
+    options: ExperimentOptions,
+    *,
+    progress: bool = True,
+    use_cache: bool = True,
+    figures: bool = True,
+    env_kwargs: dict[str, Any] | None = None,
+    caches: dict | None = None,
+    grid_cache: dict | None = None,
+    chapter4: dict | None = None,
+    grid_points: int = 16,
+    desc: str = "GA cells",
+) -> dict[str, Any]:
+    """One full reproduction into ``out`` (cells, tables, validation, findings; figures if
+    asked); returns its summary. ``caches``/``grid_cache``/``chapter4`` let a sensitivity study
+    share episodes between variants."""
+    env_kwargs = dict(env_kwargs or {})
+    start = time.perf_counter()
+    cells = run_cells(
+        out,
+        velocities,
+        config,
+        seed,
+        options,
+        progress=progress,
+        use_cache=use_cache,
+        caches=caches,
+        env_kwargs=env_kwargs,
+        desc=desc,
+    )
+    ga_wall = time.perf_counter() - start
+    counts = write_tables(out, cells, velocities)
+    written = write_figures(out, cells, velocities, options) if figures else []
+    validation = no_aid_validation(out, cells, velocities, options, env_kwargs)
+    grid = aid_off_grid(velocities, options, env_kwargs, grid_points, grid_cache)
+    ch4 = chapter4 if chapter4 is not None else chapter4_measurements()
+    full = tuple(velocities) == VELOCITIES
+    findings = all_findings(cells, velocities, validation, grid, ch4)
+    ratios = speed_range(cells)
+    write_atomic(
+        out / "findings.md",
+        findings_markdown(findings, counts, len(velocities), ratios, options)
+        + ("" if full else "\n(Not all nine velocities: C4–C6 count over those run.)\n"),
+    )
+    requested = sum(c["episodes_requested"] for c in cells.values())
+    simulated = sum(c["episodes_simulated"] for c in cells.values())
+    sim_wall = sum(c["simulation_wall_seconds"] for c in cells.values())
+    cell_wall = sum(c["wall_seconds"] for c in cells.values())
+    summary = {
+        "options": options.to_dict(),
+        "env_kwargs": env_kwargs,
+        "matches": counts,
+        "findings": {f.key: {"verdict": f.verdict, "measured": f.measured} for f in findings},
+        "speed_ratio_range": list(ratios),
+        "aid_off_grid": grid,
+        "no_aid_walks": sum(bool(r["walks_without_falling"]) for r in validation),
+        "episodes_requested": requested,
+        "episodes_simulated": simulated,
+        "simulated_seconds": sum(c["simulated_seconds"] for c in cells.values()),
+        "ga_wall_seconds_this_run": ga_wall,
+        "ga_wall_seconds_all_cells": cell_wall,
+        "simulation_share": sim_wall / cell_wall if cell_wall > 0 else None,
+        "figures": written,
+    }
+    write_atomic(out / "summary.json", json.dumps(summary, indent=1))
+    return summary
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, help="output folder (created; resumable)")
-    parser.add_argument("--quick", action="store_true", help="3 velocities, 5 generations")
-    parser.add_argument("--generations", type=int, help="GA generations (default 20; quick 5)")
-    parser.add_argument("--seed", type=int, default=0, help="GA seed")
-    parser.add_argument("--no-progress", action="store_true")
+    parser = argparse.ArgumentParser(
+        description="Regenerates the thesis's Tables 5.2, 6.1, 7.1, Figures 5.6-7.2, the "
+        "no-aid validation and the findings C1-C7 from real GA runs. Needs the train extra "
+        "(pip install 'quadgait-env[train]': matplotlib, tqdm).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "--out", required=True, help="Output folder; created if missing, resumable."
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="Three velocities and 5 generations (a CI run)."
+    )
+    parser.add_argument(
+        "--generations",
+        type=int,
+        help="Evaluated GA generations including the initial one, an integer >= 1. "
+        "Default: 20 (Table 5.1), 5 with --quick.",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="Seed of the GA's random choices.")
+    parser.add_argument("--no-progress", action="store_true", help="Hide the progress bars.")
     parser.add_argument(
         "--no-cache",
         action="store_true",
-        help="simulate every requested episode (repeated chromosomes too): for timing",
+        help="Simulate every requested episode (repeated chromosomes too), for timing.",
     )
+    add_option_arguments(parser)
     args = parser.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     velocities = QUICK_VELOCITIES if args.quick else VELOCITIES
-    generations = args.generations or (5 if args.quick else 20)
+    generations = args.generations if args.generations is not None else (5 if args.quick else 20)
+    if generations < 1:
+        parser.error(
+            f"--generations = {generations} is invalid: expected an integer >= 1 (the GA "
+            "evaluates at least its initial generation)"
+        )
     try:
+        out = check_out_dir(args.out)
         config = GAConfig(generations=generations)
+        options = options_from_args(args)
     except ValueError as exc:
         parser.error(str(exc))
     meta_path = out / "run.json"
@@ -380,37 +428,30 @@ def main(argv: list[str] | None = None) -> int:
         "generations": generations,
         "seed": args.seed,
         "cache": not args.no_cache,
+        "options": options.to_dict(),
     }
-    if meta_path.exists() and json.loads(meta_path.read_text()) != meta:
-        parser.error(f"{out} holds a run with other settings ({meta_path}); use another --out")
+    if meta_path.exists():
+        try:
+            old = json.loads(meta_path.read_text())
+        except ValueError:
+            old = None
+        if old != meta:
+            parser.error(f"{out} holds a run with other settings ({meta_path}); use another --out")
     write_atomic(meta_path, json.dumps(meta))
-
-    start = time.perf_counter()
-    cells = run_cells(out, velocities, config, args.seed, not args.no_progress, not args.no_cache)
-    ga_wall = time.perf_counter() - start
-    write_tables(out, cells, velocities)
-    figures = write_figures(out, cells, velocities)
-    validation = no_aid_validation(out, cells, velocities)
-    write_atomic(out / "findings.md", findings(cells, velocities, validation))
-    requested = sum(c["episodes_requested"] for c in cells.values())
-    simulated = sum(c["episodes_simulated"] for c in cells.values())
-    sim_wall = sum(c["simulation_wall_seconds"] for c in cells.values())
-    cell_wall = sum(c["wall_seconds"] for c in cells.values())
-    summary = {
-        "episodes_requested": requested,
-        "episodes_simulated": simulated,
-        "simulated_seconds": sum(c["simulated_seconds"] for c in cells.values()),
-        "ga_wall_seconds_this_run": ga_wall,
-        "ga_wall_seconds_all_cells": cell_wall,
-        "simulation_share": sim_wall / cell_wall if cell_wall > 0 else None,
-        "figures": figures,
-    }
-    write_atomic(out / "summary.json", json.dumps(summary, indent=1))
+    summary = reproduce(
+        out,
+        velocities,
+        config,
+        args.seed,
+        options,
+        progress=not args.no_progress,
+        use_cache=not args.no_cache,
+    )
     print((out / "findings.md").read_text())
     print(
-        f"{requested} episodes requested, {simulated} simulated (repeated chromosomes are looked "
-        f"up); GA wall time {cell_wall:.1f} s over all cells, "
-        f"{100 * summary['simulation_share']:.0f} % of it in simulation. Outputs in {out}/"
+        f"{summary['episodes_requested']} episodes requested, {summary['episodes_simulated']} "
+        f"simulated (repeated chromosomes are looked up); GA wall time "
+        f"{summary['ga_wall_seconds_all_cells']:.1f} s over all cells. Outputs in {out}/"
     )
     return 0
 

@@ -1,0 +1,164 @@
+"""The (fitness, velocity) GA cells of a thesis reproduction: run, saved one file each
+(atomically), and on resume trusted only after validation.
+
+A saved cell is reused only if it parses, was made with this run's settings (fitness,
+velocity, GA config and seed, :class:`~quadgait_env.experiment.ExperimentOptions`, env
+keywords) and its values lie in their ranges (finite fitness, step height and frequency in
+eq. 5.2's/the env's bounds, step size = v / f by eq. 5.1, one mean fitness per generation).
+Anything else — a cell of another fitness, f = 99, NaN, a truncated or garbage file — gives a
+warning naming the file and is recomputed, so tables are only ever written from validated
+cells.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from quadgait_env.experiment import FREQUENCY_RANGE, STEP_HEIGHT_RANGE, ExperimentOptions
+from quadgait_env.ga import GAConfig
+from quadgait_env.results import write_atomic
+from quadgait_env.tuning import EpisodeCache
+from training.thesis_reference import FITNESSES
+
+
+class StaleCellWarning(UserWarning):
+    """A saved cell file failed validation and is recomputed."""
+
+
+def cell_path(out: Path, fitness: str, velocity: float) -> Path:
+    """Where the cell of (fitness, velocity) is saved."""
+    return out / "cells" / f"{fitness}_{velocity:g}.json"
+
+
+def _finite(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def cell_problem(
+    record: Any,
+    fitness: str,
+    velocity: float,
+    settings: dict[str, Any],
+) -> str | None:
+    """Why a loaded cell cannot be used for this run, or None if it can.
+
+    ``settings`` is the run's ``{"config": ..., "seed": ..., "options": ..., "env_kwargs":
+    ...}`` as stored in every cell.
+    """
+    if not isinstance(record, dict):
+        return f"expected a JSON object, found {type(record).__name__}"
+    for key, want in (("fitness", fitness), ("velocity", velocity)):
+        if record.get(key) != want:
+            return f"{key} is {record.get(key)!r}, this cell needs {want!r}"
+    for key, want in settings.items():
+        if record.get(key) != want:
+            return f"made with {key} = {record.get(key)!r}, this run uses {want!r}"
+    f, h, size = record.get("step_frequency"), record.get("step_height"), record.get("step_size")
+    if not (_finite(f) and FREQUENCY_RANGE[0] <= f <= FREQUENCY_RANGE[1]):
+        return f"step_frequency = {f!r} is outside {list(FREQUENCY_RANGE)} Hz"
+    if not (_finite(h) and STEP_HEIGHT_RANGE[0] <= h <= STEP_HEIGHT_RANGE[1]):
+        return f"step_height = {h!r} is outside {list(STEP_HEIGHT_RANGE)} m"
+    if not (_finite(size) and abs(size - velocity / f) <= 1e-9 * max(1.0, size)):
+        return f"step_size = {size!r} is not v / f = {velocity / f!r} m (eq. 5.1)"
+    for key in ("best_fitness", "mean_velocity"):
+        if not _finite(record.get(key)):
+            return f"{key} = {record.get(key)!r} is not a finite number"
+    generations = settings["config"]["generations"]
+    for key in ("mean_fitness", "best_fitness_per_generation"):
+        values = record.get(key)
+        if not (isinstance(values, list) and len(values) == generations):
+            return f"{key} does not hold one value for each of {generations} generations"
+        if not all(_finite(x) for x in values):
+            return f"{key} holds a non-finite value"
+    info = record.get("best_info")
+    if not (isinstance(info, dict) and _finite(info.get("mean_velocity"))):
+        return "best_info is missing or has no finite mean_velocity"
+    return None
+
+
+def run_settings(
+    config: GAConfig, seed: int, options: ExperimentOptions, env_kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """The settings every cell of a run records (and is validated against on resume)."""
+    return {
+        "config": asdict(config),
+        "seed": seed,
+        "options": options.to_dict(),
+        "env_kwargs": dict(env_kwargs),
+    }
+
+
+def load_cell(path: Path, fitness: str, velocity: float, settings: dict[str, Any]) -> dict | None:
+    """The validated cell saved at ``path``, or None (missing, or a warning says why not)."""
+    if not path.exists():
+        return None
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        warnings.warn(
+            f"{path}: unreadable cell ({exc}); recomputing it", StaleCellWarning, stacklevel=2
+        )
+        return None
+    problem = cell_problem(record, fitness, velocity, settings)
+    if problem is not None:
+        warnings.warn(f"{path}: {problem}; recomputing it", StaleCellWarning, stacklevel=2)
+        return None
+    return record
+
+
+def run_cells(
+    out: Path,
+    velocities,
+    config: GAConfig,
+    seed: int,
+    options: ExperimentOptions,
+    *,
+    progress: bool = True,
+    use_cache: bool = True,
+    caches: dict[str, EpisodeCache] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    desc: str = "GA cells",
+) -> dict[tuple[str, float], dict[str, Any]]:
+    """Runs (or loads, when saved and valid) every (fitness, velocity) GA cell.
+
+    ``caches`` maps a settings key to an :data:`~quadgait_env.tuning.EpisodeCache`; runs that
+    share it (other variants of a sensitivity study) look up episodes they have in common.
+    """
+    from tqdm import tqdm
+
+    from quadgait_env.tuning import tune
+
+    env_kwargs = dict(env_kwargs or {})
+    settings = run_settings(config, seed, options, env_kwargs)
+    caches = {} if caches is None else caches
+    cells: dict[tuple[str, float], dict[str, Any]] = {}
+    todo = [(f, v) for f in FITNESSES for v in velocities]
+    bar = tqdm(todo, desc=desc, unit="cell", disable=not progress, leave=False)
+    for fitness, velocity in bar:
+        path = cell_path(out, fitness, velocity)
+        bar.set_postfix_str(f"{fitness} {velocity:g} m/s")
+        record = load_cell(path, fitness, velocity, settings)
+        if record is None:
+            key = json.dumps(
+                [velocity, fitness, options.episode_seed, options.virtual_aid, env_kwargs],
+                sort_keys=True,
+            )
+            result = tune(
+                velocity,
+                fitness,
+                config=config,
+                options=options,
+                seed=seed,
+                use_cache=use_cache,
+                cache=caches.setdefault(key, {}) if use_cache else None,
+                **env_kwargs,
+            )
+            record = {**result.to_dict(), **settings}
+            write_atomic(path, json.dumps(record))
+        cells[(fitness, velocity)] = record
+    return cells
