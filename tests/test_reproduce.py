@@ -18,11 +18,18 @@ def test_quick_reproduction_writes_everything_and_resumes(tmp_path, monkeypatch)
             f, h, size = float(r["step_frequency"]), float(r["step_height"]), float(r["step_size"])
             assert 0.8 <= f <= 2.5 and 0.03 <= h <= 0.1
             assert abs(size - float(r["velocity"]) / f) < 1e-9  # eq. 5.1
-            assert 0.01 <= size <= 0.25  # eq. 5.2, offspring outside it are discarded
+            # eq. 5.2 binds generation 0 only (intervals="initial"), f stays in [0.8, 2.5]
+            assert float(r["velocity"]) / 2.5 <= size <= float(r["velocity"]) / 0.8 + 1e-12
+            assert float(r["mean_velocity"]) > 0
+            assert r["frequency_match"] in ("True", "False")
         assert (tmp_path / f"{name}.md").exists()
     validation = list(csv.DictReader((tmp_path / "no_aid_validation.csv").read_text().splitlines()))
     assert len(validation) == 6
-    assert (tmp_path / "findings.md").read_text().startswith("# Findings")
+    findings = (tmp_path / "findings.md").read_text()
+    assert findings.startswith("# Findings")
+    for key in ("C1", "C2", "C3", "C4", "C5", "C6", "C7"):
+        line = next(x for x in findings.splitlines() if x.startswith(f"- **{key}**"))
+        assert line.index("Criterion:") < line.index("Measured:") < line.index("Verdict:")
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["episodes_requested"] == 3 * 2 * 2 * 20
     assert 0 < summary["episodes_simulated"] <= summary["episodes_requested"]
@@ -56,3 +63,58 @@ def test_settings_change_is_refused(tmp_path, monkeypatch):
         assert exc.code == 2
     else:
         raise AssertionError("a run with other settings in the same folder was accepted")
+
+
+def _bad_cells(good: dict, other: dict) -> dict:
+    """Ways a saved cell can be wrong, each as the text written into the file."""
+    f99 = dict(good, step_frequency=99.0)
+    nan = dict(good, best_fitness=float("nan"))
+    text = json.dumps(good)
+    return {
+        "other fitness": json.dumps(dict(other, velocity=good["velocity"])),
+        "f = 99": json.dumps(f99),
+        "NaN": json.dumps(nan),
+        "truncated": text[: len(text) // 2],
+        "garbage": "\x00\xff not json",
+        "other options": json.dumps(dict(good, options=dict(good["options"], window="fixed"))),
+    }
+
+
+def test_resume_validates_every_cell_and_recomputes_bad_ones(tmp_path, monkeypatch):
+    import pytest
+
+    from training.cells import StaleCellWarning
+
+    monkeypatch.setattr(rt, "QUICK_VELOCITIES", (0.3,))
+    args = [
+        "--out",
+        str(tmp_path),
+        "--quick",
+        "--generations",
+        "2",
+        "--no-progress",
+        "--no-figures",
+        "--grid-points",
+        "2",
+    ]
+    assert rt.main(args) == 0
+    table = (tmp_path / "table_5_2.csv").read_text()
+    path = tmp_path / "cells" / "balance_0.3.json"
+    good = json.loads(path.read_text())
+    other = json.loads((tmp_path / "cells" / "energy_0.3.json").read_text())
+    for case, text in _bad_cells(good, other).items():
+        path.write_text(text)
+        with pytest.warns(StaleCellWarning, match="balance_0.3.json") as record:
+            assert rt.main(args) == 0, case
+        assert len(record) == 1, case
+        assert json.loads(path.read_text())["history"] == good["history"], case
+        assert (tmp_path / "table_5_2.csv").read_text() == table, case
+
+
+def test_generations_zero_and_bad_options_are_refused(tmp_path):
+    import pytest
+
+    for extra in (["--generations", "0"], ["--speed-tol", "-1"], ["--fixed-window", "7.3"]):
+        with pytest.raises(SystemExit) as exc:
+            rt.main(["--out", str(tmp_path), "--quick", "--no-progress", *extra])
+        assert exc.value.code == 2

@@ -59,8 +59,8 @@ import numpy as np
 from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_params
 from quadgait_env.ga import THESIS_GENES, BinaryGA, GAConfig, step_size_constraint
 from quadgait_env.parallel import BACKENDS, PopulationEvaluator
+from quadgait_env.results import check_out_dir, write_atomic
 from quadgait_env.tuning import STEP_SIZE_RANGE, CachedEvaluator, feasible_action_box
-from training.reproduce_thesis import write_atomic
 
 SPACES: dict[str, tuple[str, ...]] = {
     "thesis2d": ("step_height", "step_frequency"),
@@ -482,13 +482,26 @@ def write_plots(out: Path, rows, settings) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, help="output folder (created; resumable)")
-    parser.add_argument("--quick", action="store_true", help="tiny grid for CI (< 1 min)")
-    parser.add_argument("--backend", choices=BACKENDS, default="local")
-    parser.add_argument("--ray-address", help="Ray cluster address ('auto', 'IP:6379')")
-    parser.add_argument("--budget-episodes", type=int, help="episodes per cell (default 400)")
-    parser.add_argument("--no-progress", action="store_true")
+    parser = argparse.ArgumentParser(
+        description="Compares the thesis GA, CMA-ES and PPO on QuadTrot-v0 on equal budgets. "
+        "Needs the train extra (pip install 'quadgait-env[train]': cma, stable-baselines3, "
+        "torch, matplotlib, tqdm) and, for --backend ray, the ray extra.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--out", required=True, help="Output folder; created, resumable.")
+    parser.add_argument("--quick", action="store_true", help="A tiny grid for CI (under a minute).")
+    parser.add_argument("--backend", choices=BACKENDS, default="local", help="Where episodes run.")
+    parser.add_argument(
+        "--ray-address",
+        help="Address of a running Ray cluster ('auto', 'IP:6379'). Default: start a local "
+        "Ray instance.",
+    )
+    parser.add_argument(
+        "--budget-episodes",
+        type=int,
+        help="Episodes per cell, a multiple of 20. Default: 400 (40 with --quick).",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="Hide the progress bar.")
     args = parser.parse_args(argv)
     settings = dict(QUICK if args.quick else FULL)
     if args.budget_episodes is not None:
@@ -499,11 +512,10 @@ def main(argv: list[str] | None = None) -> int:
             "multiple of 20 (the GA's population), >= 20"
         )
     try:
+        out = check_out_dir(args.out)
         batch = PopulationEvaluator(args.backend, ray_address=args.ray_address)
     except ValueError as exc:
         parser.error(str(exc))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     meta_path = out / "run.json"
     meta = {k: list(v) if isinstance(v, tuple) else v for k, v in settings.items()}
     if meta_path.exists() and json.loads(meta_path.read_text()) != meta:

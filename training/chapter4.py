@@ -31,6 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from quadgait_env import LEG_NAMES, Rollout, simulate  # noqa: E402
+from quadgait_env.results import check_out_dir  # noqa: E402
 
 LEGS = [name.upper() for name in LEG_NAMES]
 LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
@@ -240,11 +241,21 @@ def fig_transition_toe(r: Rollout, out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser = argparse.ArgumentParser(
+        description="Regenerates the figures of thesis Chapter 4 (CPG walking with manual "
+        "tuning) from closed-loop runs, aid off. Needs the train extra (pip install "
+        "'quadgait-env[train]': matplotlib). Every run uses the thesis's §4.2 parameters "
+        "(the simulate() defaults).",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "--out", required=True, help="Output folder for the PNG files; created if missing."
+    )
     args = parser.parse_args(argv)
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out = check_out_dir(args.out)
+    except ValueError as exc:
+        parser.error(str(exc))
     r = runs()
     for name in ("crawl", "trot", "transition"):
         print(summary(name, r[name]))

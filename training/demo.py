@@ -16,9 +16,18 @@ import quadgait_env as qg
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds")
-    parser.add_argument("--drop-height", type=float, default=0.05, help="initial gap, m")
+    parser = argparse.ArgumentParser(
+        description="Drops the robot, lets it stand, and prints its trunk height, ground "
+        "reaction and foot positions every 0.25 s. Needs only the base install; no extra.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--duration", type=float, default=3.0, help="Simulated time in s, > 0.")
+    parser.add_argument(
+        "--drop-height",
+        type=float,
+        default=0.05,
+        help="Initial gap between the lowest foot and the ground in m, in [0, 1].",
+    )
     args = parser.parse_args(argv)
     if not (np.isfinite(args.duration) and args.duration > 0):
         parser.error(f"--duration must be > 0 s, got {args.duration}")

@@ -369,6 +369,9 @@ def reproduce(
         "speed_ratio_range": list(ratios),
         "aid_off_grid": grid,
         "no_aid_walks": sum(bool(r["walks_without_falling"]) for r in validation),
+        "speed_feasible": sum(
+            abs(c["mean_velocity"] - v) <= 0.1 * v for (_, v), c in cells.items()
+        ),
         "episodes_requested": requested,
         "episodes_simulated": simulated,
         "simulated_seconds": sum(c["simulated_seconds"] for c in cells.values()),
@@ -403,6 +406,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="Seed of the GA's random choices.")
     parser.add_argument("--no-progress", action="store_true", help="Hide the progress bars.")
     parser.add_argument(
+        "--no-figures", action="store_true", help="Skip the figures (tables and findings only)."
+    )
+    parser.add_argument(
+        "--grid-points",
+        type=int,
+        help="Points per axis of the aid-off (h, f) grid, in [2, 32]. Default: 16, 4 with --quick.",
+    )
+    parser.add_argument(
         "--no-cache",
         action="store_true",
         help="Simulate every requested episode (repeated chromosomes too), for timing.",
@@ -416,6 +427,9 @@ def main(argv: list[str] | None = None) -> int:
             f"--generations = {generations} is invalid: expected an integer >= 1 (the GA "
             "evaluates at least its initial generation)"
         )
+    grid_points = args.grid_points if args.grid_points is not None else (4 if args.quick else 16)
+    if not 2 <= grid_points <= 32:
+        parser.error(f"--grid-points = {grid_points} is invalid: expected an integer in [2, 32]")
     try:
         out = check_out_dir(args.out)
         config = GAConfig(generations=generations)
@@ -429,6 +443,7 @@ def main(argv: list[str] | None = None) -> int:
         "seed": args.seed,
         "cache": not args.no_cache,
         "options": options.to_dict(),
+        "grid_points": grid_points,
     }
     if meta_path.exists():
         try:
@@ -446,6 +461,8 @@ def main(argv: list[str] | None = None) -> int:
         options,
         progress=not args.no_progress,
         use_cache=not args.no_cache,
+        figures=not args.no_figures,
+        grid_points=grid_points,
     )
     print((out / "findings.md").read_text())
     print(
