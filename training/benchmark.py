@@ -484,8 +484,8 @@ def write_plots(out: Path, rows, settings) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Compares the thesis GA, CMA-ES and PPO on QuadTrot-v0 on equal budgets. "
-        "Needs the train extra (pip install 'quadgait-env[train]': cma, stable-baselines3, "
-        "torch, matplotlib, tqdm) and, for --backend ray, the ray extra.",
+        "Needs the rl extra (pip install 'quadgait-env[rl]': cma, stable-baselines3, "
+        "torch) and, for --backend ray, the ray extra (pip install 'quadgait-env[ray]').",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created, resumable.")

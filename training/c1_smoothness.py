@@ -1,7 +1,7 @@
 """Why is the crawl smoother than the trot here (finding C1)? One factor at a time.
 
-``python -m training.c1_smoothness --out DIR`` (needs the ``train`` extra for matplotlib:
-``pip install 'quadgait-env[train]'``).
+``python -m training.c1_smoothness --out DIR`` (no extra needed: matplotlib
+comes with the base install).
 
 The thesis (§4.2 end, §8) finds the trot at its §4.2 parameters (h = 0.05 m, B = 0.2 m,
 f = 1.6 Hz) more balanced than the crawl at its own (0.025 m, 0.1 m, 0.96 Hz). Here the trot's
@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Measures which parameter makes the trot rougher than the crawl (finding "
         "C1), one factor at a time, and draws the Figs. 4.5-4.10 counterparts for both gaits. "
-        "Needs the train extra (pip install 'quadgait-env[train]': matplotlib). Every run "
+        "Needs no extra (matplotlib comes with the base install). Every run "
         "uses the simulate() defaults except the factor it changes.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

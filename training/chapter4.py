@@ -243,8 +243,8 @@ def fig_transition_toe(r: Rollout, out: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description="Regenerates the figures of thesis Chapter 4 (CPG walking with manual "
-        "tuning) from closed-loop runs, aid off. Needs the train extra (pip install "
-        "'quadgait-env[train]': matplotlib). Every run uses the thesis's §4.2 parameters "
+        "tuning) from closed-loop runs, aid off. Needs no extra (matplotlib comes with the "
+        "base install). Every run uses the thesis's §4.2 parameters "
         "(the simulate() defaults).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )

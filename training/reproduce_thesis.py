@@ -2,8 +2,8 @@
 no-aid validation the thesis promises (§1), and its findings C1–C7, from real runs of the
 simulator.
 
-``python -m training.reproduce_thesis --out DIR [--quick]`` (needs the ``train`` extra for
-matplotlib and tqdm: ``pip install 'quadgait-env[train]'``).
+``python -m training.reproduce_thesis --out DIR [--quick]`` (needs no extra: matplotlib
+and tqdm come with the base install).
 
 For each fitness (balance 5.4, energy 6.1, weighted 7.1) and each of the nine commanded
 velocities, the thesis GA (Table 5.1) tunes step height and step frequency (step size by
@@ -387,8 +387,8 @@ def reproduce(
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Regenerates the thesis's Tables 5.2, 6.1, 7.1, Figures 5.6-7.2, the "
-        "no-aid validation and the findings C1-C7 from real GA runs. Needs the train extra "
-        "(pip install 'quadgait-env[train]': matplotlib, tqdm).",
+        "no-aid validation and the findings C1-C7 from real GA runs. Needs no extra "
+        "(matplotlib and tqdm come with the base install).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument(

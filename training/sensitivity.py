@@ -1,7 +1,7 @@
 """Sensitivity of the thesis reproduction to the experiment's open choices.
 
-``python -m training.sensitivity --out DIR [--quick]`` (needs the ``train`` extra:
-``pip install 'quadgait-env[train]'``).
+``python -m training.sensitivity --out DIR [--quick]`` (needs no extra: matplotlib and
+tqdm come with the base install).
 
 Runs the full reproduction of ``training.reproduce_thesis`` (27 GA cells, the no-aid
 validation, the aid-off grid, the findings C1–C7) for the default options — the thesis
@@ -162,8 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Runs the thesis reproduction for the default options and each "
         "single-option change, and tabulates table matches, findings C1-C7, speeds and "
-        "aid-off falls per variant. Needs the train extra (pip install "
-        "'quadgait-env[train]').",
+        "aid-off falls per variant. Needs no extra (the base install has tqdm).",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created, resumable.")

@@ -24,9 +24,11 @@ with other fitness functions):
 * **Constraints** (§2.3, §5.2): an optional ``feasible(params) -> bool``
   callable receives an individual's decoded physical values; offspring that
   violate it are discarded and regenerated.  The first generation is drawn
-  uniformly over all chromosomes, subject to the same test.  In quadgait the
-  constraint is the step size ``l_s = v / omega_s`` in [0.01, 0.25] m of
-  eqs. 5.1/5.2 (:func:`step_size_constraint`).
+  uniformly over all chromosomes, subject to ``initial_feasible`` (default: the
+  same test).  The thesis sets eq. 5.2's intervals "for the first generation"
+  (§5.2); :meth:`quadgait_env.experiment.ExperimentOptions.feasibility` gives
+  both tests for either reading (the step size ``l_s = v / omega_s`` in
+  [0.01, 0.25] m of eqs. 5.1/5.2 is :func:`step_size_constraint`).
 
 The thesis leaves some details open; the choices made here are (all are
 fields of :class:`GAConfig`):
@@ -68,8 +70,14 @@ Notes on the thesis tables: the step frequencies reported in Tables 5.2,
 6.1 and 7.1 are not points of a 5-bit grid that is linear in frequency
 (0.8 + 1.7 k / 31 s^-1) nor of one linear in period; most are reciprocals of
 periods on a 0.05 s grid (1/1.15 = 0.8696, 1/1.1 = 0.9091, 1/0.95 = 1.0526,
-...), and the step heights mostly lie on a 0.01 m grid.  This module
-implements the encoding the text describes (§5.2), linear in the parameter.
+...), and the step heights mostly lie on a 0.01 m grid.  Genes here decode
+linearly in their own parameter; which parameter a gene is (frequency, period
+or step size) is :attr:`quadgait_env.experiment.ExperimentOptions.encoding`.
+
+Package layout: :mod:`~quadgait_env.ga.config` (Table 5.1 settings),
+:mod:`~quadgait_env.ga.encoding` (chromosomes), :mod:`~quadgait_env.ga.operators`
+(crossover, mutation, the step-size test), :mod:`~quadgait_env.ga.loop` (the
+ask/tell GA and :func:`run`).
 With the Table 5.1 settings the population collapses quickly (about 70
 distinct chromosomes among the 400 evaluations of a typical run), so an
 evaluator with a deterministic simulation may cache repeated parameters.
