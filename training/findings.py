@@ -69,11 +69,21 @@ def rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def chapter4_measurements(steady_from: float = 5.0, **simulate_kwargs: Any) -> dict[str, Any]:
-    """C1 and C2 data from the closed loop (:func:`quadgait_env.simulate`, aid off)."""
+#: Env physics keywords that :func:`quadgait_env.simulate` takes too, by its own name.
+SIMULATE_NAMES = {"cpg_coupling": "coupling"}
+
+
+def chapter4_measurements(
+    env_kwargs: dict[str, Any] | None = None, steady_from: float = 5.0
+) -> dict[str, Any]:
+    """C1 and C2 data from the closed loop (:func:`quadgait_env.simulate`, aid off), with the
+    env physics keywords that ``simulate`` also takes (:data:`SIMULATE_NAMES`); the others
+    are listed under ``"not_applied"`` (``simulate`` has no such option)."""
     from quadgait_env import simulate
 
-    out: dict[str, Any] = {}
+    env_kwargs = dict(env_kwargs or {})
+    simulate_kwargs = {SIMULATE_NAMES[k]: v for k, v in env_kwargs.items() if k in SIMULATE_NAMES}
+    out: dict[str, Any] = {"not_applied": sorted(set(env_kwargs) - set(SIMULATE_NAMES))}
     for gait in ("crawl", "trot"):
         r = simulate(gait, **simulate_kwargs)
         k = r.time >= steady_from
@@ -105,6 +115,11 @@ def chapter4_measurements(steady_from: float = 5.0, **simulate_kwargs: Any) -> d
     return out
 
 
+def _not_applied(ch4: dict[str, Any]) -> str:
+    missing = ch4.get("not_applied") or []
+    return f" (at default {', '.join(missing)}: not an option of simulate)" if missing else ""
+
+
 def check_c1(ch4: dict[str, Any]) -> Finding:
     c, t = ch4["crawl"], ch4["trot"]
     ok = t["rms_roll"] < c["rms_roll"] and t["rms_pitch"] < c["rms_pitch"]
@@ -116,7 +131,7 @@ def check_c1(ch4: dict[str, Any]) -> Finding:
         "both lower than the crawl's, partly if one is",
         f"crawl RMS roll/pitch {c['rms_roll']:.4f}/{c['rms_pitch']:.4f} rad at "
         f"{c['mean_speed']:.3f} m/s, trot {t['rms_roll']:.4f}/{t['rms_pitch']:.4f} rad at "
-        f"{t['mean_speed']:.3f} m/s",
+        f"{t['mean_speed']:.3f} m/s" + _not_applied(ch4),
         "holds" if ok else ("partly" if half else "does not hold"),
     )
 
@@ -129,7 +144,7 @@ def check_c2(ch4: dict[str, Any]) -> Finding:
         "12 s closed loop, aid off, no start-up hold, switch at 4 s; holds if the robot does "
         "not fall",
         f"fell = {tr['fell']}, simulated {tr['duration']:.2f} s, largest |roll|/|pitch| after "
-        f"the switch {tr['max_tilt_after_switch']:.3f} rad",
+        f"the switch {tr['max_tilt_after_switch']:.3f} rad" + _not_applied(ch4),
         "does not hold" if tr["fell"] else "holds",
     )
 

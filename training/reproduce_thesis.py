@@ -348,7 +348,7 @@ def reproduce(
     written = write_figures(out, cells, velocities, options) if figures else []
     validation = no_aid_validation(out, cells, velocities, options, env_kwargs)
     grid = aid_off_grid(velocities, options, env_kwargs, grid_points, grid_cache)
-    ch4 = chapter4 if chapter4 is not None else chapter4_measurements()
+    ch4 = chapter4 if chapter4 is not None else chapter4_measurements(env_kwargs)
     full = tuple(velocities) == VELOCITIES
     findings = all_findings(cells, velocities, validation, grid, ch4)
     ratios = speed_range(cells)

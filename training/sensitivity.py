@@ -214,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
         bar.set_postfix_str(name)
         physics = json.dumps(variant.env_kwargs, sort_keys=True)
         if physics not in chapter4:
-            chapter4[physics] = chapter4_measurements()
+            chapter4[physics] = chapter4_measurements(variant.env_kwargs)
         summary = reproduce(
             out / "variants" / name.replace("=", "_"),
             tuple(settings["velocities"]),
