@@ -13,11 +13,12 @@ mode ``0o666 & ~umask`` (0644 under the usual umask 022), like a plain ``open(pa
 
 from __future__ import annotations
 
+import argparse
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["check_out_dir", "check_out_file", "file_mode", "write_atomic"]
+__all__ = ["HelpFormatter", "check_out_dir", "check_out_file", "file_mode", "write_atomic"]
 
 
 def file_mode() -> int:
@@ -118,3 +119,19 @@ def check_out_file(path: str | os.PathLike[str], what: str = "--json") -> Path:
         raise ValueError(f"{what} = {text!r} is invalid: its folder {str(parent)!r} does not exist")
     _probe_writable(parent, what)
     return target
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` formatter of every quadgait CLI: appends "(default: X)" to an option's help
+    unless the text already states its default, the option is required, or it is a flag or
+    has no default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if (
+            "default" in text.lower()
+            or action.required
+            or action.default in (None, False, argparse.SUPPRESS)
+        ):
+            return text
+        return super()._get_help_string(action)

@@ -23,7 +23,7 @@ from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_action
 from quadgait_env.evaluation import evaluate
 from quadgait_env.experiment import STEP_SIZE_RANGE, ExperimentOptions
 from quadgait_env.ga import THESIS_GENES, GAConfig, GAResult, run
-from quadgait_env.results import check_out_file, write_atomic
+from quadgait_env.results import HelpFormatter, check_out_file, write_atomic
 
 #: Names of the thesis's tuned parameters (the env's default ``action_params``).
 THESIS_GENES_NAMES = tuple(name for name, _, _ in THESIS_GENES)
@@ -387,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Tunes a trot with the thesis GA (§5.2-5.5) for one commanded velocity and "
         "prints the tuned step height, frequency and size. Needs only the base install "
         "(pip install quadgait-env); no extra.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--velocity", type=float, required=True, help="Commanded velocity in m/s, in (0, 1]."

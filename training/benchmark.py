@@ -59,7 +59,7 @@ import numpy as np
 from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_params
 from quadgait_env.ga import THESIS_GENES, BinaryGA, GAConfig, step_size_constraint
 from quadgait_env.parallel import BACKENDS, PopulationEvaluator
-from quadgait_env.results import check_out_dir, write_atomic
+from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
 from quadgait_env.tuning import STEP_SIZE_RANGE, CachedEvaluator, feasible_action_box
 
 SPACES: dict[str, tuple[str, ...]] = {
@@ -486,7 +486,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Compares the thesis GA, CMA-ES and PPO on QuadTrot-v0 on equal budgets. "
         "Needs the rl extra (pip install 'quadgait-env[rl]': cma, stable-baselines3, "
         "torch) and, for --backend ray, the ray extra (pip install 'quadgait-env[ray]').",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created, resumable.")
     parser.add_argument("--quick", action="store_true", help="A tiny grid for CI (under a minute).")

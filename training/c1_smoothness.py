@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.results import check_out_dir, write_atomic
+from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
 
 STEADY_FROM = 5.0
 SECTION_4_2 = {
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
         "C1), one factor at a time, and draws the Figs. 4.5-4.10 counterparts for both gaits. "
         "Needs no extra (matplotlib comes with the base install). Every run "
         "uses the simulate() defaults except the factor it changes.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created if missing.")
     parser.add_argument("--no-figures", action="store_true", help="Write the table only.")

@@ -31,7 +31,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from quadgait_env import LEG_NAMES, Rollout, simulate  # noqa: E402
-from quadgait_env.results import check_out_dir  # noqa: E402
+from quadgait_env.results import HelpFormatter, check_out_dir  # noqa: E402
 
 LEGS = [name.upper() for name in LEG_NAMES]
 LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
@@ -246,7 +246,7 @@ def main(argv: list[str] | None = None) -> None:
         "tuning) from closed-loop runs, aid off. Needs no extra (matplotlib comes with the "
         "base install). Every run uses the thesis's §4.2 parameters "
         "(the simulate() defaults).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--out", required=True, help="Output folder for the PNG files; created if missing."

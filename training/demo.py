@@ -13,13 +13,14 @@ import argparse
 import numpy as np
 
 import quadgait_env as qg
+from quadgait_env.results import HelpFormatter
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description="Drops the robot, lets it stand, and prints its trunk height, ground "
         "reaction and foot positions every 0.25 s. Needs only the base install; no extra.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--duration", type=float, default=3.0, help="Simulated time in s, > 0.")
     parser.add_argument(

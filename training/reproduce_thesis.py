@@ -35,7 +35,7 @@ import numpy as np
 
 from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
-from quadgait_env.results import check_out_dir, file_mode, write_atomic
+from quadgait_env.results import HelpFormatter, check_out_dir, file_mode, write_atomic
 from quadgait_env.tuning import add_option_arguments, options_from_args
 from training.cells import run_cells
 from training.findings import Finding, aid_off_grid, all_findings, chapter4_measurements
@@ -389,7 +389,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Regenerates the thesis's Tables 5.2, 6.1, 7.1, Figures 5.6-7.2, the "
         "no-aid validation and the findings C1-C7 from real GA runs. Needs no extra "
         "(matplotlib and tqdm come with the base install).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--out", required=True, help="Output folder; created if missing, resumable."

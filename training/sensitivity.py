@@ -32,7 +32,7 @@ from typing import Any
 
 from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
-from quadgait_env.results import check_out_dir, write_atomic
+from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
 from training.findings import SHARE, chapter4_measurements
 from training.reproduce_thesis import reproduce
 from training.thesis_reference import MATCH_CRITERION, QUICK_VELOCITIES, VELOCITIES
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Runs the thesis reproduction for the default options and each "
         "single-option change, and tabulates table matches, findings C1-C7, speeds and "
         "aid-off falls per variant. Needs no extra (the base install has tqdm).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created, resumable.")
     parser.add_argument(
