@@ -8,8 +8,8 @@ f = 1.6 Hz) more balanced than the crawl at its own (0.025 m, 0.1 m, 0.96 Hz). H
 RMS roll and pitch are higher. This script measures which parameter difference carries that:
 starting from each gait's §4.2 set it changes one factor at a time to the other gait's value
 (step height, step size, step frequency, duty factor), widens the support polygon (foot
-spread), compares both gaits at equal commanded speeds, and repeats the baseline over reset
-seeds (the noise floor). Every run is :func:`quadgait_env.simulate`: the closed loop of
+spread), raises and lowers the trunk (stance height), compares both gaits at equal commanded
+speeds, and repeats the baseline over reset seeds (the noise floor). Every run is :func:`quadgait_env.simulate`: the closed loop of
 Chapter 4, aid off, 20 s, RMS roll/pitch from 5 s on.
 
 Writes ``DIR/c1_factors.csv``, ``DIR/c1_factors.md`` and the Figs. 4.5–4.7, 4.9/4.10
@@ -83,6 +83,8 @@ def factor_runs() -> list[tuple[str, dict[str, Any]]]:
         )
         for spread in (0.03, 0.06):
             rows.append(("support polygon", measure(gait, foot_spread=spread)))
+        for height in (0.46, 0.54):
+            rows.append(("stance height (CoM)", measure(gait, stance_height=height)))
     # Equal commanded speed B f, each gait at its own §4.2 frequency and step height.
     for v in (0.1, 0.2, 0.3):
         for gait in ("crawl", "trot"):
