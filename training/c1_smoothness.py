@@ -9,8 +9,9 @@ RMS roll and pitch are higher. This script measures which parameter difference c
 starting from each gait's §4.2 set it changes one factor at a time to the other gait's value
 (step height, step size, step frequency, duty factor), widens the support polygon (foot
 spread), raises and lowers the trunk (stance height), compares both gaits at equal commanded
-speeds, and repeats the baseline over reset seeds (the noise floor). Every run is :func:`quadgait_env.simulate`: the closed loop of
-Chapter 4, aid off, 20 s, RMS roll/pitch from 5 s on.
+speeds, and repeats the baseline over reset seeds (the noise floor). Every run is
+:func:`quadgait_env.simulate`: the closed loop of Chapter 4, aid off, 20 s, RMS roll/pitch
+from 5 s on.
 
 Writes ``DIR/c1_factors.csv``, ``DIR/c1_factors.md`` and the Figs. 4.5–4.7, 4.9/4.10
 counterparts for both gaits: ``DIR/fig4_05_toe_z_{gait}.png``, ``fig4_06_toe_x_{gait}.png``,
