@@ -19,6 +19,7 @@
 
 pub mod error;
 pub mod gait;
+pub mod math;
 pub mod physics;
 #[cfg(feature = "python")]
 pub mod python;

@@ -14,10 +14,10 @@ use quadgait::gait::closed_loop::{
 use quadgait::gait::cpg::{connection_matrix, CpgParams, Gait};
 use quadgait::gait::ik::{leg_fk, leg_ik};
 use quadgait::gait::pose::{leg_geometry, stance_joint_angles};
+use quadgait::math::wrap_pi;
 use quadgait::physics::dynamics::forward_kinematics;
 use quadgait::physics::model::{Model, ModelParams, N_JOINTS};
 use quadgait::{Data, Error};
-use std::f64::consts::{PI, TAU};
 
 /// Start of the steady-state window, s.
 const STEADY_FROM: f64 = 5.0;
@@ -43,15 +43,6 @@ fn rms_angle(r: &Rollout, axis: usize, from: f64, to: f64) -> f64 {
         .map(|a| a[axis] * a[axis])
         .sum();
     (sum / (k1 - k0) as f64).sqrt()
-}
-
-fn wrap_pi(a: f64) -> f64 {
-    let w = a.rem_euclid(TAU);
-    if w > PI {
-        w - TAU
-    } else {
-        w
-    }
 }
 
 /// Largest pairwise phase error against the pattern of `offsets`, rad.

@@ -30,7 +30,7 @@
 //! * (3.13)–(3.15): the foot pitch `gamma = mu` is the requested target, so
 //!   (3.14) reduces to `gamma = mu` and `q4 = mu - q2 - q3`.
 
-use std::f64::consts::{PI, TAU};
+use crate::math::wrap_pi;
 
 /// Distance (m) from the toe point down to the sole of the foot, measured in
 /// the foot frame (vertical when `mu = 0` and the trunk is level): the
@@ -87,21 +87,6 @@ pub struct IkSolution {
     /// of reach or degenerate and was moved onto the workspace boundary, or
     /// the input was non-finite and [`SAFE_POSTURE`] was returned.
     pub clamped: bool,
-}
-
-/// Wraps an angle (rad) to (-pi, pi].
-fn wrap_pi(angle: f64) -> f64 {
-    // Fast path: angles already in range (the usual case) are returned exactly, without the
-    // costly floating-point remainder.
-    if angle > -PI && angle <= PI {
-        return angle;
-    }
-    let wrapped = angle.rem_euclid(TAU);
-    if wrapped > PI {
-        wrapped - TAU
-    } else {
-        wrapped
-    }
 }
 
 /// `sqrt(x² + y²)`; the overflow-safe (and much slower) `hypot` only for huge inputs.
@@ -206,6 +191,7 @@ pub fn leg_fk(geom: &LegGeometry, q: [f64; 4]) -> ([f64; 3], f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     const GEOM: LegGeometry = LegGeometry::THESIS;
 
