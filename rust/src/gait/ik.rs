@@ -31,12 +31,13 @@
 //!   (3.14) reduces to `gamma = mu` and `q4 = mu - q2 - q3`.
 
 use crate::math::wrap_pi;
+use crate::physics::model::RobotParams;
 
 /// Distance (m) from the toe point down to the sole of the foot, measured in
 /// the foot frame (vertical when `mu = 0` and the trunk is level): the
 /// 0.22 x 0.05 x 0.05 m foot box of the model is centred on the ankle–toe
 /// line, so its sole lies half its height below the toe.
-pub const FOOT_HALF_HEIGHT: f64 = 0.025;
+pub const FOOT_HALF_HEIGHT: f64 = 0.5 * RobotParams::THESIS.foot_section[1];
 
 /// Joint angles (rad) returned for non-finite input or invalid geometry: the
 /// zero posture (leg straight down, foot horizontal), which is always a
@@ -58,11 +59,12 @@ pub struct LegGeometry {
 }
 
 impl LegGeometry {
-    /// The thesis robot (Table 3.1): thigh 0.28 m, shank 0.27 m, foot 0.22 m.
+    /// The thesis robot (Table 3.1): thigh 0.28 m, shank 0.27 m, foot 0.22 m, read from
+    /// the model's [`RobotParams::THESIS`] (the one source of the link lengths).
     pub const THESIS: Self = Self {
-        thigh: 0.28,
-        shank: 0.27,
-        foot: 0.22,
+        thigh: RobotParams::THESIS.thigh_length,
+        shank: RobotParams::THESIS.shank_length,
+        foot: RobotParams::THESIS.foot_length,
     };
 
     /// True when thigh and shank are finite and positive and the foot is
@@ -194,6 +196,15 @@ mod tests {
     use std::f64::consts::PI;
 
     const GEOM: LegGeometry = LegGeometry::THESIS;
+
+    #[test]
+    fn thesis_geometry_is_table_3_1_read_from_the_model() {
+        // Same bits as the literals this geometry had before it was derived from the model.
+        assert_eq!(GEOM.thigh.to_bits(), 0.28f64.to_bits());
+        assert_eq!(GEOM.shank.to_bits(), 0.27f64.to_bits());
+        assert_eq!(GEOM.foot.to_bits(), 0.22f64.to_bits());
+        assert_eq!(FOOT_HALF_HEIGHT.to_bits(), 0.025f64.to_bits());
+    }
 
     type Mat3 = [[f64; 3]; 3];
 

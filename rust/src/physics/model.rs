@@ -97,22 +97,29 @@ pub struct RobotParams {
     pub joint_limits: [[f64; 2]; 4],
 }
 
+impl RobotParams {
+    /// The thesis robot (Table 3.1); the one source of its link lengths, which the leg
+    /// inverse kinematics ([`crate::gait::ik::LegGeometry::THESIS`]) reads.
+    pub const THESIS: RobotParams = RobotParams {
+        trunk_size: [1.2, 0.6, 0.15],
+        trunk_mass: 50.0,
+        thigh_length: 0.28,
+        thigh_mass: 4.8,
+        shank_length: 0.27,
+        shank_mass: 3.85,
+        foot_length: 0.22,
+        foot_mass: 3.85,
+        leg_section: [0.1, 0.05],
+        foot_section: [0.05, 0.05],
+        hip_offset: [0.6, 0.3, 0.0],
+        joint_limits: [[-0.6, 0.6], [-1.8, 1.8], [-0.1, 2.6], [-1.6, 1.6]],
+    };
+}
+
 impl Default for RobotParams {
+    /// [`RobotParams::THESIS`].
     fn default() -> Self {
-        RobotParams {
-            trunk_size: [1.2, 0.6, 0.15],
-            trunk_mass: 50.0,
-            thigh_length: 0.28,
-            thigh_mass: 4.8,
-            shank_length: 0.27,
-            shank_mass: 3.85,
-            foot_length: 0.22,
-            foot_mass: 3.85,
-            leg_section: [0.1, 0.05],
-            foot_section: [0.05, 0.05],
-            hip_offset: [0.6, 0.3, 0.0],
-            joint_limits: [[-0.6, 0.6], [-1.8, 1.8], [-0.1, 2.6], [-1.6, 1.6]],
-        }
+        RobotParams::THESIS
     }
 }
 
