@@ -32,6 +32,7 @@
 
 use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::physics::spatial::{Mat3, OffsetKind, SpatialInertia, Vec3};
+use crate::physics::stability::check_integrable;
 
 /// Number of legs.
 pub const N_LEGS: usize = 4;
@@ -300,7 +301,18 @@ fn box_inertia(mass: f64, size: &Vec3) -> Mat3 {
 
 impl ModelParams {
     /// Checks every parameter; the error names the first bad one and its allowed range.
+    ///
+    /// Beyond each parameter's own range, the spring and damper constants must be
+    /// integrable at `dt`: [`crate::physics::stability::check_integrable`] refuses
+    /// combinations for which the semi-implicit Euler step is unstable (its docs derive the
+    /// bound), naming the parameter, its value and its largest allowed value at that `dt`.
     pub fn validate(&self) -> Result<(), Error> {
+        Model::new(*self).map(|_| ())
+    }
+
+    /// Each parameter against its own range (finite, positive, ...), without the stability
+    /// check, which needs the built model.
+    fn check_ranges(&self) -> Result<(), Error> {
         let r = &self.robot;
         for (i, v) in r.trunk_size.iter().enumerate() {
             check_positive(&format!("trunk_size[{i}]"), *v)?;
@@ -354,7 +366,7 @@ impl ModelParams {
 impl Model {
     /// Builds the model from validated parameters.
     pub fn new(params: ModelParams) -> Result<Model, Error> {
-        params.validate()?;
+        params.check_ranges()?;
         let r = &params.robot;
         let mut parent = [0usize; N_BODIES];
         let mut joint_axis = [0usize; N_JOINTS];
@@ -453,7 +465,7 @@ impl Model {
         }
         let total_mass = mass.iter().sum();
         let joint_offset_kind = joint_origin.map(|t| OffsetKind::of(&t));
-        Ok(Model {
+        let model = Model {
             params,
             parent,
             joint_axis,
@@ -469,7 +481,9 @@ impl Model {
             contact_body,
             contact_point,
             total_mass,
-        })
+        };
+        check_integrable(&model)?;
+        Ok(model)
     }
 
     /// The thesis robot with every default parameter.

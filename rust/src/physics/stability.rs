@@ -1,0 +1,353 @@
+//! Which spring and damper constants the semi-implicit Euler step of
+//! [`crate::physics::step::step`] can integrate at a given time step `dt`.
+//!
+//! # Derivation
+//! One penalty element (contact spring, anti-slip spring, servo PD, joint-limit stop, aid) is a
+//! spring `k` and damper `c` acting on an effective mass `m` (inertia for a joint):
+//! `m x'' = −k x − c x'`. With `a = k dt²/m` and `b = c dt/m`, one step of semi-implicit Euler
+//! (`v ← v + dt x''`, then `x ← x + dt v`) maps `(x, dt v)` by the matrix
+//! `[[1 − a, 1 − b], [−a, 1 − b]]`: trace `2 − a − b`, determinant `1 − b`. By the Jury
+//! criterion both eigenvalues lie inside the unit circle iff `b < 2` and `a + 2b < 4`, i.e.
+//!
+//! `(k dt² + 2 c dt) / m < 4`   (undamped: `ω dt < 2` with `ω = √(k/m)`, the usual bound).
+//!
+//! # Effective masses
+//! Several elements act at once on the articulated robot, so `1/m` is replaced by the largest
+//! eigenvalue `λ` of `J H⁻¹ Jᵀ`, where `H` is the joint-space inertia matrix (eq. 3.16) and
+//! `J` the Jacobian of the element's coordinates: the 4 sole corners of one foot (vertical for
+//! the contact spring, horizontal for the anti-slip spring), the 16 joint angles (servo PD
+//! and limit stops, with `K^½ H⁻¹ K^½` for per-kind gains) and the trunk angles (aid).
+//! `λ` is the largest over the zero pose (legs straight down, feet flat) and two crouched poses
+//! with flat feet ([`BENDS`]); the modes vary with the pose by up to 21 % (contact) across
+//! them. For the thesis model a foot's vertical contact mode has `λ ≈ 1.9 /kg`, an effective
+//! mass of ≈ 0.53 kg, much lighter than the 3.85 kg foot, because four corners press on it at
+//! once and it can pitch about the ankle.
+//!
+//! # Safety factor
+//! Parameters are accepted when `(k dt² + 2 c dt) λ ≤ 4 / SAFETY`, with [`SAFETY`] = 1.5: the
+//! linearisation ignores tilted trunk poses, the friction of eq. 3.18, which adds a
+//! load-dependent viscous term (`B_xy f_z / ε`, not a parameter) on the same foot modes, and
+//! the coupling of several element kinds on one mode (a foot's contact spring and its ankle
+//! servo). Measured on a 0.3 m drop at dt = 1 ms, the velocities start to grow (chatter)
+//! just past the unscaled bound (contact damping 1000 → 2000 N·s/m, stiffness 1e6 → 2e6 N/m)
+//! and the step diverges at 2–5× it, so the bound is where the trouble starts, and 1.5 keeps
+//! clear of it. The thesis defaults use 52 % (contact), 48 % (servo) and 46 % (limit stops)
+//! of the unscaled bound, i.e. at most 78 % of the accepted budget (test below).
+
+use nalgebra::{DMatrix, SymmetricEigen};
+
+use crate::error::Error;
+use crate::physics::dynamics::{forward_kinematics, mass_matrix};
+use crate::physics::model::{Model, FOOT_POINTS, N_DOF, N_JOINTS, N_LEGS};
+use crate::physics::state::{Data, State};
+
+/// Fraction of the stability boundary `(k dt² + 2 c dt) λ < 4` that parameters may use is
+/// `1 / SAFETY` (see the module docs for why 1.5).
+pub const SAFETY: f64 = 1.5;
+
+/// Largest eigenvalues `λ` (inverse effective masses) of the model's penalty elements at the
+/// zero pose; units 1/kg for the contact modes, 1/(kg·m²) for the joint and trunk modes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InverseMasses {
+    /// Vertical mode of one foot's 4 sole corners (contact spring and damper, eq. 3.17).
+    pub contact_vertical: f64,
+    /// Horizontal modes of the same corners (anti-slip spring, eq. 3.19).
+    pub contact_horizontal: f64,
+    /// `λ_max(H⁻¹)` restricted to the 16 joints, 1/(kg·m²) (limit stops, joint friction).
+    pub joints: f64,
+    /// `λ_max(K^½ H⁻¹ K^½)` over the joints with `K = diag(kp per kind)`, 1/s².
+    pub servo_kp: f64,
+    /// The same with `K = diag(kd per kind + joint_damping)`, 1/s.
+    pub servo_kd: f64,
+    /// `λ_max(H⁻¹)` restricted to the trunk's angular coordinates, 1/(kg·m²) (aid, eq. 5.3).
+    pub trunk_rotation: f64,
+}
+
+/// World-frame velocities of one foot's 4 sole corners per unit generalized velocity: rows
+/// `[z of each corner, then x and y of each corner]`, 12 × 22.
+fn sole_jacobian(model: &Model, pose: &State, leg: usize) -> DMatrix<f64> {
+    let mut data = Data::default();
+    let first = FOOT_POINTS * leg;
+    // Sole corners: the foot's contact points on the lower face of the foot box.
+    let sole: Vec<usize> = (first..first + FOOT_POINTS)
+        .filter(|&i| model.contact_point[i].z < 0.0)
+        .collect();
+    let mut jac = DMatrix::zeros(3 * sole.len(), N_DOF);
+    for k in 0..N_DOF {
+        let mut v = [0.0; N_DOF];
+        v[k] = 1.0;
+        let mut state = *pose;
+        state.base_linear_velocity.copy_from_slice(&v[0..3]);
+        state.base_angular_velocity.copy_from_slice(&v[3..6]);
+        state.joint_velocities.copy_from_slice(&v[6..]);
+        forward_kinematics(model, &state, &mut data);
+        for (row, &i) in sole.iter().enumerate() {
+            let b = model.contact_body[i];
+            let r = &model.contact_point[i];
+            let twist = &data.velocity[b];
+            let vel = data.world_placement[b].rot * (twist.lin + twist.ang.cross(r));
+            jac[(row, k)] = vel.z;
+            jac[(sole.len() + 2 * row, k)] = vel.x;
+            jac[(sole.len() + 2 * row + 1, k)] = vel.y;
+        }
+    }
+    jac
+}
+
+fn largest_eigenvalue(m: DMatrix<f64>) -> f64 {
+    let sym = 0.5 * (&m + m.transpose());
+    SymmetricEigen::new(sym)
+        .eigenvalues
+        .iter()
+        .fold(0.0, |a: f64, &b| a.max(b))
+}
+
+/// `λ_max(D^½ B D^½)` of the diagonal block `B` of `inv` starting at `start`, `D = diag(d)`.
+fn scaled_block(inv: &DMatrix<f64>, start: usize, d: &[f64]) -> f64 {
+    let n = d.len();
+    let block = DMatrix::from_fn(n, n, |i, j| {
+        d[i].sqrt() * inv[(start + i, start + j)] * d[j].sqrt()
+    });
+    largest_eigenvalue(block)
+}
+
+/// The inverse effective masses of `model`'s penalty elements (see the module docs): the
+/// largest over the zero pose and the crouched poses of [`BENDS`].
+///
+/// # Errors
+/// [`Error::InvalidParameter`] if the inertia matrix is not positive definite (impossible for
+/// positive masses and box sizes, which [`crate::physics::model::ModelParams::validate`]
+/// checks first).
+pub fn inverse_masses(model: &Model) -> Result<InverseMasses, Error> {
+    let mut worst = inverse_masses_at(model, &State::default())?;
+    for bend in BENDS {
+        let mut pose = State::default();
+        for leg in 0..N_LEGS {
+            pose.joint_positions[4 * leg + 1] = -bend;
+            pose.joint_positions[4 * leg + 2] = 2.0 * bend;
+            pose.joint_positions[4 * leg + 3] = -bend;
+        }
+        let l = inverse_masses_at(model, &pose)?;
+        worst = InverseMasses {
+            contact_vertical: worst.contact_vertical.max(l.contact_vertical),
+            contact_horizontal: worst.contact_horizontal.max(l.contact_horizontal),
+            joints: worst.joints.max(l.joints),
+            servo_kp: worst.servo_kp.max(l.servo_kp),
+            servo_kd: worst.servo_kd.max(l.servo_kd),
+            trunk_rotation: worst.trunk_rotation.max(l.trunk_rotation),
+        };
+    }
+    Ok(worst)
+}
+
+/// Knee bends (rad) of the crouched poses at which [`inverse_masses`] also evaluates the
+/// modes: hip pitch `−bend`, knee `2 bend`, ankle `−bend` (feet flat); 0.5 and 1.0 rad put
+/// the hips 0.48 m and 0.30 m above the soles, spanning the stance heights the gait uses.
+const BENDS: [f64; 2] = [0.5, 1.0];
+
+/// [`inverse_masses`] at the joint angles of `pose` (its base pose and velocities unused).
+pub fn inverse_masses_at(model: &Model, pose: &State) -> Result<InverseMasses, Error> {
+    let mut zero = State::default();
+    zero.joint_positions = pose.joint_positions;
+    let h = mass_matrix(model, &zero);
+    let inv = h
+        .cholesky()
+        .ok_or_else(|| Error::invalid("robot masses", "a singular inertia matrix", "positive"))?
+        .inverse();
+    let mut vertical: f64 = 0.0;
+    let mut horizontal: f64 = 0.0;
+    for leg in 0..N_LEGS {
+        let jac = sole_jacobian(model, &zero, leg);
+        let corners = jac.nrows() / 3;
+        let jz = jac.rows(0, corners).into_owned();
+        let jxy = jac.rows(corners, 2 * corners).into_owned();
+        vertical = vertical.max(largest_eigenvalue(&jz * &inv * jz.transpose()));
+        horizontal = horizontal.max(largest_eigenvalue(&jxy * &inv * jxy.transpose()));
+    }
+    let s = &model.params.servo;
+    let per_joint = |f: &dyn Fn(usize) -> f64| -> Vec<f64> {
+        (0..N_JOINTS).map(|j| f(Model::joint_kind(j))).collect()
+    };
+    let kp = per_joint(&|k| s.kp[k]);
+    let kd = per_joint(&|k| s.kd[k] + s.joint_damping);
+    Ok(InverseMasses {
+        contact_vertical: vertical,
+        contact_horizontal: horizontal,
+        joints: scaled_block(&inv, 6, &[1.0; N_JOINTS]),
+        servo_kp: scaled_block(&inv, 6, &kp),
+        servo_kd: scaled_block(&inv, 6, &kd),
+        trunk_rotation: scaled_block(&inv, 3, &[1.0; 3]),
+    })
+}
+
+/// Checks one spring–damper element, given as `(name, value, unit, budget use)` for its
+/// spring and its damper, where the use is `k dt² λ` and `2 c dt λ` (they add up to the
+/// left side of `(k dt² + 2 c dt) λ ≤ 4 / SAFETY`). Blames the spring or damper that alone
+/// exceeds the budget, else the larger of the two, and states its largest allowed value (a
+/// term's use is proportional to its value).
+fn blame(
+    spring: (&str, f64, &str, f64),
+    damper: (&str, f64, &str, f64),
+    dt: f64,
+) -> Result<(), Error> {
+    let budget = 4.0 / SAFETY;
+    let (used_k, used_c) = (spring.3, damper.3);
+    if used_k + used_c <= budget {
+        return Ok(());
+    }
+    let (culprit, other, room, given) = if used_k >= budget {
+        (spring, damper, budget, "even with")
+    } else if used_c >= budget {
+        (damper, spring, budget, "even with")
+    } else if used_k >= used_c {
+        (spring, damper, budget - used_c, "with")
+    } else {
+        (damper, spring, budget - used_k, "with")
+    };
+    let (name, value, unit, used) = culprit;
+    let bound = value * room / used;
+    let other_value = if given == "even with" { 0.0 } else { other.1 };
+    Err(Error::invalid(
+        name,
+        format!("{value} {unit}"),
+        &format!(
+            "at most {bound:.4e} {unit} at dt = {dt} s {given} {} = {other_value} {}: \
+             semi-implicit Euler is stable only for (k dt² + 2 c dt)/m < 4 (kept within a \
+             safety factor {SAFETY}); lower it or dt",
+            other.0, other.2
+        ),
+    ))
+}
+
+/// Refuses spring and damper constants the integrator cannot integrate stably at the model's
+/// `dt` (module docs): contact stiffness and damping, anti-slip stiffness, servo `kp` and `kd`
+/// (with joint friction), joint-limit stiffness and damping, and the aid's stiffness and
+/// damping. The error names the parameter, its value and its largest allowed value at that
+/// `dt` given the others (for a spring: with the paired damper as set; for a damper: with the
+/// paired spring as set).
+pub fn check_integrable(model: &Model) -> Result<(), Error> {
+    let lam = inverse_masses(model)?;
+    let dt = model.dt();
+    let p = &model.params;
+    let pair = |k_name: &str,
+                k: f64,
+                k_unit: &str,
+                c_name: &str,
+                c: f64,
+                c_unit: &str,
+                l: f64|
+     -> Result<(), Error> {
+        blame(
+            (k_name, k, k_unit, k * dt * dt * l),
+            (c_name, c, c_unit, 2.0 * c * dt * l),
+            dt,
+        )
+    };
+    let c = &p.contact;
+    pair(
+        "contact_stiffness",
+        c.stiffness,
+        "N/m",
+        "contact_damping",
+        c.damping,
+        "N·s/m",
+        lam.contact_vertical,
+    )?;
+    pair(
+        "slip_stiffness",
+        c.slip_stiffness,
+        "N/m",
+        "slip damping (none in eq. 3.19)",
+        0.0,
+        "N·s/m",
+        lam.contact_horizontal,
+    )?;
+    // Servo: kp and kd are per joint kind and the scaled eigenvalues already hold the gains;
+    // the error names the largest gain of the dominant term.
+    let s = &p.servo;
+    let max_of = |g: &[f64; 4]| g.iter().fold(0.0, |a: f64, &b| a.max(b));
+    blame(
+        ("kp", max_of(&s.kp), "N·m/rad", lam.servo_kp * dt * dt),
+        ("kd", max_of(&s.kd), "N·m·s/rad", 2.0 * lam.servo_kd * dt),
+        dt,
+    )?;
+    pair(
+        "limit_stiffness",
+        s.limit_stiffness,
+        "N·m/rad",
+        "limit_damping",
+        s.limit_damping,
+        "N·m·s/rad",
+        lam.joints,
+    )?;
+    pair(
+        "aid_stiffness",
+        p.aid.stiffness,
+        "N·m/rad",
+        "aid_damping",
+        p.aid.damping,
+        "N·m·s/rad",
+        lam.trunk_rotation,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::model::ModelParams;
+
+    /// Fraction of the (halved) budget each element of `params` uses.
+    fn budget_use(params: ModelParams) -> [f64; 5] {
+        let model = Model::new(params).unwrap();
+        let l = inverse_masses(&model).unwrap();
+        let dt = model.dt();
+        let (c, s, a) = (&params.contact, &params.servo, &params.aid);
+        let budget = 4.0 / SAFETY;
+        [
+            (c.stiffness * dt * dt + 2.0 * c.damping * dt) * l.contact_vertical / budget,
+            c.slip_stiffness * dt * dt * l.contact_horizontal / budget,
+            (l.servo_kp * dt * dt + 2.0 * l.servo_kd * dt) / budget,
+            (s.limit_stiffness * dt * dt + 2.0 * s.limit_damping * dt) * l.joints / budget,
+            (a.stiffness * dt * dt + 2.0 * a.damping * dt) * l.trunk_rotation / budget,
+        ]
+    }
+
+    #[test]
+    fn thesis_defaults_pass_with_margin() {
+        let used = budget_use(ModelParams::default());
+        for u in used {
+            assert!(u < 0.8, "{used:?}");
+        }
+    }
+
+    #[test]
+    fn foot_contact_mode_is_lighter_than_the_foot() {
+        let model = Model::thesis();
+        let l = inverse_masses(&model).unwrap();
+        let foot = model.params.robot.foot_mass;
+        // Four corners in parallel on a free foot would give 4/m; the ankle and the leg
+        // add inertia, pitching about the ankle removes some.
+        assert!(l.contact_vertical > 1.0 / foot && l.contact_vertical < 4.0 / foot + 2.0);
+    }
+
+    #[test]
+    fn too_stiff_or_too_damped_contact_and_a_long_step_are_refused_by_name() {
+        let cases: [(&str, fn(&mut ModelParams)); 6] = [
+            ("contact_damping", |p| p.integrator.dt = 1e-2),
+            ("contact_stiffness", |p| p.contact.stiffness = 1e8),
+            ("contact_damping", |p| p.contact.damping = 1e5),
+            ("slip_stiffness", |p| p.contact.slip_stiffness = 1e7),
+            ("contact_damping", |p| p.integrator.dt = 5e-3),
+            ("kp", |p| p.servo.kp = [1e7; 4]),
+        ];
+        for (name, set) in cases {
+            let mut p = ModelParams::default();
+            set(&mut p);
+            let err = p.validate().unwrap_err().to_string();
+            assert!(
+                err.contains(name) && err.contains("at most"),
+                "{name}: {err}"
+            );
+        }
+    }
+}
