@@ -147,8 +147,10 @@ const BENDS: [f64; 2] = [0.5, 1.0];
 
 /// [`inverse_masses`] at the joint angles of `pose` (its base pose and velocities unused).
 pub fn inverse_masses_at(model: &Model, pose: &State) -> Result<InverseMasses, Error> {
-    let mut zero = State::default();
-    zero.joint_positions = pose.joint_positions;
+    let zero = State {
+        joint_positions: pose.joint_positions,
+        ..State::default()
+    };
     let h = mass_matrix(model, &zero);
     let inv = h
         .cholesky()
@@ -332,7 +334,8 @@ mod tests {
 
     #[test]
     fn too_stiff_or_too_damped_contact_and_a_long_step_are_refused_by_name() {
-        let cases: [(&str, fn(&mut ModelParams)); 6] = [
+        type Setter = fn(&mut ModelParams);
+        let cases: [(&str, Setter); 6] = [
             ("contact_damping", |p| p.integrator.dt = 1e-2),
             ("contact_stiffness", |p| p.contact.stiffness = 1e8),
             ("contact_damping", |p| p.contact.damping = 1e5),
