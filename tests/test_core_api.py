@@ -2,8 +2,12 @@
 determinism and quick physics smoke tests (the detailed physics tests are in Rust)."""
 
 import copy
+import os
 import pickle
 import re
+import signal
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -323,15 +327,11 @@ def test_huge_finite_inputs_never_return_nan():
 
 # --- divergence ------------------------------------------------------------------------------
 
-# Absurd servo gains with the largest allowed time step: a genuinely unstable explicit
-# integration (the joint mode's dt * sqrt(kp / inertia) >> 2), which blows up in a few steps.
-# Explicitly unstable servos (K_p dt² / I and K_d dt / I far above 2); each one runs at least
-# one step before the speed bound of sim.rs (1e3 m/s or rad/s) reports the divergence.
-DIVERGING = [
-    {"dt": 0.01, "kp": 1e4, "kd": 0.0, "torque_limit": 1e300},
-    {"dt": 0.005, "kp": 1e8, "kd": 0.0, "torque_limit": 1e3},
-    {"dt": 0.003, "kp": 1e4, "kd": 60.0, "torque_limit": 1e300},
-]
+# Parameters the integrator cannot integrate are refused up front (test_unstable_... below), so
+# a divergence is provoked by the state instead: the robot high above the ground, falling just
+# below the speed bound of step.rs (1e3 m/s); gravity pushes it past the bound after a few steps.
+DIVERGING = [{"dt": 1e-3}, {"dt": 5e-4}, {"dt": 1e-3, "virtual_aid": True}]
+FALL_SPEED = 1e3 - 0.05  # m/s: 0.05 / (9.81 dt) steps before the bound, i.e. 6 at dt = 1 ms
 ARRAY_GETTERS = [
     "q",
     "v",
@@ -352,9 +352,13 @@ ARRAY_GETTERS = [
 ]
 
 
-def diverging_sim(params, offset=0.3):
+def diverging_sim(params):
     sim = qe.Simulator(**params)
-    sim.set_joint_references(sim.joint_references + offset)
+    q = sim.q
+    q[2] = 1e3
+    v = np.zeros(22)
+    v[2] = -FALL_SPEED  # base frame = world frame for the upright start
+    sim.reset(q, v)
     return sim
 
 
@@ -372,7 +376,7 @@ def run_to_divergence(sim, max_steps=500):
     pytest.fail(f"no divergence in {max_steps} steps")
 
 
-@pytest.mark.parametrize("params", DIVERGING, ids=["dt0.01", "dt0.005", "dt0.002"])
+@pytest.mark.parametrize("params", DIVERGING, ids=["dt1e-3", "dt5e-4", "aid"])
 def test_divergence_raises_and_restores_the_pre_step_state(params):
     sim = diverging_sim(params)
     k, before = run_to_divergence(sim)
@@ -397,9 +401,67 @@ def test_divergence_raises_and_restores_the_pre_step_state(params):
 def test_energy_after_divergence_is_not_nan():
     # A step whose result exceeds the speed bound of sim.rs counts as diverged, so the state
     # kept is never one whose energy overflows.
-    sim = diverging_sim({"dt": 0.005, "kp": 1e8, "kd": 0.0, "torque_limit": 1e3}, offset=0.1)
+    sim = diverging_sim(DIVERGING[0])
     run_to_divergence(sim)
-    assert not np.isnan(sim.energy()).any()
+    assert np.all(np.isfinite(sim.energy()))
+
+
+@pytest.mark.parametrize("speed", [1e300, 1e3, np.nextafter(1e3, 2e3)])
+@pytest.mark.parametrize("index", [0, 4, 21])
+def test_states_beyond_the_divergence_bound_are_refused(speed, index):
+    """Issue 10, defect 5: a state with v = 1e300 gave NaN energies. The simulator refuses any
+    state the integrator would call diverged (speed >= 1e3, base farther than 1e6 m), so every
+    state it holds has finite energies."""
+    sim = qe.Simulator()
+    before = snapshot(sim)
+    v = with_value(V0, index, speed)
+    with pytest.raises(ValueError, match=rf"v\[{index}\] = .* expected \|v\[{index}\]\| < 1e3"):
+        sim.reset(Q0, v)
+    assert_same(snapshot(sim), before)
+    with pytest.raises(ValueError, match=r"q\[1\] = 1000000 .* < 1e6 m"):
+        sim.reset(with_value(Q0, 1, 1e6), V0)
+    # Just inside the bound the energies are finite (and large).
+    sim.reset(Q0, with_value(V0, index, np.nextafter(1e3, 0.0)))
+    assert np.all(np.isfinite(sim.energy())) and sim.energy()[0] > 1e3
+
+
+def test_pickled_state_beyond_the_bound_is_refused():
+    state = qe.Simulator().__getstate__()
+    state["v"] = list(with_value(V0, 0, 1e300))
+    with pytest.raises(ValueError, match=r"v\[0\]"):
+        qe.Simulator().__setstate__(state)
+
+
+# Issue 10, defect 3: these diverged on the first steps (dt = 1e-2 dropped from 5 m reached
+# 760 m/s before "diverged"); the message names the parameter, its value and the bound at dt.
+UNSTABLE = [
+    ({"dt": 1e-2}, "contact_stiffness"),
+    ({"dt": 5e-3}, "contact_stiffness"),
+    ({"contact_stiffness": 1e8}, "contact_stiffness"),
+    ({"contact_damping": 1e5}, "contact_damping"),
+    ({"slip_stiffness": 1e7}, "slip_stiffness"),
+    ({"kp": 1e7}, "kp"),
+    ({"kd": 1e3}, "kd"),
+    ({"aid_damping": 1e6}, "aid_damping"),
+]
+
+
+@pytest.mark.parametrize(("params", "name"), UNSTABLE, ids=[n for _, n in UNSTABLE])
+def test_unstable_parameter_combinations_are_refused_with_the_bound(params, name):
+    with pytest.raises(ValueError, match=rf"^{name} = .* expected at most [0-9.e+-]+ .* at dt = "):
+        qe.Simulator(**params)
+
+
+def test_dt_10ms_drop_from_5m_is_refused_and_1ms_lands():
+    with pytest.raises(ValueError, match="^contact_stiffness = 100000 N/m .* at dt = 0.01 s"):
+        qe.Simulator(dt=1e-2)
+    sim = qe.Simulator()
+    q = sim.q
+    q[2] += 4.5
+    sim.reset(q)
+    sim.step(2000)
+    # Free fall from 5 m hits the ground at sqrt(2 g h) = 9.9 m/s; nothing moves much faster.
+    assert np.abs(sim.v).max() < 30.0
 
 
 def test_diverging_sim_recovers_after_reset():
@@ -537,3 +599,30 @@ def test_contact_arrays_have_the_documented_shapes():
     assert sim.contact_active.shape == (48,) and sim.contact_active.dtype == np.bool_
     assert sim.foot_positions.shape == (4, 3)
     np.testing.assert_array_equal(sim.contact_active, sim.contact_positions[:, 2] <= 0.0)
+
+
+# --- interrupts ------------------------------------------------------------------------------
+
+
+def test_ctrl_c_interrupts_a_long_step_at_a_step_boundary():
+    """Issue 10, defect 6: Simulator.step(10**9) ignored Ctrl-C for > 10 s. The native loop
+    checks for signals at least every 0.2 s; the state kept is the one after the last whole
+    step, bit-identical to stepping a copy that many steps."""
+    sim = qe.Simulator()
+    fresh = copy.deepcopy(sim)
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(10**9)
+        elapsed = time.perf_counter() - start
+    finally:
+        timer.cancel()
+    # 0.3 s until the signal, then at most the check interval (0.2 s) plus scheduling slack.
+    assert elapsed < 1.3, elapsed
+    steps = round(sim.time / sim.dt)
+    assert steps > 0
+    fresh.step(steps)
+    assert_same(snapshot(sim), snapshot(fresh))
+    sim.step(5)  # still usable

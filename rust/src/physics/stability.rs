@@ -336,11 +336,11 @@ mod tests {
     fn too_stiff_or_too_damped_contact_and_a_long_step_are_refused_by_name() {
         type Setter = fn(&mut ModelParams);
         let cases: [(&str, Setter); 6] = [
-            ("contact_damping", |p| p.integrator.dt = 1e-2),
+            ("contact_stiffness", |p| p.integrator.dt = 1e-2),
             ("contact_stiffness", |p| p.contact.stiffness = 1e8),
             ("contact_damping", |p| p.contact.damping = 1e5),
             ("slip_stiffness", |p| p.contact.slip_stiffness = 1e7),
-            ("contact_damping", |p| p.integrator.dt = 5e-3),
+            ("contact_stiffness", |p| p.integrator.dt = 5e-3),
             ("kp", |p| p.servo.kp = [1e7; 4]),
         ];
         for (name, set) in cases {
@@ -348,7 +348,7 @@ mod tests {
             set(&mut p);
             let err = p.validate().unwrap_err().to_string();
             assert!(
-                err.contains(name) && err.contains("at most"),
+                err.starts_with(name) && err.contains("at most"),
                 "{name}: {err}"
             );
         }

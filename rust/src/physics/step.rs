@@ -39,6 +39,34 @@ pub const MAX_SPEED: f64 = 1e3;
 /// Distance from the world origin (m) beyond which a step counts as diverged.
 pub const MAX_DISTANCE: f64 = 1e6;
 
+/// Refuses a state the integrator would report as diverged before stepping it: a base or
+/// joint speed component of at least [`MAX_SPEED`] (m/s, rad/s), or a base position component
+/// of at least [`MAX_DISTANCE`] (m) in magnitude (NaN fails both). Within these bounds every
+/// energy of the state is finite (kinetic energy of a 100 kg robot at 1e3 m/s is ~1e8 J), so
+/// the `Simulator` checks them on every state it is given.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming the component (`v[i]` or `q[i]`), its value and the bound.
+pub fn check_state_bounds(state: &State) -> Result<(), Error> {
+    let v = state.v();
+    if let Some(i) = v.iter().position(|x| x.is_nan() || x.abs() >= MAX_SPEED) {
+        return Err(Error::invalid(
+            &format!("v[{i}]"),
+            v[i],
+            &format!("|v[{i}]| < {MAX_SPEED:e} (m/s or rad/s; faster counts as diverged)"),
+        ));
+    }
+    let q = state.q();
+    if let Some(i) = (0..3).find(|&i| q[i].is_nan() || q[i].abs() >= MAX_DISTANCE) {
+        return Err(Error::invalid(
+            &format!("q[{i}]"),
+            q[i],
+            &format!("|q[{i}]| < {MAX_DISTANCE:e} m (farther counts as diverged)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Advances `state` by one time step `model.dt()`.
 ///
 /// Semi-implicit (symplectic) Euler: `v ← v + dt a(q, v)`, then `q ← q ⊕ dt v` with the new

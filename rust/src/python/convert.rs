@@ -7,6 +7,46 @@ use pyo3::prelude::*;
 
 use crate::error::Error;
 
+/// Longest stretch (s) a native loop may run without checking for signals: Ctrl-C must
+/// raise `KeyboardInterrupt` within this time (plus one work unit).
+pub const SIGNAL_CHECK_INTERVAL: f64 = 0.2;
+
+/// Runs `total` work units as calls `f(n)` (each doing `n` units) with the GIL released,
+/// checking for signals (Ctrl-C → `KeyboardInterrupt`) at least every
+/// [`SIGNAL_CHECK_INTERVAL`] seconds. The chunk starts at `chunk` units and is resized after
+/// every call from its measured duration, aiming at a quarter of the interval, so a slow
+/// machine still checks often enough and a fast one does not pay for the GIL round trips.
+///
+/// `f` must leave its state at a unit boundary after each call; then on an interrupt (or an
+/// error of `f`) the work done so far is kept and the state is consistent.
+///
+/// # Errors
+/// The first error of `f`, or the exception raised by a signal handler.
+pub fn run_interruptible<F>(py: Python<'_>, total: usize, chunk: usize, mut f: F) -> PyResult<()>
+where
+    F: FnMut(usize) -> PyResult<()> + Send,
+{
+    let mut chunk = chunk.max(1);
+    let mut done = 0;
+    while done < total {
+        let n = chunk.min(total - done);
+        let start = std::time::Instant::now();
+        py.detach(|| f(n))?;
+        done += n;
+        py.check_signals()?;
+        let seconds = start.elapsed().as_secs_f64();
+        let target = 0.25 * SIGNAL_CHECK_INTERVAL;
+        // Grow at most 2× per chunk, shrink as far as needed.
+        let scaled = if seconds > 0.0 {
+            (n as f64 * target / seconds).min(2.0 * n as f64)
+        } else {
+            2.0 * n as f64
+        };
+        chunk = (scaled as usize).max(1);
+    }
+    Ok(())
+}
+
 /// Converts a core error to the Python exception the conventions prescribe.
 pub fn to_py_err(e: Error) -> PyErr {
     match e {

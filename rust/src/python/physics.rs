@@ -15,9 +15,9 @@ use crate::physics::dynamics::{
 use crate::physics::model::{Model, ModelParams, N_CONTACTS, N_DOF, N_JOINTS, N_LEGS};
 use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
-use crate::physics::step::Simulator as RustSimulator;
+use crate::physics::step::{check_state_bounds, Simulator as RustSimulator};
 use crate::physics::urdf::robot_urdf as urdf;
-use crate::python::convert::{finite_vector_arg, to_py_err, vector_arg};
+use crate::python::convert::{finite_vector_arg, run_interruptible, to_py_err, vector_arg};
 
 /// The default model, built once.
 fn thesis_model() -> &'static Model {
@@ -261,6 +261,7 @@ impl Simulator {
             (Some(q), Some(v)) => state_from_py(q, v)?,
             (None, Some(_)) => return Err(PyValueError::new_err("v was given without q")),
         };
+        check_state_bounds(&state).map_err(to_py_err)?;
         self.inner.state = state;
         self.inner.controls.joint_reference = state.joint_positions;
         self.inner.refresh();
@@ -275,13 +276,15 @@ impl Simulator {
     }
 
     /// Runs `n` physics steps with the GIL released. On divergence raises `RuntimeError` and
-    /// leaves the state as it was before the failing step.
+    /// leaves the state as it was before the failing step. Ctrl-C raises `KeyboardInterrupt`
+    /// within 0.2 s, the state being the one after the last completed step.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<()> {
         let n = usize::try_from(n)
             .map_err(|_| to_py_err(Error::invalid("n", n, "an integer >= 0 (number of steps)")))?;
         let inner = &mut self.inner;
-        py.detach(|| inner.step_n(n)).map_err(to_py_err)
+        // 1000 steps take ~10 ms; run_interruptible adapts the chunk to the measured speed.
+        run_interruptible(py, n, 1000, |k| inner.step_n(k).map_err(to_py_err))
     }
 
     #[getter]
@@ -383,7 +386,9 @@ impl Simulator {
         rows(py, &self.toe_positions())
     }
 
-    /// `(kinetic, gravitational, contact_elastic)` energies, J.
+    /// `(kinetic, gravitational, contact_elastic)` energies, J. Always finite: the simulator
+    /// only holds states within the divergence bounds (`reset` refuses faster or farther ones
+    /// with `ValueError`), where no energy overflows.
     fn energy(&self) -> (f64, f64, f64) {
         let mut data = Data::default();
         let (m, s) = (&self.inner.model, &self.inner.state);
@@ -480,6 +485,7 @@ impl Simulator {
         if (quat.norm() - 1.0).abs() <= 1e-12 {
             state.base_orientation = nalgebra::UnitQuaternion::new_unchecked(quat);
         }
+        check_state_bounds(&state).map_err(to_py_err)?;
         state.time = get("time")?.extract()?;
         let active: Vec<bool> = get("contact_active")?.extract()?;
         let anchor: Vec<f64> = get("contact_anchor")?.extract()?;
