@@ -610,6 +610,9 @@ def test_ctrl_c_interrupts_a_long_step_at_a_step_boundary():
     step, bit-identical to stepping a copy that many steps."""
     sim = qe.Simulator()
     fresh = copy.deepcopy(sim)
+    # Python's own Ctrl-C handler (raise KeyboardInterrupt): libraries imported by other tests
+    # (Ray, torch) may have replaced it with one that does not raise.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
     start = time.perf_counter()
     timer.start()
@@ -619,6 +622,7 @@ def test_ctrl_c_interrupts_a_long_step_at_a_step_boundary():
         elapsed = time.perf_counter() - start
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     # 0.3 s until the signal, then at most the check interval (0.2 s) plus scheduling slack.
     assert elapsed < 1.3, elapsed
     steps = round(sim.time / sim.dt)
