@@ -293,6 +293,44 @@ pub fn check_integrable(model: &Model) -> Result<(), Error> {
     )
 }
 
+/// The largest time step (s) at which [`check_integrable`] accepts `model`'s springs and
+/// dampers (the model's own `dt` plays no part): the smallest over the elements of the
+/// positive root of `(k dt² + 2 c dt) λ = 4 / SAFETY`. With the thesis defaults it is set by
+/// the contact damper, about 1.4 ms.
+///
+/// # Errors
+/// As [`inverse_masses`].
+pub fn max_stable_dt(model: &Model) -> Result<f64, Error> {
+    let lam = inverse_masses(model)?;
+    let budget = 4.0 / SAFETY;
+    // (k λ) dt² + (2 c λ) dt - budget = 0, written to stay exact when k = 0.
+    let root = |kl: f64, cl: f64| -> f64 {
+        let disc = (cl * cl + kl * budget).sqrt();
+        if disc + cl > 0.0 {
+            budget / (cl + disc)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (p, s) = (&model.params, &model.params.servo);
+    let c = &p.contact;
+    Ok([
+        root(
+            c.stiffness * lam.contact_vertical,
+            c.damping * lam.contact_vertical,
+        ),
+        root(c.slip_stiffness * lam.contact_horizontal, 0.0),
+        root(lam.servo_kp, lam.servo_kd),
+        root(s.limit_stiffness * lam.joints, s.limit_damping * lam.joints),
+        root(
+            p.aid.stiffness * lam.trunk_rotation,
+            p.aid.damping * lam.trunk_rotation,
+        ),
+    ]
+    .into_iter()
+    .fold(f64::INFINITY, f64::min))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -319,6 +357,18 @@ mod tests {
         let used = budget_use(ModelParams::default());
         for u in used {
             assert!(u < 0.8, "{used:?}");
+        }
+    }
+
+    #[test]
+    fn max_stable_dt_is_the_edge_of_acceptance() {
+        let model = Model::thesis();
+        let dt = max_stable_dt(&model).unwrap();
+        assert!(dt > 1.2e-3 && dt < 1.6e-3, "{dt}");
+        for (scale, ok) in [(0.999, true), (1.001, false)] {
+            let mut p = ModelParams::default();
+            p.integrator.dt = dt * scale;
+            assert_eq!(p.validate().is_ok(), ok, "{scale}");
         }
     }
 
