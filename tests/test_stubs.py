@@ -161,8 +161,17 @@ def test_mypy_stubtest(tmp_path):
     if importlib.util.find_spec("mypy") is None:
         pytest.skip("mypy is not installed (pip install mypy)")
     # Run outside the work tree: mypy leaves a .mypy_cache in its working directory.
+    # The stub imports only typing and numpy, but mypy also analyses the parent package's
+    # __init__ and everything it imports (gymnasium, the envs, ...): ~60 s of the suite. Not
+    # following those imports leaves what is compared for _core unchanged (7 s).
+    config = tmp_path / "mypy.ini"
+    config.write_text(
+        "[mypy]\n\n[mypy-gymnasium.*,matplotlib.*,torch.*,stable_baselines3.*,ray.*,tqdm.*,"
+        "cma.*,scipy.*,pandas.*,quadgait_env.envs.*,quadgait_env.evaluation]\n"
+        "follow_imports = skip\n"
+    )
     result = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "quadgait_env._core"],
+        [sys.executable, "-m", "mypy.stubtest", "quadgait_env._core", "--mypy-config-file", config],
         cwd=tmp_path,
         capture_output=True,
         text=True,
