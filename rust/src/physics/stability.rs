@@ -34,11 +34,13 @@
 //! clear of it. The thesis defaults use 52 % (contact), 48 % (servo) and 46 % (limit stops)
 //! of the unscaled bound, i.e. at most 78 % of the accepted budget (test below).
 
+use std::cell::RefCell;
+
 use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::error::Error;
 use crate::physics::dynamics::{forward_kinematics, mass_matrix};
-use crate::physics::model::{Model, FOOT_POINTS, N_DOF, N_JOINTS, N_LEGS};
+use crate::physics::model::{Model, RobotParams, FOOT_POINTS, N_DOF, N_JOINTS, N_LEGS};
 use crate::physics::state::{Data, State};
 
 /// Fraction of the stability boundary `(k dt² + 2 c dt) λ < 4` that parameters may use is
@@ -119,6 +121,27 @@ fn scaled_block(inv: &DMatrix<f64>, start: usize, d: &[f64]) -> f64 {
 /// positive masses and box sizes, which [`crate::physics::model::ModelParams::validate`]
 /// checks first).
 pub fn inverse_masses(model: &Model) -> Result<InverseMasses, Error> {
+    // Building a model (every env, batch and GA generation does) would otherwise pay the
+    // ~30 kinematics passes and eigen-decompositions each time; the result depends only on
+    // the robot and the servo gains, which rarely change, so each thread keeps the last one.
+    type Key = (RobotParams, [f64; 4], [f64; 4], f64);
+    thread_local! {
+        static LAST: RefCell<Option<(Key, InverseMasses)>> = const { RefCell::new(None) };
+    }
+    let s = &model.params.servo;
+    let key: Key = (model.params.robot, s.kp, s.kd, s.joint_damping);
+    if let Some(hit) = LAST.with_borrow(|last| {
+        last.as_ref()
+            .and_then(|(k, value)| (*k == key).then_some(*value))
+    }) {
+        return Ok(hit);
+    }
+    let value = compute_inverse_masses(model)?;
+    LAST.set(Some((key, value)));
+    Ok(value)
+}
+
+fn compute_inverse_masses(model: &Model) -> Result<InverseMasses, Error> {
     let mut worst = inverse_masses_at(model, &State::default())?;
     for bend in BENDS {
         let mut pose = State::default();
@@ -370,6 +393,25 @@ mod tests {
             p.integrator.dt = dt * scale;
             assert_eq!(p.validate().is_ok(), ok, "{scale}");
         }
+    }
+
+    #[test]
+    fn the_per_thread_cache_returns_what_it_would_compute() {
+        let thesis = Model::thesis();
+        let mut p = ModelParams::default();
+        p.robot.foot_mass = 5.0;
+        p.servo.kd = [10.0, 20.0, 30.0, 15.0];
+        let other = Model::new(p).unwrap();
+        for model in [&thesis, &other, &thesis, &thesis, &other] {
+            assert_eq!(
+                inverse_masses(model).unwrap(),
+                compute_inverse_masses(model).unwrap()
+            );
+        }
+        assert_ne!(
+            inverse_masses(&thesis).unwrap(),
+            inverse_masses(&other).unwrap()
+        );
     }
 
     #[test]
