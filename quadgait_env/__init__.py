@@ -25,6 +25,7 @@ from quadgait_env._core import (
     robot_urdf,
     simulate,
 )
+from quadgait_env import spec
 from quadgait_env.envs.quadtrot import QuadTrotEnv
 from quadgait_env.envs.vector import QuadTrotVectorEnv
 from quadgait_env.evaluation import evaluate
@@ -34,7 +35,11 @@ if "QuadTrot-v0" not in gym.registry:
         id="QuadTrot-v0",
         entry_point="quadgait_env.envs.quadtrot:QuadTrotEnv",
         vector_entry_point="quadgait_env.envs.vector:QuadTrotVectorEnv",
-        max_episode_steps=None,
+        # Decisions per episode at the defaults (7.5 s / 0.25 s = 30); with another
+        # episode_duration pass max_episode_steps too (see QuadTrotEnv's docstring).
+        max_episode_steps=round(
+            spec.DEFAULTS["episode_duration"] / spec.DEFAULTS["decision_interval"]
+        ),
     )
 
 __all__ = [
@@ -52,4 +57,5 @@ __all__ = [
     "mass_matrix",
     "robot_urdf",
     "simulate",
+    "spec",
 ]

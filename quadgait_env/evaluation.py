@@ -7,16 +7,45 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from gymnasium.utils import seeding
 
-from quadgait_env import _core
-from quadgait_env.envs.quadtrot import action_bounds, make_config, to_action
+from quadgait_env import _core, spec
+from quadgait_env.envs.quadtrot import core_seed, make_config
 from quadgait_env.envs.vector import sub_env_seeds
+
+#: Seed modes of :func:`evaluate` for an integer ``seed``.
+SEED_MODES = ("per_row", "common")
+#: Feasible-set options of :func:`evaluate`.
+FEASIBLE_MODES = (None, "eq5.2")
+
+
+def feasible_rows(
+    x: np.ndarray, action_params: Sequence[str], target_velocity: float
+) -> np.ndarray:
+    """Which rows of physical parameters ``x`` (n, k) lie in eq. 5.2's feasible set at the
+    commanded velocity: their step size — the ``step_size`` column, else eq. 5.1's
+    ``v / f`` — in [0.01, 0.25] m (the frequency and height bounds are the action bounds)."""
+    names = list(action_params)
+    cols = {n: sum(spec.ACTION_DIMS[m] for m in names[:i]) for i, n in enumerate(names)}
+    if "step_size" in cols:
+        size = x[:, cols["step_size"]]
+    else:
+        f = (
+            x[:, cols["step_frequency"]]
+            if "step_frequency" in cols
+            else np.full(len(x), spec.GAIT_DEFAULTS["trot"][1])
+        )
+        size = np.array([spec.step_size(target_velocity, fi) for fi in f])
+    lo, hi = spec.STEP_SIZE_RANGE
+    return (size >= lo) & (size <= hi)
 
 
 def evaluate(
     params: np.ndarray,
     *,
     seed: int | Sequence[int] = 0,
+    seeds: str = "per_row",
+    feasible: str | None = None,
     normalized: bool = False,
     num_threads: int = 0,
     **kwargs: Any,
@@ -29,11 +58,20 @@ def evaluate(
         CPG parameters in the order of ``action_params`` — physical units (m, Hz, rad …)
         unless ``normalized``, in which case they are actions (values outside [-1, 1] are
         clipped, as the env clips actions). Physical values are mapped to actions with
-        :func:`quadgait_env.envs.quadtrot.to_action` and must lie within the action bounds.
+        :func:`quadgait_env.spec.to_action` and must lie within the action bounds.
     seed : int or sequence of n ints
-        Episode ``i`` is reset exactly as ``QuadTrotEnv.reset(seed=seed + i)`` (or
-        ``seed[i]``), so ``evaluate`` returns bit for bit what n env episodes with those
-        seeds and constant actions give.
+        An int is expanded by ``seeds``; a sequence gives row ``i`` the episode of
+        ``QuadTrotEnv.reset(seed=seed[i])``.
+    seeds : "per_row" (default) or "common"
+        For an int ``seed``: ``"per_row"`` resets row ``i`` as ``reset(seed=seed + i)`` (the
+        Gymnasium vector convention; rows get independent noise); ``"common"`` resets every
+        row as ``reset(seed=seed)`` (common random numbers: rows differ only by their
+        parameters, what the benchmark and the GA compare). Either way ``evaluate`` returns
+        bit for bit what env episodes with those seeds and constant actions give.
+    feasible : None (default) or "eq5.2"
+        ``"eq5.2"`` refuses (``ValueError`` naming the first row) parameters outside eq. 5.2's
+        set: step size (given, or ``v / f`` by eq. 5.1) in [0.01, 0.25] m, at the commanded
+        velocity (a single ``target_velocity``). None evaluates any in-bounds row.
     num_threads : int
         Worker threads (0 = one per core).
     **kwargs
@@ -42,18 +80,28 @@ def evaluate(
     Returns
     -------
     fitness : array (n,)
-        The episode fitness (``info["fitness"]`` = −return) of each row.
+        The episode fitness (``info["fitness"]`` = −return) of each row; a fallen row scores
+        its extrapolated fitness plus the penalty, worse than completing.
     infos : list of n dicts
         The episode summaries (f_B, f_E, weighted, mean velocity, cost of transport, fell …).
+
+    Ctrl-C interrupts a long call within ~0.1 s (``KeyboardInterrupt``).
     """
     if not isinstance(num_threads, (int, np.integer)) or not 0 <= num_threads <= 256:
         raise ValueError(
             f"num_threads = {num_threads!r} is invalid: expected an integer in [0, 256]"
         )
+    if seeds not in SEED_MODES:
+        raise ValueError(f"seeds = {seeds!r} is invalid: expected one of {SEED_MODES}")
+    if feasible not in FEASIBLE_MODES:
+        raise ValueError(f"feasible = {feasible!r} is invalid: expected one of {FEASIBLE_MODES}")
     config = make_config(**kwargs)
     names = config["action_params"]
-    x = np.atleast_2d(np.asarray(params, dtype=np.float64))
-    k = sum(3 if n == "phase_offsets" else 1 for n in names)
+    k = config["action_dim"]
+    raw = np.asarray(params)
+    if raw.dtype.kind not in "fiu":
+        raise ValueError(f"params must be real numbers, got dtype {raw.dtype}")
+    x = np.atleast_2d(raw.astype(np.float64))
     if x.ndim != 2 or x.shape[1] != k:
         raise ValueError(
             f"params must have shape (n, {k}) for action_params {names}, got {x.shape}"
@@ -62,8 +110,9 @@ def evaluate(
         raise ValueError("params contain NaN or inf: expected finite numbers")
     if normalized:
         actions = x
+        physical = spec.to_params(x, names)
     else:
-        lo, hi = action_bounds(names)
+        lo, hi = spec.action_bounds(names)
         bad = np.argwhere((x < lo) | (x > hi))
         if bad.size:
             i, j = bad[0]
@@ -71,22 +120,39 @@ def evaluate(
                 f"params[{i}, {j}] = {x[i, j]} is out of range: expected [{lo[j]}, {hi[j]}] "
                 f"for {names}"
             )
-        actions = to_action(x, names)
+        actions = spec.to_action(x, names)
+        physical = x
+    if feasible == "eq5.2":
+        lo_v, hi_v = config["target_velocity"] if isinstance(
+            config["target_velocity"], tuple
+        ) else (config["target_velocity"],) * 2
+        if lo_v != hi_v:
+            raise ValueError(
+                "feasible = 'eq5.2' needs a single target_velocity, got a range "
+                f"{config['target_velocity']!r}"
+            )
+        ok = feasible_rows(physical, names, lo_v)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise ValueError(
+                f"params[{i}] = {physical[i].tolist()} is outside eq. 5.2's feasible set at "
+                f"v = {lo_v} m/s: the step size must lie in {spec.STEP_SIZE_RANGE} m "
+                f"(feasible step frequencies: {spec.feasible_frequencies(lo_v)} Hz)"
+            )
     n = x.shape[0]
     seed_list = [seed] if isinstance(seed, (int, np.integer)) else list(seed)
     for s in seed_list:
-        if not isinstance(s, (int, np.integer)) or s < 0:
+        if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)) or s < 0:
             raise ValueError(f"seed = {s!r} is invalid: expected integers >= 0")
     if isinstance(seed, (int, np.integer)):
-        seeds = sub_env_seeds(int(seed), n)
+        core_seeds = (
+            sub_env_seeds(int(seed), n) if seeds == "per_row" else sub_env_seeds(int(seed), 1) * n
+        )
     else:
-        seeds = list(seed)
-        if len(seeds) != n:
-            raise ValueError(f"seed has {len(seeds)} entries: expected {n}")
-        from gymnasium.utils import seeding
-
-        from quadgait_env.envs.quadtrot import core_seed
-
-        seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seeds]
-    infos = _core.evaluate(config, np.ascontiguousarray(actions), seeds, int(num_threads))
+        if len(seed_list) != n:
+            raise ValueError(f"seed has {len(seed_list)} entries: expected {n}")
+        core_seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seed_list]
+    infos = _core.evaluate(
+        spec.forward(kwargs), np.ascontiguousarray(actions), core_seeds, int(num_threads)
+    )
     return np.array([info["fitness"] for info in infos]), infos

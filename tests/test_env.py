@@ -136,9 +136,13 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
         ep = run_episode(env, seed, rng_seed=seed)
         infos = ep["infos"]
         for reward, info in zip(ep["rewards"], infos, strict=True):
-            # The core computes exactly this expression (IEEE, same order): bit-exact.
-            expected = w_b * info["reward_balance"] + w_e * info["reward_energy"]
-            assert reward == expected + info["reward_fall"]
+            # The terms are weighted (Ant-v5's convention) and the core sums exactly these
+            # three in this order: the reward is their sum, bit for bit.
+            assert reward == info["reward_balance"] + info["reward_energy"] + info["reward_fall"]
+            if w_b == 0.0:
+                assert info["reward_balance"] == 0.0
+            if w_e == 0.0:
+                assert info["reward_energy"] == 0.0
         last = infos[-1]
         fit = last["fitness"]
         # The terms telescope: Σ r = −f exactly in real arithmetic. In floats each reward
@@ -146,7 +150,7 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
         # the sum of the terms), f ≤ 3 and fsum's correctly rounded total 1, so
         # |Σ r + f| ≤ 2 eps (Σ|terms| + |f|); the bound below leaves a factor 2 of slack.
         magnitude = sum(
-            abs(w_b * i["reward_balance"]) + abs(w_e * i["reward_energy"]) + abs(i["reward_fall"])
+            abs(i["reward_balance"]) + abs(i["reward_energy"]) + abs(i["reward_fall"])
             for i in infos
         )
         assert abs(math.fsum(ep["rewards"]) + fit) <= 4 * EPS * (magnitude + abs(fit))
@@ -157,9 +161,10 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
         if last["fell"]:
             ended["fell"] += 1
             assert ep["terminated"] and last["reward_fall"] == -100.0
-            # f = (t / T) f(t) + penalty for an episode cut short (to a few roundings).
-            share = last["simulated_time"] / duration * last[selected]
-            assert fit - 100.0 == pytest.approx(share, rel=8 * EPS, abs=8 * EPS * 100.0)
+            # f = f(t_fall) + penalty for an episode cut short: its fitness so far stands for
+            # the whole window (to a few roundings of the weighted sum and the penalty).
+            assert last["simulated_time"] < duration
+            assert fit - 100.0 == pytest.approx(last[selected], rel=8 * EPS, abs=8 * EPS * 100.0)
         else:
             ended["complete"] += 1
             assert not ep["terminated"] and last["reward_fall"] == 0.0
@@ -313,4 +318,17 @@ def test_record_video_writes_an_episode(tmp_path):
 
     reader = imageio.get_reader(videos[0])
     assert reader.get_meta_data()["size"] == (160, 160)
-    assert reader.count_frames() == 11  # the reset frame and one per decision
+    # One frame per decision at render_fps = 1 / decision_interval: the video lasts as long as
+    # the episode (real time). moviepy's writer drops the final frame of a clip, so 10 of the
+    # 11 rendered frames (reset + one per decision) are in the file, spanning 0.5 s.
+    meta = reader.get_meta_data()
+    assert meta["fps"] == pytest.approx(1.0 / SHORT["decision_interval"])
+    assert reader.count_frames() in (10, 11)
+    assert meta["duration"] == pytest.approx(SHORT["episode_duration"], abs=1.0 / meta["fps"])
+
+
+def test_render_fps_matches_the_decision_rate():
+    for interval in (0.25, 0.05, 0.1, 0.3):
+        env = gym.make("QuadTrot-v0", decision_interval=interval, episode_duration=3 * interval)
+        assert env.metadata["render_fps"] == pytest.approx(1.0 / interval, rel=1e-12)
+    assert QuadTrotEnv().metadata["render_fps"] == 4  # 1 / 0.25 s, an integer for the encoders

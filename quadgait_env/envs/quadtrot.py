@@ -3,192 +3,42 @@ as rewards, on the Rust simulation core."""
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
+import copy
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from quadgait_env import _core
+from quadgait_env import _core, spec
+from quadgait_env.spec import (  # noqa: F401  (re-exported for existing callers)
+    ACTION_BOUNDS,
+    ACTION_DIMS,
+    ACTION_UNITS,
+    FITNESSES,
+    GAIT_DEFAULTS,
+    GAITS,
+    OBSERVATION_STRUCTURE,
+    action_bounds,
+    to_action,
+    to_params,
+)
 
-#: Physical bounds of each action parameter (thesis eq. 5.2 for the first three), read from
-#: the Rust core that applies them.
-ACTION_BOUNDS: dict[str, tuple[float, float]] = dict(_core.ACTION_BOUNDS)
-#: Units of each action parameter.
-ACTION_UNITS = {
-    "step_height": "m",
-    "step_frequency": "Hz",
-    "step_size": "m",
-    "stance_height": "m",
-    "duty_factor": "-",
-    "foot_spread": "m",
-    "phase_offsets": "rad",
-}
-#: Action dimensions each parameter takes (phase offsets: FR, HL, HR relative to FL).
-ACTION_DIMS = {name: 3 if name == "phase_offsets" else 1 for name in ACTION_BOUNDS}
-GAITS = ("walk", "crawl", "trot", "pace", "bound")
-FITNESSES = ("balance", "energy", "weighted")
-#: Default CPG base values per gait: (step height m, step frequency Hz, step size m, stance
-#: height m, duty factor) — thesis §4.2 for walk/crawl and trot.
-GAIT_DEFAULTS = {
-    "walk": (0.025, 0.96, 0.1, 0.5, 0.75),
-    "crawl": (0.025, 0.96, 0.1, 0.5, 0.75),
-    "trot": (0.05, 1.6, 0.2, 0.5, 0.5),
-    "pace": (0.05, 1.6, 0.2, 0.5, 0.5),
-    "bound": (0.05, 1.6, 0.2, 0.5, 0.5),
-}
-
-OBSERVATION_STRUCTURE = {
-    "target_velocity": 1,
-    "roll_pitch_yaw": 3,
-    "base_angular_velocity": 3,
-    "base_linear_velocity": 3,
-    "trunk_height": 1,
-    "joint_angles": 16,
-    "joint_velocities": 16,
-    "cpg_phase_sin": 4,
-    "cpg_phase_cos": 4,
-    "foot_contact": 4,
-    "cpg_params": 6,
-}
+def _indent(table: str) -> str:
+    return "\n".join("    " + line for line in table.splitlines())
 
 
-def _finite_float(name: str, value: Any, low: float, high: float) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} = {value!r} is invalid: expected a number in [{low}, {high}]"
-        ) from None
-    if not (math.isfinite(x) and low <= x <= high):
-        raise ValueError(
-            f"{name} = {value!r} is invalid: expected a finite number in [{low}, {high}]"
-        )
-    return x
-
-
-def make_config(
-    *,
-    target_velocity: float | tuple[float, float] = 0.2,
-    fitness: str = "balance",
-    balance_weight: float = 1.0,
-    energy_weight: float = 1.0,
-    virtual_aid: bool = True,
-    gait: str = "trot",
-    action_params: Sequence[str] = ("step_height", "step_frequency"),
-    decision_interval: float = 0.25,
-    episode_duration: float = 7.5,
-    reset_noise: float = 0.01,
-    fall_tilt: float = 0.5,
-    fall_height: float = 0.25,
-    fall_penalty: float = 100.0,
-    dt: float = 1e-3,
-    contact_stiffness: float = 1e5,
-    contact_damping: float = 500.0,
-    friction: float = 0.8,
-    slip_stiffness: float = 5e4,
-) -> dict[str, Any]:
-    """Validates the environment keywords and returns the configuration dict of the Rust core.
-
-    Every invalid value raises ``ValueError`` naming the keyword and the allowed range.
-    """
-    if isinstance(target_velocity, (tuple, list, np.ndarray)):
-        if len(target_velocity) != 2:
-            raise ValueError(
-                f"target_velocity = {target_velocity!r} is invalid: expected a float or (low, high)"
-            )
-        lo = _finite_float("target_velocity[0]", target_velocity[0], 0.0, 1.0)
-        hi = _finite_float("target_velocity[1]", target_velocity[1], lo, 1.0)
-    else:
-        lo = hi = _finite_float("target_velocity", target_velocity, 0.0, 1.0)
-    if fitness not in FITNESSES:
-        raise ValueError(f"fitness = {fitness!r} is invalid: expected one of {FITNESSES}")
-    if gait not in GAITS:
-        raise ValueError(f"gait = {gait!r} is invalid: expected one of {GAITS}")
-    if isinstance(action_params, str):
-        action_params = (action_params,)
-    action_params = tuple(action_params)
-    if not action_params:
-        raise ValueError("action_params = () is invalid: expected at least one CPG parameter")
-    for name in action_params:
-        if name not in ACTION_BOUNDS:
-            raise ValueError(
-                f"action_params contains {name!r}: expected names from {tuple(ACTION_BOUNDS)}"
-            )
-    if len(set(action_params)) != len(action_params):
-        raise ValueError(f"action_params = {action_params!r} is invalid: names must be distinct")
-    if not isinstance(virtual_aid, (bool, np.bool_)):
-        raise ValueError(f"virtual_aid = {virtual_aid!r} is invalid: expected True or False")
-    if fitness == "balance" and not virtual_aid:
+def make_config(**kwargs: Any) -> dict[str, Any]:
+    """The full configuration of the keywords (see :func:`quadgait_env.spec.resolve`): every
+    keyword with its default filled in and the derived integers; validated by the Rust core,
+    ``ValueError`` naming the keyword and its range."""
+    config = spec.resolve(kwargs)
+    if config["fitness"] == "balance" and not config["virtual_aid"]:
         gym.logger.warn(
             "fitness='balance' with virtual_aid=False: f_B (eq. 5.4) is built from the aid's "
             "torques, so every reward is 0"
         )
-    dt = _finite_float("dt", dt, 1e-5, 5e-3)
-    decision_interval = _finite_float("decision_interval", decision_interval, dt, 10.0)
-    decision_steps = int(round(decision_interval / dt))
-    if decision_steps > 100_000:
-        raise ValueError(
-            f"decision_interval = {decision_interval!r} is invalid: expected at most "
-            f"100000 physics steps of dt = {dt} s, i.e. <= {100_000 * dt:g} s"
-        )
-    if abs(decision_steps * dt - decision_interval) > 1e-9:
-        raise ValueError(
-            f"decision_interval = {decision_interval!r} is invalid: "
-            f"expected a multiple of dt = {dt}"
-        )
-    episode_duration = _finite_float("episode_duration", episode_duration, decision_interval, 600.0)
-    episode_decisions = int(round(episode_duration / decision_interval))
-    if abs(episode_decisions * decision_interval - episode_duration) > 1e-9:
-        raise ValueError(
-            f"episode_duration = {episode_duration!r} is invalid: expected a multiple of "
-            f"decision_interval = {decision_interval}"
-        )
-    return {
-        "target_velocity": (lo, hi),
-        "fitness": fitness,
-        "balance_weight": _finite_float("balance_weight", balance_weight, 0.0, 1e6),
-        "energy_weight": _finite_float("energy_weight", energy_weight, 0.0, 1e6),
-        "virtual_aid": bool(virtual_aid),
-        "gait": gait,
-        "action_params": list(action_params),
-        "cpg": GAIT_DEFAULTS[gait],
-        "decision_steps": decision_steps,
-        "episode_decisions": episode_decisions,
-        "reset_noise": _finite_float("reset_noise", reset_noise, 0.0, 0.05),
-        "fall_tilt": _finite_float("fall_tilt", fall_tilt, 0.05, 1.5),
-        "fall_height": _finite_float("fall_height", fall_height, 0.0, 0.5),
-        "fall_penalty": _finite_float("fall_penalty", fall_penalty, 0.0, 1e9),
-        "dt": dt,
-        "contact_stiffness": _finite_float("contact_stiffness", contact_stiffness, 1e2, 1e8),
-        "contact_damping": _finite_float("contact_damping", contact_damping, 0.0, 1e6),
-        "friction": _finite_float("friction", friction, 0.0, 10.0),
-        "slip_stiffness": _finite_float("slip_stiffness", slip_stiffness, 0.0, 1e8),
-    }
-
-
-def action_bounds(action_params: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Physical (low, high) of every action dimension for ``action_params``."""
-    lows, highs = [], []
-    for name in action_params:
-        lo, hi = ACTION_BOUNDS[name]
-        lows += [lo] * ACTION_DIMS[name]
-        highs += [hi] * ACTION_DIMS[name]
-    return np.array(lows), np.array(highs)
-
-
-def to_action(params: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
-    """Maps physical CPG parameters (..., k) to normalised actions in [-1, 1]."""
-    lo, hi = action_bounds(action_params)
-    return 2.0 * (np.asarray(params, dtype=np.float64) - lo) / (hi - lo) - 1.0
-
-
-def to_params(action: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
-    """Maps normalised actions (clipped to [-1, 1]) to physical CPG parameters."""
-    lo, hi = action_bounds(action_params)
-    return lo + 0.5 * (np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) + 1.0) * (hi - lo)
+    return config
 
 
 def action_space(k: int) -> spaces.Box:
@@ -206,6 +56,23 @@ def core_seed(rng: np.random.Generator) -> int:
     """The Rust core's episode seed drawn from a Gymnasium generator (the same derivation in
     the single env and the vector batch, so that they give the same bits)."""
     return int(rng.integers(0, 2**63 - 1))
+
+
+def check_actions(actions: Any, shape: tuple[int, ...], name: str = "action") -> np.ndarray:
+    """``actions`` as a float64 array of ``shape``: real numbers only (complex numbers,
+    strings — numeric ones included —, booleans and objects raise ``ValueError``, as do NaN
+    and inf)."""
+    raw = np.asarray(actions)
+    if raw.dtype.kind not in "fiu":
+        raise ValueError(
+            f"{name} = {actions!r} is invalid: expected real numbers (got dtype {raw.dtype})"
+        )
+    a = np.ascontiguousarray(raw, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} = {a!r} is invalid: expected finite numbers (no NaN or inf)")
+    return a
 
 
 class QuadTrotEnv(gym.Env):
@@ -230,15 +97,7 @@ class QuadTrotEnv(gym.Env):
     float dtype are accepted and read as float64; finite actions outside [−1, 1] are clipped;
     NaN/inf raise ``ValueError`` before anything is simulated.
 
-    | name | dims | low | high | unit |
-    |---|---|---|---|---|
-    | step_height | 1 | 0.03 | 0.1 | m (eq. 5.2) |
-    | step_frequency | 1 | 0.8 | 2.5 | Hz (eq. 5.2) |
-    | step_size | 1 | 0.01 | 0.25 | m (eq. 5.2; else l_s = v / f, eq. 5.1, capped at 0.5) |
-    | stance_height | 1 | 0.42 | 0.54 | m, hip height above ground |
-    | duty_factor | 1 | 0.4 | 0.8 | fraction of the cycle in stance |
-    | foot_spread | 1 | 0 | 0.1 | m, outward toe offset |
-    | phase_offsets | 3 | −π | π | rad, FR, HL, HR relative to FL |
+    ACTION_TABLE
 
     The step size is the stride: without slip the trunk would advance one step size per gait
     cycle, so that eq. 5.1 ``v = l_s f`` holds kinematically. In the dynamics the robot walks
@@ -274,20 +133,24 @@ class QuadTrotEnv(gym.Env):
 
     ## Rewards
 
-    ``reward = w_B · reward_balance + w_E · reward_energy + reward_fall``, where
+    ``reward = reward_balance + reward_energy + reward_fall`` exactly (the terms in ``info``
+    are weighted, as Ant-v5's are, and sum to the reward bit for bit in that order):
+    ``reward_balance = w_B r_B``, ``reward_energy = w_E r_E``, where
     ``(w_B, w_E)`` is (1, 0) for ``fitness="balance"``, (0, 1) for ``"energy"`` and
     ``(balance_weight, energy_weight)`` for ``"weighted"`` (eq. 7.1). With ``T`` the episode
     duration and ``f(t)`` a fitness of the episode so far:
 
-    - ``reward_balance = −Δ[(t/T) f_B(t)]``: f_B (eq. 5.4) is the time-mean of
+    - ``r_B = −Δ[(t/T) f_B(t)]``: f_B (eq. 5.4) is the time-mean of
       ``|u_roll| + |u_pitch| + |u_yaw|`` of the walking aid (absolute values are taken, the
       torques change sign), N·m;
-    - ``reward_energy = −Δ[(t/T) f_E(t)]``: f_E (eq. 6.1) ``= P̄ / V̄``, the mean of
+    - ``r_E = −Δ[(t/T) f_E(t)]``: f_E (eq. 6.1) ``= P̄ / V̄``, the mean of
       ``Σ_j |τ_j q̇_j|`` (W) over the mean forward velocity (m/s, floored at 0.005), J/m;
     - ``reward_fall = −fall_penalty`` on the step where the robot falls or the simulation
       diverges, else 0.
 
-    The terms telescope, so the **episode return is exactly minus the episode fitness**
+    Every step's ``info`` also has ``x_position`` (trunk centre x after the step, world frame,
+    m), ``x_velocity`` (its mean rate over the step, m/s), ``step_size`` (the l_s in use, m)
+    and ``diverged``. The terms telescope, so the **episode return is exactly minus the episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
     thesis fitness itself. GA, CMA-ES and PPO are all scored by this number. With the aid off,
     f_B is 0.
@@ -303,7 +166,12 @@ class QuadTrotEnv(gym.Env):
 
     - Termination: the robot falls (|roll| or |pitch| > ``fall_tilt`` rad, or the trunk centre
       below ``fall_height`` m); or the simulation diverges (``info["diverged"] = True``; the
-      observation is the last finite state — never NaN).
+      observation is the last finite state — never NaN). **A fall always scores worse than
+      finishing**: a fallen or diverged episode's fitness is its fitness so far
+      extrapolated to the whole window, ``f(t_fall)`` (not the share ``(t_fall / T)
+      f(t_fall)``, which would make an early fall cheap), plus ``fall_penalty``; the fall
+      step's reward terms are ``−(f(t_fall) − F(t_prev))``, so the return is still exactly
+      −fitness.
     - Truncation: after ``episode_duration`` seconds (default 7.5 s: six steps at the slowest
       thesis frequency, 0.8 Hz, §5.4.2).
 
@@ -320,31 +188,34 @@ class QuadTrotEnv(gym.Env):
     env = gym.make("QuadTrot-v0", target_velocity=0.3, fitness="weighted")
     ```
 
-    | keyword | default | meaning |
-    |---|---|---|
-    | target_velocity | 0.2 | commanded velocity, m/s, or (low, high) sampled per reset; in [0, 1] |
-    | fitness | "balance" | "balance" (5.4), "energy" (6.1) or "weighted" (7.1) |
-    | balance_weight, energy_weight | 1, 1 | w1, w2 of eq. 7.1 |
-    | virtual_aid | True | the §5.4.1 spring-dampers on trunk roll/pitch/yaw |
-    | gait | "trot" | "walk"/"crawl", "trot", "pace", "bound" |
-    | action_params | ("step_height", "step_frequency") | CPG parameters set by the action |
-    | decision_interval | 0.25 | s per action (a multiple of dt) |
-    | episode_duration | 7.5 | s (a multiple of decision_interval) |
-    | reset_noise | 0.01 | rad, joint-angle noise at reset |
-    | fall_tilt, fall_height | 0.5, 0.25 | rad, m: fall thresholds |
-    | fall_penalty | 100 | added to the fitness of an episode that falls |
-    | dt | 1e-3 | s, physics step |
-    | contact_stiffness, contact_damping | 1e5, 500 | K_z (N/m), B_z (N·s/m) per point, eq. 3.17 |
-    | friction, slip_stiffness | 0.8, 5e4 | B_xy (–), K_xy (N/m), eqs. 3.18–3.19 |
-    | render_mode | None | "rgb_array" (headless software renderer) or "human" |
-    | render_size | (480, 480) | frame (width, height), px |
+    KEYWORD_TABLE
+
+    ``render_mode`` (None, "rgb_array" — the headless software renderer — or "human") and
+    ``render_size`` ((480, 480): frame width, height in px) are the other keywords. The
+    stability-checked keywords are refused beyond what semi-implicit Euler integrates stably
+    at the given ``dt`` (the bound is in the error; the derivation in
+    ``rust/src/task/spec.rs``): at the default 1 ms, ``contact_stiffness < 1.3e6`` N/m,
+    ``contact_damping < 650`` N·s/m, ``slip_stiffness < 1.9e6`` N/m,
+    ``servo_gain_scale < 39``, ``friction_epsilon >= 0.1 · friction / 0.8`` m/s; and at the
+    default contact stiffness, ``dt < 3.6`` ms. ``servo_gain_scale`` multiplies every servo
+    kp and kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of each joint
+    is unchanged.
+
+    ``gym.make`` registers ``max_episode_steps = 30`` (7.5 s / 0.25 s, the defaults). The env
+    truncates by itself at ``episode_duration``; if you pass another ``episode_duration`` or
+    ``decision_interval``, pass ``max_episode_steps=episode_duration / decision_interval``
+    too, or the ``TimeLimit`` wrapper cuts a longer episode at 30 decisions (the env warns at
+    reset when the limit is below episode_duration / decision_interval; the native vector env
+    refuses it).
 
     ## Version History
 
     - v0: initial release.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    #: ``render_fps`` is set per instance to ``1 / decision_interval`` (one frame per decision),
+    #: so that a recorded video plays in real time; 4 at the defaults.
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
 
     def __init__(
         self,
@@ -357,21 +228,29 @@ class QuadTrotEnv(gym.Env):
                 f"render_mode = {render_mode!r} is invalid: expected None, 'rgb_array' or 'human'"
             )
         w, h = render_size
-        _finite_float("render_size[0]", w, 16, 4096)
-        _finite_float("render_size[1]", h, 16, 4096)
+        for i, x in enumerate((w, h)):
+            if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or not 16 <= x <= 4096:
+                raise ValueError(
+                    f"render_size[{i}] = {x!r} is invalid: expected an integer in [16, 4096]"
+                )
         self._kwargs = dict(kwargs)
         self._config = make_config(**kwargs)
-        self._core = _core.EnvCoreHandle(self._config)
+        self._core = _core.EnvCoreHandle(spec.forward(kwargs))
         self.render_mode = render_mode
         self.render_size = (int(w), int(h))
         self.action_params = tuple(self._config["action_params"])
-        k = sum(ACTION_DIMS[n] for n in self.action_params)
-        self.action_space = action_space(k)
+        self.action_space = action_space(self._config["action_dim"])
         self.observation_space = observation_space()
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
         self.dt = self._config["decision_steps"] * self._config["dt"]
+        fps = 1.0 / self.dt  # one frame per decision: a recorded video plays in real time
+        self.metadata = {
+            **type(self).metadata,
+            "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 * fps else fps,
+        }
         self._figure = None
         self._seeded = False
+        self._time_limit_checked = False
 
     @property
     def config(self) -> dict[str, Any]:
@@ -380,6 +259,7 @@ class QuadTrotEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self._check_time_limit()
         if seed is not None or not self._seeded:
             # The Rust core owns the episode's randomness; it is seeded from Gymnasium's
             # generator (itself seeded by `seed`, or from OS entropy the first time).
@@ -391,14 +271,21 @@ class QuadTrotEnv(gym.Env):
             self.render()
         return obs, {"target_velocity": float(obs[0])}
 
-    def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(
-                f"action must have shape {self.action_space.shape}, got shape {a.shape}"
+    def _check_time_limit(self) -> None:
+        if self._time_limit_checked:
+            return
+        self._time_limit_checked = True
+        limit = self.spec.max_episode_steps if self.spec is not None else None
+        decisions = self._config["episode_decisions"]
+        if limit is not None and limit < decisions:
+            gym.logger.warn(
+                f"max_episode_steps = {limit} but episode_duration / decision_interval = "
+                f"{decisions}: the TimeLimit wrapper, not the env, decides where episodes end; "
+                f"pass max_episode_steps={decisions} to gym.make to follow episode_duration"
             )
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action = {a!r} is invalid: expected finite numbers (no NaN or inf)")
+
+    def step(self, action):
+        a = check_actions(action, self.action_space.shape)
         obs, reward, terminated, truncated, info = self._core.step(a)
         if self.render_mode == "human":
             self.render()
@@ -431,15 +318,42 @@ class QuadTrotEnv(gym.Env):
             plt.close(self._figure)
             self._figure = None
 
+    def __deepcopy__(self, memo):
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            if key == "_core":
+                new._core = self._core.copy()
+            elif key in ("_figure", "_image"):
+                setattr(new, key, None)
+            else:
+                setattr(new, key, copy.deepcopy(value, memo))
+        return new
+
     def __getstate__(self):
-        # The configuration is pickled, not the episode in progress: reset after loading.
+        # The episode in progress is pickled as its record (the generator at its reset and
+        # the actions since), which the core replays bit for bit on loading.
         return {
             "kwargs": self._kwargs,
             "render_mode": self.render_mode,
             "render_size": self.render_size,
+            "np_random": self._np_random,
+            "seeded": self._seeded,
+            "record": self._core.episode_record(),
         }
 
     def __setstate__(self, state):
         self.__init__(
             render_mode=state["render_mode"], render_size=state["render_size"], **state["kwargs"]
         )
+        self._np_random = state.get("np_random")
+        self._seeded = state.get("seeded", False)
+        if "record" in state:
+            self._core.replay(*state["record"])
+
+
+QuadTrotEnv.__doc__ = (
+    QuadTrotEnv.__doc__.replace("    ACTION_TABLE", _indent(spec.action_table())).replace(
+        "    KEYWORD_TABLE", _indent(spec.keyword_table())
+    )
+)

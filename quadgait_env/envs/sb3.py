@@ -12,9 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.envs.vector import SUMMARY_KEYS, QuadTrotVectorEnv, sub_env_seeds
+from quadgait_env.envs.quadtrot import check_actions
+from quadgait_env.envs.vector import SUMMARY_KEYS, QuadTrotVectorEnv, step_infos, sub_env_seeds
 
 try:
+    from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 except ImportError as exc:  # pragma: no cover - exercised only without SB3
     raise ImportError(
@@ -31,7 +33,12 @@ class QuadTrotSB3VecEnv(VecEnv):
     truncation from a termination. The episode summary (``fitness`` …) is in ``infos[i]``
     too, and ``infos[i]["episode"]`` as SB3's ``Monitor`` writes it (``r`` the return =
     −fitness, ``l`` the length in decisions, ``t`` wall-clock seconds since the env was made),
-    which SB3's ``ep_rew_mean`` / ``ep_len_mean`` logging reads. Keywords are those of
+    which SB3's ``ep_rew_mean`` / ``ep_len_mean`` logging reads; ``env_is_wrapped(Monitor)``
+    is True, so ``evaluate_policy`` and ``EvalCallback`` use these episode records without
+    warning. Per-step infos carry the keys of the single env (weighted ``reward_*`` terms
+    summing to the reward, ``x_position``, ``x_velocity``, ``step_size``, ``diverged``).
+    Actions must be real and finite (NaN/inf raise ``ValueError``, as in the env); finite
+    actions outside [−1, 1] are clipped by the core. Keywords are those of
     :class:`quadgait_env.QuadTrotEnv` plus ``num_threads``.
     """
 
@@ -56,26 +63,20 @@ class QuadTrotSB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.float64)
         shape = (self.num_envs, *self.action_space.shape)
-        if a.shape != shape and a.shape != (self.num_envs * self.action_space.shape[0],):
-            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-        a = a.reshape(shape)
-        self._actions = np.ascontiguousarray(np.clip(a, -1.0, 1.0))
+        raw = np.asarray(actions)
+        if raw.shape == (self.num_envs * self.action_space.shape[0],):
+            raw = raw.reshape(shape)
+        self._actions = check_actions(raw, shape, "actions")
 
     def step_wait(self):
         core = self.batch._core
         obs, rewards, terminated, truncated, terms, _ = core.step(self._actions)
         dones = terminated | truncated
         self._lengths += 1
+        columns = step_infos(terms)
         infos: list[dict[str, Any]] = [
-            {
-                "reward_balance": float(terms[i, 0]),
-                "reward_energy": float(terms[i, 1]),
-                "reward_fall": float(terms[i, 2]),
-                "diverged": bool(terms[i, 3] > 0.5),
-            }
-            for i in range(self.num_envs)
+            {key: col[i].item() for key, col in columns.items()} for i in range(self.num_envs)
         ]
         if dones.any():
             for i in np.flatnonzero(dones):
@@ -105,7 +106,9 @@ class QuadTrotSB3VecEnv(VecEnv):
         raise AttributeError(f"QuadTrotSB3VecEnv sub-envs have no method {method_name}")
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
-        return [False for _ in self._get_indices(indices)]
+        # The adapter records episodes as SB3's Monitor does (infos[i]["episode"]).
+        is_monitor = isinstance(wrapper_class, type) and issubclass(wrapper_class, Monitor)
+        return [is_monitor for _ in self._get_indices(indices)]
 
     def _get_indices(self, indices) -> list[int]:
         if indices is None:

@@ -10,30 +10,29 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from quadgait_env import _core
+from quadgait_env import _core, spec
 from quadgait_env.envs.quadtrot import (
-    ACTION_DIMS,
     OBSERVATION_STRUCTURE,
     action_space,
+    check_actions,
     core_seed,
     make_config,
     observation_space,
 )
 
-#: Episode-summary keys that appear in ``infos`` (with a ``_key`` mask) when an episode ends.
-SUMMARY_KEYS = (
-    "fitness",
-    "fitness_balance",
-    "fitness_energy",
-    "fitness_weighted",
-    "mean_velocity",
-    "velocity_error",
-    "cost_of_transport",
-    "mean_power",
-    "target_velocity",
-    "simulated_time",
-    "fell",
-)
+#: Episode-summary keys that appear in ``infos`` (with a ``_key`` mask) when an episode ends
+#: (``diverged`` is a per-step key).
+SUMMARY_KEYS = tuple(k for k in spec.SUMMARY_KEYS if k != "diverged")
+
+
+def step_infos(terms: np.ndarray) -> dict[str, np.ndarray]:
+    """The per-step info arrays from the core's ``terms`` (n, 7): the
+    ``quadgait_env.spec.STEP_INFO_KEYS`` columns, then ``diverged``."""
+    infos: dict[str, np.ndarray] = {
+        key: terms[:, j].copy() for j, key in enumerate(spec.STEP_INFO_KEYS)
+    }
+    infos["diverged"] = terms[:, len(spec.STEP_INFO_KEYS)] > 0.5
+    return infos
 
 
 def sub_env_seeds(seed: int | None, num_envs: int) -> list[int]:
@@ -49,10 +48,16 @@ class QuadTrotVectorEnv(VectorEnv):
     """``gym.make_vec("QuadTrot-v0", num_envs=N, **kwargs)``: the native batch.
 
     Keywords are those of :class:`quadgait_env.QuadTrotEnv`, plus ``num_threads`` (worker
-    threads, 0 = one per core). Autoreset is Gymnasium's ``NEXT_STEP`` mode: the step after a
+    threads, 0 = one per core) and ``autoreset_mode`` (only ``AutoresetMode.NEXT_STEP`` or
+    ``"next_step"``, the default; others raise ``ValueError``) and ``max_episode_steps``
+    (``gym.make_vec`` passes the registered 30; below ``episode_duration /
+    decision_interval`` it raises ``ValueError``, since the batch ends episodes at
+    ``episode_duration``). Autoreset is Gymnasium's
+    ``NEXT_STEP`` mode: the step after a
     sub-env's episode ends resets it, ignores its action and returns reward 0, neither
     terminated nor truncated, and the first observation of the new episode. ``infos`` holds
-    per-step arrays ``reward_balance``, ``reward_energy``, ``reward_fall``, ``diverged``, and,
+    per-step arrays ``reward_balance``, ``reward_energy``, ``reward_fall`` (weighted: they sum
+    to the reward exactly), ``x_position``, ``x_velocity``, ``step_size``, ``diverged``, and,
     for sub-envs whose episode ended at this step, the episode summary (``fitness``, …) with
     its ``_fitness`` mask. Actions are read straight from a C-contiguous float64 array.
     Sub-env ``i`` reset with ``seed + i`` gives the same bits as a single env reset with
@@ -61,7 +66,22 @@ class QuadTrotVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int = 8,
+        num_threads: int = 0,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
+        **kwargs: Any,
+    ) -> None:
+        modes = {m.value: m for m in AutoresetMode}
+        mode = modes.get(autoreset_mode, autoreset_mode)
+        if mode is not AutoresetMode.NEXT_STEP:
+            raise ValueError(
+                f"autoreset_mode = {autoreset_mode!r} is invalid: the native QuadTrot-v0 batch "
+                "supports only AutoresetMode.NEXT_STEP (use vectorization_mode='sync' for "
+                "another mode)"
+            )
         if not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= 4096:
             raise ValueError(
                 f"num_envs = {num_envs!r} is invalid: expected an integer in [1, 4096]"
@@ -78,11 +98,17 @@ class QuadTrotVectorEnv(VectorEnv):
             )
         self._kwargs = dict(kwargs)
         self._config = make_config(**kwargs)
-        self._core = _core.BatchHandle(self._config, int(num_envs), int(num_threads))
+        decisions = self._config["episode_decisions"]
+        if max_episode_steps is not None and max_episode_steps < decisions:
+            raise ValueError(
+                f"max_episode_steps = {max_episode_steps!r} is invalid: the native batch ends "
+                f"episodes at episode_duration / decision_interval = {decisions} decisions; "
+                f"pass max_episode_steps={decisions} (or None), or a shorter episode_duration"
+            )
+        self._core = _core.BatchHandle(spec.forward(kwargs), int(num_envs), int(num_threads))
         self.num_envs = int(num_envs)
         self.num_threads = int(num_threads)
-        k = sum(ACTION_DIMS[n] for n in self._config["action_params"])
-        self.single_action_space = action_space(k)
+        self.single_action_space = action_space(self._config["action_dim"])
         self.single_observation_space = observation_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -109,21 +135,12 @@ class QuadTrotVectorEnv(VectorEnv):
         return obs, {"target_velocity": obs[:, 0].copy()}
 
     def step(self, actions):
-        a = np.ascontiguousarray(actions, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError("actions contain NaN or inf: expected finite numbers")
+        a = check_actions(actions, self.action_space.shape, "actions")
         obs, rewards, terminated, truncated, terms, _ = self._core.step(a)
         return obs, rewards, terminated, truncated, self._infos(terms, terminated | truncated)
 
     def _infos(self, terms: np.ndarray, ended: np.ndarray) -> dict[str, Any]:
-        infos: dict[str, Any] = {
-            "reward_balance": terms[:, 0],
-            "reward_energy": terms[:, 1],
-            "reward_fall": terms[:, 2],
-            "diverged": terms[:, 3] > 0.5,
-        }
+        infos: dict[str, Any] = dict(step_infos(terms))
         if ended.any():
             rows = [self._core.summary(i) if ended[i] else None for i in range(self.num_envs)]
             for key in SUMMARY_KEYS:

@@ -3,7 +3,9 @@
 //! arguments and build the configuration dict read here; every value is validated again by
 //! [`EnvConfig::validate`], whose errors become `ValueError`.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
 
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -16,76 +18,53 @@ use crate::physics::model::Model;
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{robot_boxes, Camera, Renderer};
 use crate::task::batch::{evaluate as evaluate_batch, Batch};
-use crate::task::env::{
-    observation_bounds, ActionParam, EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM,
-};
-use crate::task::fitness::Fitness;
+use crate::error::Error;
+use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
+use crate::task::observation::OBS_DIM;
+use crate::task::spec::{self, Kind, Value};
 
-fn get<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
-    d: &Bound<'py, PyDict>,
-    key: &str,
-) -> PyResult<T> {
-    let item = d
-        .get_item(key)?
-        .ok_or_else(|| PyValueError::new_err(format!("config is missing {key}")))?;
-    item.extract::<T>().map_err(|e| {
-        let e: PyErr = e.into();
-        PyValueError::new_err(format!("config[{key}]: {e}"))
-    })
+/// Reads the keyword dict of `quadgait_env.spec.forward` (values already converted to their
+/// Python types) into [`Value`]s, by the kind [`spec::KEYWORDS`] gives each keyword.
+fn keyword_values(d: &Bound<'_, PyDict>) -> PyResult<Vec<(String, Value)>> {
+    let mut out = Vec::with_capacity(d.len());
+    for (key, item) in d.iter() {
+        let name: String = key.extract()?;
+        let Some(k) = spec::keyword(&name) else {
+            return Err(to_py_err(Error::invalid(
+                &name,
+                "given",
+                &format!(
+                    "one of the keywords {}",
+                    spec::KEYWORDS.map(|k| k.name).join(", ")
+                ),
+            )));
+        };
+        let bad = |what: &str| {
+            PyValueError::new_err(format!("{name} = {item} is invalid: expected {what}"))
+        };
+        let value = match k.kind {
+            Kind::Float => Value::Float(item.extract().map_err(|_| bad("a number"))?),
+            Kind::Bool => Value::Bool(item.extract().map_err(|_| bad("True or False"))?),
+            Kind::Choice(_) => Value::Text(item.extract().map_err(|_| bad("a name"))?),
+            Kind::Range => match item.extract::<f64>() {
+                Ok(x) => Value::Float(x),
+                Err(_) => {
+                    let (lo, hi): (f64, f64) =
+                        item.extract().map_err(|_| bad("a number or (low, high)"))?;
+                    Value::Pair(lo, hi)
+                }
+            },
+            Kind::Names => Value::Names(item.extract().map_err(|_| bad("a list of names"))?),
+        };
+        out.push((name, value));
+    }
+    Ok(out)
 }
 
-/// Builds an [`EnvConfig`] from the dict made by `quadgait_env.env.make_config`.
+/// Builds an [`EnvConfig`] from a dict of environment keywords (validated once, by
+/// [`spec::build_config`]; missing keywords take their default).
 pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
-    let mut c = EnvConfig::default();
-    let mut m = c.model;
-    m.integrator.dt = get(d, "dt")?;
-    m.contact.stiffness = get(d, "contact_stiffness")?;
-    m.contact.damping = get(d, "contact_damping")?;
-    m.contact.friction = get(d, "friction")?;
-    m.contact.slip_stiffness = get(d, "slip_stiffness")?;
-    c.model = m;
-    c.target_velocity = get(d, "target_velocity")?;
-    let fitness: String = get(d, "fitness")?;
-    c.fitness = Fitness::parse(&fitness).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "fitness = {fitness:?} is invalid: expected 'balance', 'energy' or 'weighted'"
-        ))
-    })?;
-    c.balance_weight = get(d, "balance_weight")?;
-    c.energy_weight = get(d, "energy_weight")?;
-    c.virtual_aid = get(d, "virtual_aid")?;
-    let gait: String = get(d, "gait")?;
-    c.gait = gait.parse().map_err(|_| {
-        PyValueError::new_err(format!(
-            "gait = {gait:?} is invalid: expected 'walk', 'crawl', 'trot', 'pace' or 'bound'"
-        ))
-    })?;
-    let names: Vec<String> = get(d, "action_params")?;
-    c.action_params = names
-        .iter()
-        .map(|n| {
-            ActionParam::parse(n).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "action_params contains {n:?}: expected names from step_height, step_frequency, \
-                     step_size, stance_height, duty_factor, foot_spread, phase_offsets"
-                ))
-            })
-        })
-        .collect::<PyResult<_>>()?;
-    let (h, f, s, stance, duty): (f64, f64, f64, f64, f64) = get(d, "cpg")?;
-    c.cpg.step_height = h;
-    c.cpg.step_frequency = f;
-    c.cpg.step_size = s;
-    c.cpg.stance_height = stance;
-    c.cpg.duty_factor = duty;
-    c.decision_steps = get(d, "decision_steps")?;
-    c.episode_decisions = get(d, "episode_decisions")?;
-    c.reset_noise = get(d, "reset_noise")?;
-    c.fall_tilt = get(d, "fall_tilt")?;
-    c.fall_height = get(d, "fall_height")?;
-    c.fall_penalty = get(d, "fall_penalty")?;
-    c.validate().map_err(to_py_err)?;
-    Ok(c)
+    spec::build_config(&keyword_values(d)?).map_err(to_py_err)
 }
 
 fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict>> {
@@ -93,12 +72,40 @@ fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict
     d.set_item("reward_balance", r.reward_balance)?;
     d.set_item("reward_energy", r.reward_energy)?;
     d.set_item("reward_fall", r.reward_fall)?;
+    d.set_item("x_position", r.x_position)?;
+    d.set_item("x_velocity", r.x_velocity)?;
     d.set_item("diverged", r.diverged)?;
     d.set_item("step_size", r.step_size)?;
     Ok(d)
 }
 
-/// Adds the episode summary to `d` (the keys documented on the env).
+/// The keys of the per-step info, in every front (single env, native vector env, SB3).
+pub const STEP_INFO_KEYS: [&str; 6] = [
+    "reward_balance",
+    "reward_energy",
+    "reward_fall",
+    "x_position",
+    "x_velocity",
+    "step_size",
+];
+
+/// The episode-summary keys [`add_summary`] writes, in its order.
+pub const SUMMARY_KEYS: [&str; 12] = [
+    "fitness",
+    "fitness_balance",
+    "fitness_energy",
+    "fitness_weighted",
+    "mean_velocity",
+    "velocity_error",
+    "cost_of_transport",
+    "mean_power",
+    "target_velocity",
+    "simulated_time",
+    "fell",
+    "diverged",
+];
+
+/// Adds the episode summary to `d` (the keys [`SUMMARY_KEYS`] lists).
 pub fn add_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> PyResult<()> {
     d.set_item("fitness", s.fitness)?;
     d.set_item("fitness_balance", s.fitness_balance)?;
@@ -236,6 +243,52 @@ impl EnvCoreHandle {
         PyArray1::from_vec(py, frame).reshape([height, width, 3])
     }
 
+    /// An independent copy, mid-episode included (`copy.deepcopy`).
+    fn copy(&self) -> EnvCoreHandle {
+        EnvCoreHandle {
+            inner: self.inner.clone(),
+            obs: self.obs.clone(),
+            renderer: None,
+        }
+    }
+
+    /// The record that rebuilds this episode (for pickling): `(seed bytes (32), stream,
+    /// word position as (high, low) 64-bit halves, actions)`.
+    fn episode_record(&self) -> (Vec<u8>, u64, (u64, u64), Vec<f64>) {
+        let r = self.inner.episode_record();
+        (
+            r.seed.to_vec(),
+            r.stream,
+            ((r.word_pos >> 64) as u64, r.word_pos as u64),
+            r.actions,
+        )
+    }
+
+    /// Rebuilds the episode of [`EnvCoreHandle::episode_record`] (same configuration).
+    fn replay(
+        &mut self,
+        py: Python<'_>,
+        seed: Vec<u8>,
+        stream: u64,
+        word_pos: (u64, u64),
+        actions: Vec<f64>,
+    ) -> PyResult<()> {
+        let seed: [u8; 32] = seed
+            .try_into()
+            .map_err(|_| PyValueError::new_err("seed must be 32 bytes"))?;
+        crate::error::check_finite("actions", &actions).map_err(to_py_err)?;
+        let record = EpisodeRecord {
+            seed,
+            stream,
+            word_pos: ((word_pos.0 as u128) << 64) | word_pos.1 as u128,
+            actions,
+        };
+        let inner = &mut self.inner;
+        py.detach(|| inner.replay(&record)).map_err(to_py_err)?;
+        self.inner.observation(&mut self.obs);
+        Ok(())
+    }
+
     /// Robot state `(q, v)`.
     fn qv<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
         let s = self.inner.state();
@@ -280,8 +333,8 @@ impl BatchHandle {
 
     /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k), read
     /// without copying); returns `(obs (n, OBS_DIM), rewards, terminated, truncated, terms,
-    /// was_reset)`, where the rows of `terms` (n, 4) are `(reward_balance, reward_energy,
-    /// reward_fall, diverged as 0/1)`.
+    /// was_reset)`, where the rows of `terms` (n, 7) are [`STEP_INFO_KEYS`] in order, then
+    /// `diverged` as 0/1.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -319,6 +372,9 @@ impl BatchHandle {
                     x.reward_balance,
                     x.reward_energy,
                     x.reward_fall,
+                    x.x_position,
+                    x.x_velocity,
+                    x.step_size,
                     if x.diverged { 1.0 } else { 0.0 },
                 ]
             })
@@ -328,7 +384,7 @@ impl BatchHandle {
             PyArray1::from_vec(py, rewards),
             PyArray1::from_vec(py, terminated),
             PyArray1::from_vec(py, truncated),
-            PyArray1::from_vec(py, terms).reshape([n, 4])?,
+            PyArray1::from_vec(py, terms).reshape([n, 7])?,
             PyArray1::from_slice(py, &self.inner.was_reset),
         ))
     }
@@ -361,6 +417,9 @@ impl BatchHandle {
     }
 }
 
+/// How often a long native call checks for signals (Ctrl-C).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
 /// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1]),
 /// episode `i` reset with `seeds[i]`, on `num_threads` workers with the GIL released; returns
 /// one summary dict per episode.
@@ -382,9 +441,32 @@ pub fn evaluate<'py>(
         )));
     }
     let a = actions.to_vec()?;
-    let out = py
-        .detach(|| evaluate_batch(c, &a, &seeds, num_threads))
-        .map_err(to_py_err)?;
+    let cancel = AtomicBool::new(false);
+    let out = std::thread::scope(|scope| -> PyResult<_> {
+        let (tx, rx) = mpsc::channel();
+        let rx = std::sync::Mutex::new(rx);
+        let (a, seeds, cancel) = (&a, &seeds, &cancel);
+        scope.spawn(move || {
+            let _ = tx.send(evaluate_batch(c, a, seeds, num_threads, cancel));
+        });
+        // The episodes run on the worker thread; this one waits with the GIL released and
+        // checks for signals (Ctrl-C) every SIGNAL_POLL: an interrupt stops the workers at
+        // their next decision and raises KeyboardInterrupt.
+        loop {
+            match py.detach(|| rx.lock().expect("one reader").recv_timeout(SIGNAL_POLL)) {
+                Ok(result) => return result.map_err(to_py_err),
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        return Err(e);
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(PyValueError::new_err("evaluate: the worker thread ended"))
+                }
+            }
+        }
+    })?;
     out.iter()
         .map(|s| {
             let d = PyDict::new(py);
@@ -399,14 +481,5 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCoreHandle>()?;
     m.add_class::<BatchHandle>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
-    m.add("OBS_DIM", OBS_DIM)?;
-    let (low, high) = observation_bounds();
-    m.add("OBS_LOW", low.to_vec())?;
-    m.add("OBS_HIGH", high.to_vec())?;
-    let bounds = PyDict::new(m.py());
-    for (name, param) in ActionParam::ALL {
-        bounds.set_item(name, param.bounds())?;
-    }
-    m.add("ACTION_BOUNDS", bounds)?;
     Ok(())
 }

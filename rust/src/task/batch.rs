@@ -3,13 +3,15 @@
 //! generator, so the results are bit-identical to N single environments with the same seeds,
 //! whatever the number of threads.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use rayon::prelude::*;
 
 use crate::error::Error;
 use crate::physics::model::Model;
-use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult, OBS_DIM};
+use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
+use crate::task::observation::OBS_DIM;
 
 /// A thread pool of `threads` workers (0 = one per core).
 pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
@@ -179,12 +181,13 @@ impl Batch {
 /// Runs one full episode per row of `actions` (row-major (n, action_dim), normalised to
 /// [−1, 1]) with the action held constant, episode `i` reset with `seeds[i]`, in parallel on
 /// `threads` workers. Exactly what `n` environment episodes with those seeds and constant
-/// actions give.
+/// actions give. Setting `cancel` stops every episode at its next decision (with an error).
 pub fn evaluate(
     config: EnvConfig,
     actions: &[f64],
     seeds: &[u64],
     threads: usize,
+    cancel: &AtomicBool,
 ) -> Result<Vec<EpisodeSummary>, Error> {
     let dim = config.action_dim();
     let n = seeds.len();
@@ -207,6 +210,9 @@ pub fn evaluate(
                 let mut env = template.clone();
                 env.reset(*seed);
                 while !env.is_done() {
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(Error::invalid("evaluate", "interrupted", "no interrupt"));
+                    }
                     env.step(a)?;
                 }
                 Ok(env.summary())

@@ -11,6 +11,12 @@
 //! `Σ r_B = −f_B` and `Σ r_E = −f_E` exactly. `reward = w_B r_B + w_E r_E + r_fall`, with
 //! `r_fall = −fall_penalty` on the step where the robot falls and 0 otherwise; the episode
 //! return is minus the episode fitness reported at the end.
+//!
+//! **Falls score worse than finishing.** An episode that falls (or diverges) at `t_fall` is
+//! scored as if its fitness so far held for the whole window, `F = f(t_fall)` (not the share
+//! `(t_fall / T) f(t_fall)`, which would make an early fall cheap), plus `fall_penalty`. The
+//! fall step's terms are then `−(f(t_fall) − F(t_prev))` per fitness, so the rewards still
+//! telescope to exactly `−F`.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,74 +25,10 @@ use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
 use crate::gait::cpg::{CpgParams, Gait};
 use crate::gait::pose::standing_state;
-use crate::physics::model::{Model, ModelParams, FOOT_POINTS, N_LEGS};
+use crate::physics::model::{Model, ModelParams};
 use crate::physics::state::{Data, State};
+use crate::task::action::{denormalize, step_size, ActionParam};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
-
-/// A CPG parameter an action can set, with its bounds (physical units).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ActionParam {
-    /// Step height h_s, m; bounds of eq. 5.2: [0.03, 0.1].
-    StepHeight,
-    /// Step frequency ω_s, Hz; bounds of eq. 5.2: [0.8, 2.5].
-    StepFrequency,
-    /// Step size l_s, m; bounds of eq. 5.2: [0.01, 0.25]. Without it, l_s = v / ω_s (eq. 5.1).
-    StepSize,
-    /// Hip height above the ground in the nominal stance, m: [0.42, 0.54].
-    StanceHeight,
-    /// Fraction of the cycle in stance: [0.4, 0.8].
-    DutyFactor,
-    /// Outward lateral toe offset, m: [0, 0.1].
-    FootSpread,
-    /// Phase offsets of FR, HL, HR relative to FL (three action dimensions), rad: [−π, π].
-    PhaseOffsets,
-}
-
-impl ActionParam {
-    /// Every action parameter with its Python name, in documentation order.
-    pub const ALL: [(&'static str, ActionParam); 7] = [
-        ("step_height", ActionParam::StepHeight),
-        ("step_frequency", ActionParam::StepFrequency),
-        ("step_size", ActionParam::StepSize),
-        ("stance_height", ActionParam::StanceHeight),
-        ("duty_factor", ActionParam::DutyFactor),
-        ("foot_spread", ActionParam::FootSpread),
-        ("phase_offsets", ActionParam::PhaseOffsets),
-    ];
-
-    /// Parses the Python name.
-    pub fn parse(name: &str) -> Option<ActionParam> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, p)| *p)
-    }
-
-    /// Number of action dimensions it takes.
-    pub fn dims(self) -> usize {
-        if self == ActionParam::PhaseOffsets {
-            3
-        } else {
-            1
-        }
-    }
-
-    /// (low, high) in physical units.
-    pub fn bounds(self) -> (f64, f64) {
-        match self {
-            ActionParam::StepHeight => (0.03, 0.1),
-            ActionParam::StepFrequency => (0.8, 2.5),
-            ActionParam::StepSize => (0.01, 0.25),
-            ActionParam::StanceHeight => (0.42, 0.54),
-            ActionParam::DutyFactor => (0.4, 0.8),
-            ActionParam::FootSpread => (0.0, 0.1),
-            ActionParam::PhaseOffsets => (-std::f64::consts::PI, std::f64::consts::PI),
-        }
-    }
-}
-
-/// Maps a normalised action component in [−1, 1] (clipped) to `[low, high]`.
-#[inline]
-pub fn denormalize(a: f64, low: f64, high: f64) -> f64 {
-    low + 0.5 * (a.clamp(-1.0, 1.0) + 1.0) * (high - low)
-}
 
 /// Everything that defines an environment (validated by [`EnvConfig::validate`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -193,9 +135,14 @@ impl EnvConfig {
                 "at least one decision interval",
             ));
         }
-        check_range("reset_noise", self.reset_noise, 0.0, 0.05)?;
-        check_range("fall_tilt", self.fall_tilt, 0.05, 1.5)?;
-        check_range("fall_height", self.fall_height, 0.0, 0.5)?;
+        for (name, value) in [
+            ("reset_noise", self.reset_noise),
+            ("fall_tilt", self.fall_tilt),
+            ("fall_height", self.fall_height),
+        ] {
+            let k = crate::task::spec::keyword(name).expect("a listed keyword");
+            check_range(name, value, k.low, k.high)?;
+        }
         check_non_negative("fall_penalty", self.fall_penalty)?;
         check_positive("dt", self.model.integrator.dt)?;
         Ok(())
@@ -207,60 +154,22 @@ impl EnvConfig {
     }
 }
 
-/// Number of observation components (see [`EnvCore::observation`]).
-pub const OBS_DIM: usize = 61;
-
-/// Magnitude bound of the observation components that have no physical bound (trunk
-/// velocities and height, joint angles and rates; m, m/s, rad, rad/s): they are clamped to
-/// ±`OBS_LIMIT`, so that the observation space is bounded. Far above any state of an
-/// episode (joint rates stay below ~100 rad/s); only the last finite state of a diverged
-/// simulation can reach it.
-pub const OBS_LIMIT: f64 = 1e4;
-
-/// Observation components clamped to ±[`OBS_LIMIT`].
-const OBS_UNBOUNDED: std::ops::Range<usize> = 4..43;
-
-/// Lower and upper bound of every observation component (see [`EnvCore::observation`]):
-/// the commanded-velocity range of [`EnvConfig::validate`], the ranges of the Z-Y-X Euler
-/// angles, ±1 for sin/cos, 0/1 contact flags, the ranges [`CpgParams::validate`] accepts for
-/// the CPG parameters, and ±[`OBS_LIMIT`] for the rest.
-pub fn observation_bounds() -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
-    use std::f64::consts::{FRAC_PI_2, PI};
-    let mut low = [0.0; OBS_DIM];
-    let mut high = [0.0; OBS_DIM];
-    let ranges: [(std::ops::Range<usize>, f64, f64); 13] = [
-        (0..1, 0.0, 1.0),
-        (1..2, -PI, PI),
-        (2..3, -FRAC_PI_2, FRAC_PI_2),
-        (3..4, -PI, PI),
-        (OBS_UNBOUNDED, -OBS_LIMIT, OBS_LIMIT),
-        (43..51, -1.0, 1.0),
-        (51..55, 0.0, 1.0),
-        (55..56, 0.0, 0.2),
-        (56..57, 0.0, 5.0),
-        (57..58, 0.0, 0.5),
-        (58..59, 0.3, 0.56),
-        (59..60, 0.3, 0.9),
-        (60..61, 0.0, 0.2),
-    ];
-    for (range, lo, hi) in ranges {
-        low[range.clone()].fill(lo);
-        high[range].fill(hi);
-    }
-    (low, high)
-}
-
 /// What one decision step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepResult {
-    /// `w_B r_B + w_E r_E + r_fall`.
+    /// `reward_balance + reward_energy + reward_fall`, summed in that order (so the three
+    /// terms add up to it exactly, bit for bit).
     pub reward: f64,
-    /// `r_B = −ΔF_B` (unweighted).
+    /// `w_B r_B` with `r_B = −ΔF_B` (weighted, as Gymnasium's Ant-v5 reports its terms).
     pub reward_balance: f64,
-    /// `r_E = −ΔF_E` (unweighted).
+    /// `w_E r_E` with `r_E = −ΔF_E` (weighted).
     pub reward_energy: f64,
     /// `−fall_penalty` on a fall, else 0.
     pub reward_fall: f64,
+    /// Trunk centre x after the step, world frame, m.
+    pub x_position: f64,
+    /// Mean forward velocity over the step, `Δx / Δt`, m/s (0 for a step that did nothing).
+    pub x_velocity: f64,
     /// The robot fell or the simulation diverged.
     pub terminated: bool,
     /// The episode reached its duration.
@@ -279,6 +188,8 @@ impl StepResult {
             reward_balance: 0.0,
             reward_energy: 0.0,
             reward_fall: 0.0,
+            x_position: 0.0,
+            x_velocity: 0.0,
             terminated: false,
             truncated: false,
             diverged: false,
@@ -287,11 +198,25 @@ impl StepResult {
     }
 }
 
+/// An episode as [`EnvCore::episode_record`] gives it: enough to rebuild it bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRecord {
+    /// ChaCha8 seed of the generator at the episode's reset.
+    pub seed: [u8; 32],
+    /// Its stream.
+    pub stream: u64,
+    /// Its word position.
+    pub word_pos: u128,
+    /// The actions applied, row-major.
+    pub actions: Vec<f64>,
+}
+
 /// The episode's fitness values, reported when it ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpisodeSummary {
-    /// The selected fitness of the episode, `−return`: `(t_end / T) f(t_end)` plus the fall
-    /// penalty if it fell (for a complete episode, exactly the thesis fitness).
+    /// The selected fitness of the episode, `−return`: for a complete episode exactly the
+    /// thesis fitness f(T); for one that fell or diverged at `t_fall`, `f(t_fall)` (extrapolated
+    /// to the whole window) plus `fall_penalty`; for one still running, `(t / T) f(t)`.
     pub fitness: f64,
     /// f_B (eq. 5.4) over the simulated time, N·m.
     pub fitness_balance: f64,
@@ -317,8 +242,8 @@ pub struct EpisodeSummary {
     pub diverged: bool,
 }
 
-/// One environment instance: state, controller and episode bookkeeping. `Clone` is cheap
-/// (no heap data besides the shared configuration).
+/// One environment instance: state, controller and episode bookkeeping (and the record of
+/// the episode's actions, see [`EnvCore::episode_record`]).
 #[derive(Clone, Debug)]
 pub struct EnvCore {
     config: std::sync::Arc<EnvConfig>,
@@ -329,6 +254,8 @@ pub struct EnvCore {
     fall: FallCriterion,
     acc: FitnessAccumulator,
     rng: ChaCha8Rng,
+    episode_rng: ChaCha8Rng,
+    actions: Vec<f64>,
     target_velocity: f64,
     decisions: usize,
     shares: (f64, f64),
@@ -368,6 +295,8 @@ impl EnvCore {
             state,
             data: Data::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
+            episode_rng: ChaCha8Rng::seed_from_u64(0),
+            actions: Vec::new(),
             target_velocity: 0.0,
             decisions: 0,
             shares: (0.0, 0.0),
@@ -395,6 +324,11 @@ impl EnvCore {
         &self.model
     }
 
+    /// The closed-loop controller (CPG, IK, servos).
+    pub fn walker(&self) -> &Walker {
+        &self.walker
+    }
+
     /// The outputs of the last physics step.
     pub fn data(&self) -> &Data {
         &self.data
@@ -420,6 +354,8 @@ impl EnvCore {
     /// Starts an episode continuing the current generator (Gymnasium's `reset()` without a
     /// seed).
     pub fn reset_with_rng(&mut self) {
+        self.episode_rng = self.rng.clone();
+        self.actions.clear();
         let c = &self.config;
         let mut state = standing_state(&self.model, c.cpg.stance_height, c.cpg.foot_spread)
             .expect("validated stance");
@@ -484,7 +420,7 @@ impl EnvCore {
         }
         if !has_size {
             // Eq. 5.1: v = B ω, kept inside what the CPG accepts.
-            p.step_size = (self.target_velocity / p.step_frequency).clamp(0.0, 0.5);
+            p.step_size = step_size(self.target_velocity, p.step_frequency).clamp(0.0, 0.5);
         }
         (p, offsets)
     }
@@ -512,6 +448,7 @@ impl EnvCore {
         }
         let (params, offsets) = self.action_to_cpg(action);
         self.walker.set_params(params)?;
+        self.actions.extend_from_slice(action);
         if let Some(o) = offsets {
             self.walker
                 .cpg
@@ -521,6 +458,7 @@ impl EnvCore {
         self.step_size = params.step_size;
         let dt = self.model.dt();
         let aid = self.config.virtual_aid;
+        let (x0, t0) = (self.state.base_position.x, self.acc.time);
         let mut result = StepResult {
             step_size: params.step_size,
             ..StepResult::zero()
@@ -549,23 +487,64 @@ impl EnvCore {
         result.diverged = self.diverged;
         result.truncated = !result.terminated && self.decisions >= c.episode_decisions;
         // t / T; exactly 1 at the end of a complete episode (the summed time step drifts by
-        // ulps from T), so that its fitness is exactly the thesis fitness f(T).
-        let scale = if result.truncated {
+        // ulps from T), so that its fitness is exactly the thesis fitness f(T). A fallen or
+        // diverged episode is extrapolated to the whole window (scale 1: its fitness so far,
+        // f(t_fall), stands for the whole episode) and then penalised; see `summary`.
+        let scale = if result.truncated || result.terminated {
             1.0
         } else {
             self.acc.time / c.episode_duration()
         };
         let shares = (scale * self.acc.balance(), scale * self.acc.energy());
-        result.reward_balance = -(shares.0 - self.shares.0);
-        result.reward_energy = -(shares.1 - self.shares.1);
+        let (wb, we) = c.fitness.weights(c.balance_weight, c.energy_weight);
+        result.reward_balance = wb * -(shares.0 - self.shares.0);
+        result.reward_energy = we * -(shares.1 - self.shares.1);
         self.shares = shares;
         if result.terminated {
             result.reward_fall = -c.fall_penalty;
         }
-        let (wb, we) = c.fitness.weights(c.balance_weight, c.energy_weight);
-        result.reward = wb * result.reward_balance + we * result.reward_energy + result.reward_fall;
+        result.reward = result.reward_balance + result.reward_energy + result.reward_fall;
+        result.x_position = self.state.base_position.x;
+        let elapsed = self.acc.time - t0;
+        if elapsed > 0.0 {
+            result.x_velocity = (result.x_position - x0) / elapsed;
+        }
         self.done = result.terminated || result.truncated;
         Ok(result)
+    }
+
+    /// What reproduces the episode so far: the generator as it was at the episode's reset and
+    /// the actions applied since (row-major, [`EnvConfig::action_dim`] per decision).
+    pub fn episode_record(&self) -> EpisodeRecord {
+        EpisodeRecord {
+            seed: self.episode_rng.get_seed(),
+            stream: self.episode_rng.get_stream(),
+            word_pos: self.episode_rng.get_word_pos(),
+            actions: self.actions.clone(),
+        }
+    }
+
+    /// Replays a record of an environment of the same configuration: resets from the recorded
+    /// generator and applies the recorded actions, which reproduces that episode's state,
+    /// generator and bookkeeping bit for bit (the simulation is deterministic).
+    pub fn replay(&mut self, record: &EpisodeRecord) -> Result<(), Error> {
+        let dim = self.config.action_dim();
+        if record.actions.len() % dim != 0 {
+            return Err(Error::invalid(
+                "record.actions",
+                format!("{} values", record.actions.len()),
+                &format!("a multiple of the action dimension {dim}"),
+            ));
+        }
+        let mut rng = ChaCha8Rng::from_seed(record.seed);
+        rng.set_stream(record.stream);
+        rng.set_word_pos(record.word_pos);
+        self.rng = rng;
+        self.reset_with_rng();
+        for a in record.actions.chunks(dim) {
+            self.step(a)?;
+        }
+        Ok(())
     }
 
     /// The episode's fitness values so far (final once the episode ended).
@@ -597,112 +576,5 @@ impl EnvCore {
             diverged: self.diverged,
         }
     }
-
-    /// Writes the observation into `out` ([`OBS_DIM`] entries):
-    ///
-    /// | index | meaning | unit |
-    /// |---|---|---|
-    /// | 0 | commanded velocity | m/s |
-    /// | 1–3 | trunk roll, pitch, yaw | rad |
-    /// | 4–6 | trunk angular velocity, base frame | rad/s |
-    /// | 7–9 | trunk linear velocity, base frame | m/s |
-    /// | 10 | trunk centre height | m |
-    /// | 11–26 | joint angles (simulator order) | rad |
-    /// | 27–42 | joint rates | rad/s |
-    /// | 43–46 | sin of the CPG phases (FL, FR, HL, HR) | – |
-    /// | 47–50 | cos of the CPG phases | – |
-    /// | 51–54 | foot contact flags (any foot corner touching) | 0/1 |
-    /// | 55–60 | CPG step height (m), step frequency (Hz), step size (m), stance height (m), duty factor, foot spread (m) | |
-    ///
-    /// Components 4–42 are clamped to ±[`OBS_LIMIT`] (see [`observation_bounds`]).
-    pub fn observation(&self, out: &mut [f64]) {
-        let s = &self.state;
-        out[0] = self.target_velocity;
-        out[1..4].copy_from_slice(&s.roll_pitch_yaw());
-        out[4..7].copy_from_slice(s.base_angular_velocity.as_slice());
-        out[7..10].copy_from_slice(s.base_linear_velocity.as_slice());
-        out[10] = s.base_position.z;
-        out[11..27].copy_from_slice(&s.joint_positions);
-        out[27..43].copy_from_slice(&s.joint_velocities);
-        let phases = self.walker.cpg.phases();
-        for l in 0..N_LEGS {
-            let (sn, cs) = phases[l].sin_cos();
-            out[43 + l] = sn;
-            out[47 + l] = cs;
-            let touching = s.contact.active[FOOT_POINTS * l..FOOT_POINTS * (l + 1)]
-                .iter()
-                .any(|a| *a);
-            out[51 + l] = if touching { 1.0 } else { 0.0 };
-        }
-        let p = self.walker.cpg.params();
-        out[55..61].copy_from_slice(&[
-            p.step_height,
-            p.step_frequency,
-            p.step_size,
-            p.stance_height,
-            p.duty_factor,
-            p.foot_spread,
-        ]);
-        for x in &mut out[OBS_UNBOUNDED] {
-            *x = x.clamp(-OBS_LIMIT, OBS_LIMIT);
-        }
-    }
 }
 
-#[cfg(test)]
-mod tests {
-    use std::sync::Arc;
-
-    use super::*;
-
-    #[test]
-    fn observation_bounds_of_the_cpg_parameters_are_the_validated_ranges() {
-        let (low, high) = observation_bounds();
-        type Setter = fn(&mut CpgParams, f64);
-        let fields: [(usize, Setter); 6] = [
-            (55, |p, v| p.step_height = v),
-            (56, |p, v| p.step_frequency = v),
-            (57, |p, v| p.step_size = v),
-            (58, |p, v| p.stance_height = v),
-            (59, |p, v| p.duty_factor = v),
-            (60, |p, v| p.foot_spread = v),
-        ];
-        for (i, set) in fields {
-            let with = |v: f64| {
-                let mut p = CpgParams::TROT;
-                set(&mut p, v);
-                p.validate()
-            };
-            assert!(with(high[i]).is_ok(), "component {i}");
-            assert!(with(high[i] + 1e-9).is_err(), "component {i}");
-            assert!(with(low[i] - 1e-9).is_err(), "component {i}");
-        }
-    }
-
-    #[test]
-    fn observations_lie_within_the_bounds() {
-        let config = Arc::new(EnvConfig {
-            action_params: vec![ActionParam::PhaseOffsets, ActionParam::DutyFactor],
-            decision_steps: 50,
-            ..EnvConfig::default()
-        });
-        let model = Arc::new(Model::new(config.model).unwrap());
-        let mut env = EnvCore::new(config, model).unwrap();
-        let (low, high) = observation_bounds();
-        let mut obs = [0.0; OBS_DIM];
-        for k in 0..20 {
-            let a = (k as f64 * 0.7).sin();
-            if env.step(&[a, -a, 2.0 * a, 3.0 * a]).unwrap().terminated {
-                break;
-            }
-            env.observation(&mut obs);
-            for i in 0..OBS_DIM {
-                assert!(
-                    (low[i]..=high[i]).contains(&obs[i]),
-                    "component {i} = {}",
-                    obs[i]
-                );
-            }
-        }
-    }
-}

@@ -1,0 +1,217 @@
+"""The ``QuadTrot-v0`` spec, read from the Rust core that applies it (``rust/src/task/``): the
+one public Python home of the environment's keywords, the action parameters (bounds, dims,
+units and the physical ↔ normalised maps), eq. 5.1 and eq. 5.2's feasible frequencies, the
+observation layout and the info keys.
+
+Validation happens once, in Rust: :func:`forward` only converts each keyword to its type and
+hands it over; every error is a ``ValueError`` naming the keyword, its value and the range.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from quadgait_env import _core
+
+#: Every environment keyword: ``{name: {"kind", "default", "low", "high", "unit", "doc",
+#: "choices"}}``, in documentation order. ``kind`` is ``"float"``, ``"bool"``, ``"choice"``,
+#: ``"range"`` (a number or a ``(low, high)`` pair) or ``"names"``. Numeric keywords are
+#: further bounded by the stability checks of the core (contact stiffness, damping, slip
+#: stiffness, servo gain scale and friction ε against ``dt``); the error names the bound.
+KEYWORDS: dict[str, dict[str, Any]] = {k["name"]: dict(k) for k in _core.KEYWORDS}
+#: Keyword defaults.
+DEFAULTS: dict[str, Any] = {name: k["default"] for name, k in KEYWORDS.items()}
+
+_ACTIONS = {a["name"]: a for a in _core.ACTIONS}
+#: Physical (low, high) of each action parameter (eq. 5.2 for the first three).
+ACTION_BOUNDS: dict[str, tuple[float, float]] = {n: (a["low"], a["high"]) for n, a in _ACTIONS.items()}
+#: Action dimensions each parameter takes (phase offsets: FR, HL, HR relative to FL).
+ACTION_DIMS: dict[str, int] = {n: a["dims"] for n, a in _ACTIONS.items()}
+#: Unit of each action parameter ("-" if dimensionless).
+ACTION_UNITS: dict[str, str] = {n: a["unit"] for n, a in _ACTIONS.items()}
+#: One-line description of each action parameter.
+ACTION_DOCS: dict[str, str] = {n: a["doc"] for n, a in _ACTIONS.items()}
+#: Names accepted by ``fitness`` and ``gait``.
+FITNESSES: tuple[str, ...] = tuple(KEYWORDS["fitness"]["choices"])
+GAITS: tuple[str, ...] = tuple(KEYWORDS["gait"]["choices"])
+#: Base CPG values per gait: (step height m, step frequency Hz, step size m, stance height m,
+#: duty factor) — thesis §4.2.
+GAIT_DEFAULTS: dict[str, tuple[float, ...]] = dict(_core.GAIT_DEFAULTS)
+#: Observation blocks in order, with their sizes (sum: ``OBS_DIM``).
+OBSERVATION_STRUCTURE: dict[str, int] = dict(_core.OBSERVATION_LAYOUT)
+OBS_DIM: int = _core.OBS_DIM
+#: Per-step ``info`` keys of every front (single env, native vector env, SB3 adapter), besides
+#: ``diverged``.
+STEP_INFO_KEYS: tuple[str, ...] = tuple(_core.STEP_INFO_KEYS)
+#: Episode-summary keys in ``info`` when an episode ends.
+SUMMARY_KEYS: tuple[str, ...] = tuple(_core.SUMMARY_KEYS)
+#: Eq. 5.2's step-size interval, m.
+STEP_SIZE_RANGE: tuple[float, float] = ACTION_BOUNDS["step_size"]
+
+
+def _number(name: str, value: Any, spec: Mapping[str, Any]) -> float:
+    bad = isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating))
+    if not bad and isinstance(value, (numbers.Real, np.number)):
+        x = float(value)
+        if math.isfinite(x):
+            return x
+    raise ValueError(
+        f"{name} = {value!r} is invalid: expected a finite number in "
+        f"[{spec['low']}, {spec['high']}]"
+    )
+
+
+def forward(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """Converts environment keywords to the types the Rust core reads (it validates them).
+
+    Unknown keywords raise ``TypeError`` (as a Python function would); a value of the wrong
+    type raises ``ValueError`` naming the keyword and its allowed values.
+    """
+    out: dict[str, Any] = {}
+    for name, value in kwargs.items():
+        spec = KEYWORDS.get(name)
+        if spec is None:
+            raise TypeError(
+                f"QuadTrot-v0 got an unexpected keyword {name!r}: expected one of "
+                f"{', '.join(KEYWORDS)}"
+            )
+        kind = spec["kind"]
+        if kind == "float":
+            out[name] = _number(name, value, spec)
+        elif kind == "range":
+            if isinstance(value, (tuple, list, np.ndarray)):
+                if len(value) != 2:
+                    raise ValueError(
+                        f"{name} = {value!r} is invalid: expected a number or (low, high) "
+                        f"in [{spec['low']}, {spec['high']}]"
+                    )
+                out[name] = (_number(f"{name}[0]", value[0], spec), _number(f"{name}[1]", value[1], spec))
+            else:
+                out[name] = _number(name, value, spec)
+        elif kind == "bool":
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{name} = {value!r} is invalid: expected True or False")
+            out[name] = bool(value)
+        elif kind == "choice":
+            if not isinstance(value, str) or value not in spec["choices"]:
+                raise ValueError(
+                    f"{name} = {value!r} is invalid: expected one of {tuple(spec['choices'])}"
+                )
+            out[name] = value
+        else:  # names
+            names = (value,) if isinstance(value, str) else tuple(value)
+            for n in names:
+                if n not in ACTION_BOUNDS:
+                    raise ValueError(
+                        f"{name} contains {n!r}: expected names from {tuple(ACTION_BOUNDS)}"
+                    )
+            if not names:
+                raise ValueError(f"{name} = () is invalid: expected at least one CPG parameter")
+            if len(set(names)) != len(names):
+                raise ValueError(f"{name} = {names!r} is invalid: names must be distinct")
+            out[name] = list(names)
+    return out
+
+
+def resolve(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The full configuration of ``kwargs``: every keyword (defaults filled in, types
+    converted, validated by the core) plus the derived ``decision_steps``,
+    ``episode_decisions`` and ``action_dim``."""
+    forwarded = forward(kwargs)
+    derived = _core.check_config(forwarded)
+    config = {name: DEFAULTS[name] for name in KEYWORDS}
+    config.update(forwarded)
+    config["action_params"] = tuple(config["action_params"])
+    config.update(derived)
+    return config
+
+
+def action_bounds(action_params: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Physical (low, high) of every action dimension for ``action_params``."""
+    lows: list[float] = []
+    highs: list[float] = []
+    for name in action_params:
+        lo, hi = ACTION_BOUNDS[name]
+        lows += [lo] * ACTION_DIMS[name]
+        highs += [hi] * ACTION_DIMS[name]
+    return np.array(lows), np.array(highs)
+
+
+def action_dim(action_params: Sequence[str]) -> int:
+    """Number of action dimensions of ``action_params``."""
+    return sum(ACTION_DIMS[n] for n in action_params)
+
+
+def to_action(params: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
+    """Maps physical CPG parameters (..., k) to normalised actions:
+    ``a = 2 (x − low) / (high − low) − 1`` (the inverse of :func:`to_params`)."""
+    lo, hi = action_bounds(action_params)
+    return 2.0 * (np.asarray(params, dtype=np.float64) - lo) / (hi - lo) - 1.0
+
+
+def to_params(action: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
+    """Maps normalised actions (clipped to [-1, 1]) to physical CPG parameters:
+    ``x = low + (a + 1) / 2 · (high − low)``, the map the env applies."""
+    lo, hi = action_bounds(action_params)
+    return lo + 0.5 * (np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) + 1.0) * (hi - lo)
+
+
+def step_size(velocity: float, frequency: float) -> float:
+    """Eq. 5.1, ``v = l_s f``: the step size l_s (m) for velocity ``v`` (m/s) and step
+    frequency ``f`` (Hz)."""
+    return _core.step_size(float(velocity), float(frequency))
+
+
+def feasible_frequencies(velocity: float, *, strict: bool = False) -> tuple[float, float] | None:
+    """Eq. 5.2 via eq. 5.1: the step-frequency interval ``(f_lo, f_hi)`` (Hz) at which
+    ``l_s = v / f`` lies in [0.01, 0.25] m and f in [0.8, 2.5] Hz, for velocity ``v`` (m/s).
+
+    Returns None when the set is empty (v > 0.625 m/s) — or raises ``ValueError`` then, with
+    ``strict=True``. A negative or non-finite ``v`` raises ``ValueError``.
+    """
+    v = float(velocity)
+    if not (math.isfinite(v) and v >= 0.0):
+        raise ValueError(f"velocity = {velocity!r} is invalid: expected a finite number >= 0")
+    interval = _core.feasible_frequencies(v)
+    if interval is None and strict:
+        lo, hi = ACTION_BOUNDS["step_frequency"]
+        raise ValueError(
+            f"velocity = {v} m/s has no feasible step frequency: eq. 5.2 needs l_s = v / f "
+            f"<= {STEP_SIZE_RANGE[1]} m with f <= {hi} Hz, i.e. v <= {STEP_SIZE_RANGE[1] * hi} m/s"
+        )
+    return interval
+
+
+def keyword_table() -> str:
+    """The Markdown table of the keywords (the one in ``QuadTrotEnv``'s docstring)."""
+    rows = ["| keyword | default | range | unit | meaning |", "|---|---|---|---|---|"]
+    for name, k in KEYWORDS.items():
+        if k["kind"] in ("float", "range"):
+            rng = f"[{k['low']:g}, {k['high']:g}]"
+        elif k["kind"] == "choice":
+            rng = ", ".join(k["choices"])
+        elif k["kind"] == "names":
+            rng = "see the action table"
+        else:
+            rng = "True, False"
+        default = k["default"]
+        shown = f"{default:g}" if isinstance(default, float) else repr(default)
+        rows.append(f"| {name} | {shown} | {rng} | {k['unit']} | {k['doc']} |")
+    return "\n".join(rows)
+
+
+def action_table() -> str:
+    """The Markdown table of the action parameters (the one in ``QuadTrotEnv``'s docstring)."""
+    rows = ["| name | dims | low | high | unit | meaning |", "|---|---|---|---|---|---|"]
+    for name in ACTION_BOUNDS:
+        lo, hi = ACTION_BOUNDS[name]
+        rows.append(
+            f"| {name} | {ACTION_DIMS[name]} | {lo:.6g} | {hi:.6g} | {ACTION_UNITS[name]} | "
+            f"{ACTION_DOCS[name]} |"
+        )
+    return "\n".join(rows)

@@ -1,0 +1,522 @@
+//! The keyword spec of `QuadTrot-v0`: every keyword's name, type, default, allowed range,
+//! unit and one-line doc, in one table ([`KEYWORDS`]) that the Python side reads
+//! (`quadgait_env.spec.KEYWORDS`) to convert types, build its messages and its docstring
+//! tables; and [`build_config`], which validates a set of keyword values once, here, and
+//! turns them into an [`EnvConfig`].
+//!
+//! Besides its own range, a keyword is cross-checked against the others where the explicit
+//! integration needs it ([`stability_limits`]): every value [`build_config`] accepts runs.
+
+use crate::error::{check_range, Error};
+use crate::gait::cpg::{CpgParams, Gait};
+use crate::physics::model::{ModelParams, FOOT_POINTS};
+use crate::task::action::ActionParam;
+use crate::task::env::EnvConfig;
+use crate::task::fitness::Fitness;
+
+/// The type of a keyword's value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A finite real number in `[low, high]`.
+    Float,
+    /// `True` or `False`.
+    Bool,
+    /// One of the listed names.
+    Choice(&'static [&'static str]),
+    /// A number, or a `(low, high)` pair sampled uniformly per reset, in `[low, high]`.
+    Range,
+    /// A non-empty sequence of distinct action-parameter names ([`ActionParam::ALL`]).
+    Names,
+}
+
+/// A keyword's default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Default {
+    /// A number.
+    Float(f64),
+    /// A flag.
+    Bool(bool),
+    /// A name.
+    Text(&'static str),
+    /// A tuple of names.
+    Names(&'static [&'static str]),
+}
+
+/// One keyword of the environment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Keyword {
+    /// Keyword name, as passed to `gym.make`.
+    pub name: &'static str,
+    /// Value type.
+    pub kind: Kind,
+    /// Default value.
+    pub default: Default,
+    /// Lowest allowed value (numbers only; further bounded by [`stability_limits`]).
+    pub low: f64,
+    /// Highest allowed value (numbers only; further bounded by [`stability_limits`]).
+    pub high: f64,
+    /// Unit ("-" if dimensionless or not a number).
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: &'static str,
+}
+
+const fn float(
+    name: &'static str,
+    default: f64,
+    low: f64,
+    high: f64,
+    unit: &'static str,
+    doc: &'static str,
+) -> Keyword {
+    Keyword {
+        name,
+        kind: Kind::Float,
+        default: Default::Float(default),
+        low,
+        high,
+        unit,
+        doc,
+    }
+}
+
+/// Names accepted by `fitness`.
+pub const FITNESSES: &[&str] = &["balance", "energy", "weighted"];
+/// Names accepted by `gait`.
+pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
+
+/// Every keyword, in documentation order. Defaults are the thesis's where it states one.
+pub const KEYWORDS: [Keyword; 21] = [
+    Keyword {
+        name: "target_velocity",
+        kind: Kind::Range,
+        default: Default::Float(0.2),
+        low: 0.0,
+        high: 1.0,
+        unit: "m/s",
+        doc: "commanded velocity, or (low, high) sampled per reset",
+    },
+    Keyword {
+        name: "fitness",
+        kind: Kind::Choice(FITNESSES),
+        default: Default::Text("balance"),
+        low: 0.0,
+        high: 0.0,
+        unit: "-",
+        doc: "\"balance\" (eq. 5.4), \"energy\" (6.1) or \"weighted\" (7.1)",
+    },
+    float("balance_weight", 1.0, 0.0, 1e6, "-", "w1 of eq. 7.1"),
+    float("energy_weight", 1.0, 0.0, 1e6, "-", "w2 of eq. 7.1"),
+    Keyword {
+        name: "virtual_aid",
+        kind: Kind::Bool,
+        default: Default::Bool(true),
+        low: 0.0,
+        high: 0.0,
+        unit: "-",
+        doc: "the §5.4.1 spring-dampers on trunk roll/pitch/yaw",
+    },
+    Keyword {
+        name: "gait",
+        kind: Kind::Choice(GAITS),
+        default: Default::Text("trot"),
+        low: 0.0,
+        high: 0.0,
+        unit: "-",
+        doc: "connection matrix of the CPG (§4.2); walk and crawl are the same gait",
+    },
+    Keyword {
+        name: "action_params",
+        kind: Kind::Names,
+        default: Default::Names(&["step_height", "step_frequency"]),
+        low: 0.0,
+        high: 0.0,
+        unit: "-",
+        doc: "CPG parameters set by the action",
+    },
+    float(
+        "decision_interval",
+        0.25,
+        1e-5,
+        10.0,
+        "s",
+        "time per action, a multiple of dt (at most 100000 steps)",
+    ),
+    float(
+        "episode_duration",
+        7.5,
+        1e-5,
+        600.0,
+        "s",
+        "episode length T, a multiple of decision_interval",
+    ),
+    float("reset_noise", 0.01, 0.0, 0.05, "rad", "joint-angle noise at reset"),
+    float("fall_tilt", 0.5, 0.05, 1.5, "rad", "fallen when the roll or pitch magnitude exceeds it"),
+    float(
+        "fall_height",
+        0.25,
+        0.0,
+        FALL_HEIGHT_MAX,
+        "m",
+        "fallen when the trunk centre is lower (it starts at 0.5)",
+    ),
+    float(
+        "fall_penalty",
+        100.0,
+        0.0,
+        1e9,
+        "-",
+        "added to the full-window fitness of an episode that falls",
+    ),
+    float("dt", 1e-3, 1e-5, 5e-3, "s", "physics step (stability-checked, see below)"),
+    float(
+        "contact_stiffness",
+        1e5,
+        1e2,
+        1e8,
+        "N/m",
+        "K_z per contact point, eq. 3.17 (stability-checked against dt)",
+    ),
+    float(
+        "contact_damping",
+        500.0,
+        0.0,
+        1e6,
+        "N·s/m",
+        "B_z per contact point, eq. 3.17 (stability-checked against dt)",
+    ),
+    float("friction", 0.8, 0.0, 10.0, "-", "B_xy, eq. 3.18"),
+    float(
+        "slip_stiffness",
+        5e4,
+        0.0,
+        1e8,
+        "N/m",
+        "K_xy per point, eq. 3.19 (stability-checked against dt)",
+    ),
+    float(
+        "friction_epsilon",
+        0.1,
+        1e-3,
+        1.0,
+        "m/s",
+        "ε of eq. 3.18, the slip speed below which friction is viscous",
+    ),
+    float(
+        "servo_gain_scale",
+        1.0,
+        0.01,
+        100.0,
+        "-",
+        "multiplies the servo kp; kd by its square root (same damping ratio)",
+    ),
+    float(
+        "cpg_coupling",
+        0.5,
+        0.01,
+        50.0,
+        "rad/s",
+        "λ of eq. 4.1, coupling strength between every pair of oscillators",
+    ),
+];
+
+/// Highest `fall_height`, m: the trunk centre starts at the stance height (0.5 m for every
+/// gait's base parameters) and sinks ~0.6 mm into the contact springs on the first step, so
+/// a threshold at 0.5 m ends every episode at its first physics step (the issue-10 case). 1 cm
+/// below the start leaves the first step alone; whether the gait then sags below it is a
+/// genuine fall.
+pub const FALL_HEIGHT_MAX: f64 = 0.49;
+
+/// Looks a keyword up by name.
+pub fn keyword(name: &str) -> Option<&'static Keyword> {
+    KEYWORDS.iter().find(|k| k.name == name)
+}
+
+/// A keyword value, already converted to its type by the caller (the Python binding).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A number.
+    Float(f64),
+    /// A flag.
+    Bool(bool),
+    /// A name.
+    Text(String),
+    /// A `(low, high)` pair.
+    Pair(f64, f64),
+    /// A sequence of names.
+    Names(Vec<String>),
+}
+
+/// The stable upper bounds of the penalty-contact and servo parameters for time step `dt`
+/// (semi-implicit Euler) and the given model, and the lowest stable friction ε.
+///
+/// Semi-implicit (symplectic) Euler on `m ẍ = −k x − c ẋ` is stable for `ω dt < 2`, with
+/// `ω = √(k/m)`, and its damping term alone for `c dt / m < 2`. The stiffest mode is that of
+/// the lightest body a contact point carries, the foot, rocking about its ankle on the
+/// `FOOT_POINTS / 2` points at its toe (the heel points sit under the ankle axis): with the
+/// foot's inertia about the ankle `I = m_f (L²/3 + h²/12)` (a box of length L pivoting at an
+/// end) the effective mass at the toe is `m_eff = I / L²` (1.30 kg by default), so
+/// `n K_z / m_eff < 4 / dt²` and `n B_z dt / m_eff < 2` with `n = FOOT_POINTS / 2` (at 1 ms:
+/// K_z < 1.30e6 N/m, B_z < 650 N·s/m). A flat foot slides as a whole, all
+/// `FOOT_POINTS` points on the foot mass: `FOOT_POINTS K_xy / m_f < 4 / dt²`. The servo
+/// (`kp s` and `kd √s`) on the lightest joint, the ankle, inertia `I`: `s kp / I < 4 / dt²` and
+/// `√s kd dt / I < 2`. Friction is viscous below the slip speed ε with gain `μ f_z / ε`
+/// per point; the load f_z is not known in advance (impacts reach kN), so ε's bound keeps the
+/// dimensionless gain `μ dt / ε` at or below that of the default, verified through landing
+/// impacts (0.1 m/s at μ = 0.8, dt = 1 ms): `ε ≥ 0.1 m/s · (μ / 0.8) · (dt / 1 ms)`.
+pub fn stability_limits(model: &ModelParams, dt: f64) -> StabilityLimits {
+    let r = &model.robot;
+    let inertia = r.foot_mass
+        * (r.foot_length * r.foot_length / 3.0 + r.foot_section[1] * r.foot_section[1] / 12.0);
+    let m_eff = inertia / (r.foot_length * r.foot_length);
+    let n_toe = (FOOT_POINTS / 2) as f64;
+    let s = &model.servo;
+    let kp = s.kp.iter().cloned().fold(0.0, f64::max);
+    let kd = s.kd.iter().cloned().fold(0.0, f64::max);
+    let servo_stiff = if kp > 0.0 {
+        4.0 * inertia / (kp * dt * dt)
+    } else {
+        f64::INFINITY
+    };
+    let servo_damp = if kd > 0.0 {
+        (2.0 * inertia / (kd * dt)).powi(2)
+    } else {
+        f64::INFINITY
+    };
+    StabilityLimits {
+        contact_stiffness: 4.0 * m_eff / (n_toe * dt * dt),
+        contact_damping: 2.0 * m_eff / (n_toe * dt),
+        slip_stiffness: 4.0 * r.foot_mass / (FOOT_POINTS as f64 * dt * dt),
+        servo_gain_scale: servo_stiff.min(servo_damp),
+        friction_epsilon_per_friction: 0.1 / 0.8 * dt / 1e-3,
+    }
+}
+
+/// The bounds of [`stability_limits`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityLimits {
+    /// Highest K_z, N/m.
+    pub contact_stiffness: f64,
+    /// Highest B_z, N·s/m.
+    pub contact_damping: f64,
+    /// Highest K_xy, N/m.
+    pub slip_stiffness: f64,
+    /// Highest servo gain scale.
+    pub servo_gain_scale: f64,
+    /// Lowest ε per unit friction coefficient, m/s.
+    pub friction_epsilon_per_friction: f64,
+}
+
+fn below(name: &str, value: f64, limit: f64, why: &str) -> Result<(), Error> {
+    if value < limit {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            name,
+            value,
+            &format!("a value below {limit:.4e} ({why})"),
+        ))
+    }
+}
+
+/// Validates keyword values (missing ones take their default) and builds the configuration.
+/// Errors name the keyword, its value and the allowed range.
+pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
+    for (name, _) in values {
+        if keyword(name).is_none() {
+            return Err(Error::invalid(
+                name,
+                "given",
+                &format!(
+                    "one of the keywords {}",
+                    KEYWORDS.map(|k| k.name).join(", ")
+                ),
+            ));
+        }
+    }
+    let get = |name: &str| values.iter().find(|(n, _)| n == name).map(|(_, v)| v);
+    let num = |name: &str| -> Result<f64, Error> {
+        let k = keyword(name).expect("known keyword");
+        let x = match (get(name), k.default) {
+            (Some(Value::Float(x)), _) => *x,
+            (None, Default::Float(x)) => x,
+            (Some(v), _) => return Err(Error::invalid(name, format!("{v:?}"), "a number")),
+            _ => unreachable!("numeric keyword"),
+        };
+        check_range(name, x, k.low, k.high)
+    };
+    let text = |name: &str| -> Result<String, Error> {
+        let k = keyword(name).expect("known keyword");
+        let Kind::Choice(choices) = k.kind else {
+            unreachable!("choice keyword")
+        };
+        let s = match (get(name), k.default) {
+            (Some(Value::Text(s)), _) => s.clone(),
+            (None, Default::Text(s)) => s.to_string(),
+            (Some(v), _) => format!("{v:?}"),
+            _ => unreachable!("text keyword"),
+        };
+        if choices.contains(&s.as_str()) {
+            Ok(s)
+        } else {
+            Err(Error::invalid(
+                name,
+                format!("{s:?}"),
+                &format!("one of {}", choices.join(", ")),
+            ))
+        }
+    };
+    let mut c = EnvConfig::default();
+    let tv = keyword("target_velocity").expect("listed");
+    c.target_velocity = match get("target_velocity") {
+        None => (0.2, 0.2),
+        Some(Value::Float(x)) => (*x, *x),
+        Some(Value::Pair(lo, hi)) => (*lo, *hi),
+        Some(v) => {
+            return Err(Error::invalid(
+                "target_velocity",
+                format!("{v:?}"),
+                "a number or (low, high)",
+            ))
+        }
+    };
+    let pair = matches!(get("target_velocity"), Some(Value::Pair(..)));
+    let (lo_name, hi_name) = if pair {
+        ("target_velocity[0]", "target_velocity[1]")
+    } else {
+        ("target_velocity", "target_velocity")
+    };
+    check_range(lo_name, c.target_velocity.0, tv.low, tv.high)?;
+    check_range(hi_name, c.target_velocity.1, c.target_velocity.0, tv.high)?;
+    c.fitness = Fitness::parse(&text("fitness")?).expect("validated name");
+    c.balance_weight = num("balance_weight")?;
+    c.energy_weight = num("energy_weight")?;
+    c.virtual_aid = match get("virtual_aid") {
+        None => true,
+        Some(Value::Bool(b)) => *b,
+        Some(v) => {
+            return Err(Error::invalid(
+                "virtual_aid",
+                format!("{v:?}"),
+                "True or False",
+            ))
+        }
+    };
+    let gait = text("gait")?;
+    c.gait = gait.parse().expect("validated name");
+    c.cpg = gait_defaults(c.gait);
+    c.cpg.coupling = num("cpg_coupling")?;
+    c.action_params = match get("action_params") {
+        None => vec![ActionParam::StepHeight, ActionParam::StepFrequency],
+        Some(Value::Names(names)) => names
+            .iter()
+            .map(|n| {
+                ActionParam::parse(n).ok_or_else(|| {
+                    Error::invalid(
+                        "action_params",
+                        format!("{n:?}"),
+                        &format!(
+                            "names from {}",
+                            ActionParam::ALL.map(|(n, _)| n).join(", ")
+                        ),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?,
+        Some(v) => {
+            return Err(Error::invalid(
+                "action_params",
+                format!("{v:?}"),
+                "a sequence of names",
+            ))
+        }
+    };
+    let dt = num("dt")?;
+    let interval = num("decision_interval")?;
+    check_range("decision_interval", interval, dt, 100_000.0 * dt)?;
+    let steps = (interval / dt).round();
+    if (steps * dt - interval).abs() > 1e-9 {
+        return Err(Error::invalid(
+            "decision_interval",
+            interval,
+            &format!("a multiple of dt = {dt}"),
+        ));
+    }
+    c.decision_steps = steps as usize;
+    let duration = num("episode_duration")?;
+    check_range("episode_duration", duration, interval, 600.0)?;
+    let decisions = (duration / interval).round();
+    if (decisions * interval - duration).abs() > 1e-9 {
+        return Err(Error::invalid(
+            "episode_duration",
+            duration,
+            &format!("a multiple of decision_interval = {interval}"),
+        ));
+    }
+    c.episode_decisions = decisions as usize;
+    c.reset_noise = num("reset_noise")?;
+    c.fall_tilt = num("fall_tilt")?;
+    c.fall_height = num("fall_height")?;
+    c.fall_penalty = num("fall_penalty")?;
+    let m = &mut c.model;
+    m.integrator.dt = dt;
+    m.contact.stiffness = num("contact_stiffness")?;
+    m.contact.damping = num("contact_damping")?;
+    m.contact.friction = num("friction")?;
+    m.contact.slip_stiffness = num("slip_stiffness")?;
+    m.contact.friction_epsilon = num("friction_epsilon")?;
+    let scale = num("servo_gain_scale")?;
+    let limits = stability_limits(m, dt);
+    let why = |what: &str| format!("{what} at dt = {dt} s: semi-implicit Euler stability");
+    below(
+        "contact_stiffness",
+        m.contact.stiffness,
+        limits.contact_stiffness,
+        &why("4 m_toe / (4 dt²)"),
+    )?;
+    below(
+        "contact_damping",
+        m.contact.damping,
+        limits.contact_damping,
+        &why("2 m_toe / (4 dt)"),
+    )?;
+    below(
+        "slip_stiffness",
+        m.contact.slip_stiffness,
+        limits.slip_stiffness,
+        &why("4 m_foot / (8 dt²)"),
+    )?;
+    below(
+        "servo_gain_scale",
+        scale,
+        limits.servo_gain_scale,
+        &why("min(4 I / (kp dt²), (2 I / (kd dt))²)"),
+    )?;
+    let eps_min = limits.friction_epsilon_per_friction * m.contact.friction;
+    if m.contact.friction_epsilon < eps_min {
+        return Err(Error::invalid(
+            "friction_epsilon",
+            m.contact.friction_epsilon,
+            &format!(
+                "at least {eps_min:.4e} m/s = 0.1 m/s · (friction / 0.8) · (dt / 1 ms), \
+                 the viscous friction gain of the default"
+            ),
+        ));
+    }
+    for k in 0..4 {
+        m.servo.kp[k] *= scale;
+        m.servo.kd[k] *= scale.sqrt();
+    }
+    c.validate()?;
+    Ok(c)
+}
+
+/// The base CPG parameters of a gait (those an action does not set): thesis §4.2 — walk/crawl
+/// 0.025 m, 0.96 Hz, 0.1 m, duty factor 0.75; trot (and pace, bound) 0.05 m, 1.6 Hz, 0.2 m,
+/// duty factor 0.5; hip 0.5 m above the ground.
+pub fn gait_defaults(gait: Gait) -> CpgParams {
+    match gait {
+        Gait::Walk => CpgParams::CRAWL,
+        _ => CpgParams::TROT,
+    }
+}
