@@ -194,19 +194,20 @@ class QuadTrotEnv(gym.Env):
     ``render_size`` ((480, 480): frame width, height in px) are the other keywords. The
     stability-checked keywords are refused beyond what semi-implicit Euler integrates stably
     at the given ``dt`` (the bound is in the error; the derivation in
-    ``rust/src/task/spec.rs``): at the default 1 ms, ``contact_stiffness < 1.3e6`` N/m,
-    ``contact_damping < 650`` N·s/m, ``slip_stiffness < 1.9e6`` N/m,
-    ``servo_gain_scale < 39``, ``friction_epsilon >= 0.1 · friction / 0.8`` m/s; and at the
-    default contact stiffness, ``dt < 3.6`` ms. ``servo_gain_scale`` multiplies every servo
-    kp and kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of each joint
+    ``rust/src/task/spec.rs``): at the default 1 ms, ``contact_stiffness`` and
+    ``slip_stiffness < 1.9e6`` N/m, ``contact_damping < 962`` N·s/m,
+    ``servo_gain_scale < 39``, ``friction_epsilon >= 0.1 · friction / 0.8`` m/s; at the
+    default contact damping, ``dt < 1.9`` ms. ``servo_gain_scale`` multiplies every servo kp by
+    itself and every kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of each joint
     is unchanged.
 
     ``gym.make`` registers ``max_episode_steps = 30`` (7.5 s / 0.25 s, the defaults). The env
     truncates by itself at ``episode_duration``; if you pass another ``episode_duration`` or
     ``decision_interval``, pass ``max_episode_steps=episode_duration / decision_interval``
-    too, or the ``TimeLimit`` wrapper cuts a longer episode at 30 decisions (the env warns at
-    reset when the limit is below episode_duration / decision_interval; the native vector env
-    refuses it).
+    too, or the ``TimeLimit`` wrapper cuts a longer episode at 30 decisions: the wrapper is
+    outside the env, which cannot see it (``gym.make`` gives the env a spec without the
+    limit). The native vector env receives the limit and refuses one below
+    ``episode_duration / decision_interval``.
 
     ## Version History
 
@@ -250,7 +251,6 @@ class QuadTrotEnv(gym.Env):
         }
         self._figure = None
         self._seeded = False
-        self._time_limit_checked = False
 
     @property
     def config(self) -> dict[str, Any]:
@@ -259,7 +259,6 @@ class QuadTrotEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        self._check_time_limit()
         if seed is not None or not self._seeded:
             # The Rust core owns the episode's randomness; it is seeded from Gymnasium's
             # generator (itself seeded by `seed`, or from OS entropy the first time).
@@ -270,19 +269,6 @@ class QuadTrotEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, {"target_velocity": float(obs[0])}
-
-    def _check_time_limit(self) -> None:
-        if self._time_limit_checked:
-            return
-        self._time_limit_checked = True
-        limit = self.spec.max_episode_steps if self.spec is not None else None
-        decisions = self._config["episode_decisions"]
-        if limit is not None and limit < decisions:
-            gym.logger.warn(
-                f"max_episode_steps = {limit} but episode_duration / decision_interval = "
-                f"{decisions}: the TimeLimit wrapper, not the env, decides where episodes end; "
-                f"pass max_episode_steps={decisions} to gym.make to follow episode_duration"
-            )
 
     def step(self, action):
         a = check_actions(action, self.action_space.shape)

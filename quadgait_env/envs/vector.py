@@ -74,8 +74,10 @@ class QuadTrotVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         **kwargs: Any,
     ) -> None:
-        modes = {m.value: m for m in AutoresetMode}
-        mode = modes.get(autoreset_mode, autoreset_mode)
+        mode = autoreset_mode
+        if isinstance(mode, str):
+            key = mode.lower().replace("_", "")
+            mode = {m.value.lower(): m for m in AutoresetMode}.get(key, mode)
         if mode is not AutoresetMode.NEXT_STEP:
             raise ValueError(
                 f"autoreset_mode = {autoreset_mode!r} is invalid: the native QuadTrot-v0 batch "

@@ -251,25 +251,27 @@ pub enum Value {
 /// (semi-implicit Euler) and the given model, and the lowest stable friction ε.
 ///
 /// Semi-implicit (symplectic) Euler on `m ẍ = −k x − c ẋ` is stable for `ω dt < 2`, with
-/// `ω = √(k/m)`, and its damping term alone for `c dt / m < 2`. The stiffest mode is that of
-/// the lightest body a contact point carries, the foot, rocking about its ankle on the
-/// `FOOT_POINTS / 2` points at its toe (the heel points sit under the ankle axis): with the
-/// foot's inertia about the ankle `I = m_f (L²/3 + h²/12)` (a box of length L pivoting at an
-/// end) the effective mass at the toe is `m_eff = I / L²` (1.30 kg by default), so
-/// `n K_z / m_eff < 4 / dt²` and `n B_z dt / m_eff < 2` with `n = FOOT_POINTS / 2` (at 1 ms:
-/// K_z < 1.30e6 N/m, B_z < 650 N·s/m). A flat foot slides as a whole, all
-/// `FOOT_POINTS` points on the foot mass: `FOOT_POINTS K_xy / m_f < 4 / dt²`. The servo
-/// (`kp s` and `kd √s`) on the lightest joint, the ankle, inertia `I`: `s kp / I < 4 / dt²` and
-/// `√s kd dt / I < 2`. Friction is viscous below the slip speed ε with gain `μ f_z / ε`
-/// per point; the load f_z is not known in advance (impacts reach kN), so ε's bound keeps the
+/// `ω = √(k/m)`, and its damping term alone for `c dt / m < 2`. The lightest body a contact
+/// point carries is the foot (mass m_f, 3.85 kg), standing on its `FOOT_POINTS` (8) points:
+/// `FOOT_POINTS K / m_f < 4 / dt²` for the vertical spring K_z and the horizontal anti-slip
+/// spring K_xy alike, and `FOOT_POINTS B_z dt / m_f < 2` for the damper (at 1 ms: K < 1.93e6
+/// N/m, B_z < 962 N·s/m; the default dt then needs dt < 1.92 ms for B_z = 500). The servo
+/// (`kp s` and `kd √s`) on the lightest joint, the ankle, with the foot's inertia about it
+/// `I = m_f (L²/3 + h²/12)` (a box of length L pivoting at its end): `s kp / I < 4 / dt²` and
+/// `√s kd dt / I < 2`. Friction is viscous below the slip speed ε with gain `μ f_z / ε` per
+/// point; the load f_z is not known in advance (impacts reach kN), so ε's bound keeps the
 /// dimensionless gain `μ dt / ε` at or below that of the default, verified through landing
 /// impacts (0.1 m/s at μ = 0.8, dt = 1 ms): `ε ≥ 0.1 m/s · (μ / 0.8) · (dt / 1 ms)`.
+///
+/// These are sufficient, not tight: the rest of the leg and the trunk share the foot's
+/// load, so the measured divergence thresholds at 1 ms (aid off, extreme actions) are ~5–20×
+/// higher (K_z 1e7–3e7, B_z 2e4–5e4, K_xy 5e6–1e7 N/m), which every refused example of
+/// issue 10 exceeds.
 pub fn stability_limits(model: &ModelParams, dt: f64) -> StabilityLimits {
     let r = &model.robot;
     let inertia = r.foot_mass
         * (r.foot_length * r.foot_length / 3.0 + r.foot_section[1] * r.foot_section[1] / 12.0);
-    let m_eff = inertia / (r.foot_length * r.foot_length);
-    let n_toe = (FOOT_POINTS / 2) as f64;
+    let points = FOOT_POINTS as f64;
     let s = &model.servo;
     let kp = s.kp.iter().cloned().fold(0.0, f64::max);
     let kd = s.kd.iter().cloned().fold(0.0, f64::max);
@@ -284,9 +286,9 @@ pub fn stability_limits(model: &ModelParams, dt: f64) -> StabilityLimits {
         f64::INFINITY
     };
     StabilityLimits {
-        contact_stiffness: 4.0 * m_eff / (n_toe * dt * dt),
-        contact_damping: 2.0 * m_eff / (n_toe * dt),
-        slip_stiffness: 4.0 * r.foot_mass / (FOOT_POINTS as f64 * dt * dt),
+        contact_stiffness: 4.0 * r.foot_mass / (points * dt * dt),
+        contact_damping: 2.0 * r.foot_mass / (points * dt),
+        slip_stiffness: 4.0 * r.foot_mass / (points * dt * dt),
         servo_gain_scale: servo_stiff.min(servo_damp),
         friction_epsilon_per_friction: 0.1 / 0.8 * dt / 1e-3,
     }
@@ -307,16 +309,33 @@ pub struct StabilityLimits {
     pub friction_epsilon_per_friction: f64,
 }
 
-fn below(name: &str, value: f64, limit: f64, why: &str) -> Result<(), Error> {
+/// Checks `value < limit`, where `limit ∝ dt^(−power)`. The error names `name`, or `dt` with
+/// its own bound when the caller set dt but not `name` (`dt_only`).
+fn below(
+    name: &str,
+    value: f64,
+    limit: f64,
+    why: &str,
+    dt: f64,
+    power: i32,
+    dt_only: bool,
+) -> Result<(), Error> {
     if value < limit {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            name,
-            value,
-            &format!("a value below {limit:.4e} ({why})"),
-        ))
+        return Ok(());
     }
+    if dt_only {
+        let dt_max = dt * (limit / value).powf(1.0 / power as f64);
+        return Err(Error::invalid(
+            "dt",
+            dt,
+            &format!("a value below {dt_max:.4e} s for {name} = {value} ({why})"),
+        ));
+    }
+    Err(Error::invalid(
+        name,
+        value,
+        &format!("a value below {limit:.4e} ({why})"),
+    ))
 }
 
 /// Validates keyword values (missing ones take their default) and builds the configuration.
@@ -468,30 +487,37 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     let scale = num("servo_gain_scale")?;
     let limits = stability_limits(m, dt);
     let why = |what: &str| format!("{what} at dt = {dt} s: semi-implicit Euler stability");
-    below(
-        "contact_stiffness",
-        m.contact.stiffness,
-        limits.contact_stiffness,
-        &why("4 m_toe / (4 dt²)"),
-    )?;
-    below(
-        "contact_damping",
-        m.contact.damping,
-        limits.contact_damping,
-        &why("2 m_toe / (4 dt)"),
-    )?;
-    below(
-        "slip_stiffness",
-        m.contact.slip_stiffness,
-        limits.slip_stiffness,
-        &why("4 m_foot / (8 dt²)"),
-    )?;
-    below(
-        "servo_gain_scale",
-        scale,
-        limits.servo_gain_scale,
-        &why("min(4 I / (kp dt²), (2 I / (kd dt))²)"),
-    )?;
+    let dt_only = |name: &str| get("dt").is_some() && get(name).is_none();
+    let checks = [
+        (
+            "contact_stiffness",
+            m.contact.stiffness,
+            limits.contact_stiffness,
+            "4 m_foot / (8 dt²)",
+        ),
+        (
+            "contact_damping",
+            m.contact.damping,
+            limits.contact_damping,
+            "2 m_foot / (8 dt)",
+        ),
+        (
+            "slip_stiffness",
+            m.contact.slip_stiffness,
+            limits.slip_stiffness,
+            "4 m_foot / (8 dt²)",
+        ),
+        (
+            "servo_gain_scale",
+            scale,
+            limits.servo_gain_scale,
+            "min(4 I / (kp dt²), (2 I / (kd dt))²)",
+        ),
+    ];
+    for (name, value, limit, formula) in checks {
+        let power = if name == "contact_damping" { 1 } else { 2 };
+        below(name, value, limit, &why(formula), dt, power, dt_only(name))?;
+    }
     let eps_min = limits.friction_epsilon_per_friction * m.contact.friction;
     if m.contact.friction_epsilon < eps_min {
         return Err(Error::invalid(

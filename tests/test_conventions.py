@@ -1,0 +1,236 @@
+"""Gymnasium / SB3 conventions across the fronts (single env, native vector env, SB3 adapter,
+``evaluate``) and the reliability defects of issue 10, each reproduced first."""
+
+import copy
+import pickle
+import signal
+import threading
+import time
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from quadgait_env import QuadTrotEnv, evaluate, spec
+
+SHORT = {"decision_interval": 0.05, "episode_duration": 0.5}
+SAGGY = {**SHORT, "fall_height": 0.485}
+
+
+def episode(env, seed, rng_seed=0):
+    rng = np.random.default_rng(rng_seed)
+    obs, _ = env.reset(seed=seed)
+    out = {"obs": [obs], "rewards": [], "infos": []}
+    while True:
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        out["obs"].append(obs)
+        out["rewards"].append(r)
+        out["infos"].append(info)
+        if term or trunc:
+            return out
+
+
+def test_step_info_has_x_position_and_x_velocity():
+    env = QuadTrotEnv(**SHORT)
+    env.reset(seed=0)
+    x0 = env.unwrapped._core.qv()[0][0]
+    _, _, _, _, info = env.step(np.zeros(2))
+    assert set(spec.STEP_INFO_KEYS) | {"diverged"} <= info.keys()
+    x1 = env.unwrapped._core.qv()[0][0]
+    assert info["x_position"] == x1
+    assert info["x_velocity"] == pytest.approx((x1 - x0) / SHORT["decision_interval"], rel=1e-12)
+
+
+def test_weighted_terms_sum_exactly_in_the_vector_env_and_the_sb3_adapter():
+    kwargs = {**SAGGY, "fitness": "weighted", "balance_weight": 0.3, "energy_weight": 0.02}
+    vec = gym.make_vec("QuadTrot-v0", num_envs=4, **kwargs)
+    vec.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(12):
+        _, rewards, _, _, infos = vec.step(rng.uniform(-1, 1, (4, 2)))
+        total = infos["reward_balance"] + infos["reward_energy"] + infos["reward_fall"]
+        assert np.array_equal(rewards, total)
+    pytest.importorskip("stable_baselines3")
+    from quadgait_env.envs.sb3 import make_vec_env
+
+    sb3 = make_vec_env(num_envs=4, **kwargs)
+    sb3.reset()
+    for _ in range(12):
+        _, rewards, _, infos = sb3.step(rng.uniform(-1, 1, (4, 2)))
+        for r, info in zip(rewards, infos, strict=True):
+            total = info["reward_balance"] + info["reward_energy"] + info["reward_fall"]
+            assert r == np.float32(total)  # SB3 wants float32 rewards
+
+
+def test_every_front_has_the_same_info_keys():
+    single = QuadTrotEnv(**SHORT)
+    single.reset(seed=0)
+    keys = set(single.step(np.zeros(2))[4])
+    vec = gym.make_vec("QuadTrot-v0", num_envs=2, **SHORT)
+    vec.reset(seed=0)
+    assert set(vec.step(np.zeros((2, 2)))[4]) == keys
+    pytest.importorskip("stable_baselines3")
+    from quadgait_env.envs.sb3 import make_vec_env
+
+    sb3 = make_vec_env(num_envs=2, **SHORT)
+    sb3.reset()
+    assert set(sb3.step(np.zeros((2, 2)))[3][0]) == keys
+
+
+def test_max_episode_steps_is_registered_and_checked():
+    env = gym.make("QuadTrot-v0")
+    assert env.spec.max_episode_steps == 30 == round(7.5 / 0.25)
+    # With a longer episode_duration the registered limit would cut the episode: passing the
+    # matching limit follows episode_duration (the documented usage) ...
+    env = gym.make("QuadTrot-v0", episode_duration=0.75, max_episode_steps=3)
+    env.reset(seed=0)
+    steps = 0
+    while not any(env.step(np.zeros(2))[2:4]):
+        steps += 1
+    assert steps + 1 == 3
+    # ... and the native batch, which receives the limit, refuses a mismatch.
+    with pytest.raises(ValueError, match="max_episode_steps = 30 is invalid"):
+        gym.make_vec("QuadTrot-v0", num_envs=2, episode_duration=15.0)
+    gym.make_vec("QuadTrot-v0", num_envs=2, episode_duration=15.0, max_episode_steps=60)
+
+
+def test_native_vector_env_autoreset_mode():
+    from gymnasium.vector import AutoresetMode
+
+    for mode in (AutoresetMode.NEXT_STEP, "next_step"):
+        gym.make_vec("QuadTrot-v0", num_envs=2, autoreset_mode=mode, **SHORT)
+    for mode in (AutoresetMode.SAME_STEP, AutoresetMode.DISABLED, "bogus"):
+        with pytest.raises(ValueError, match="autoreset_mode") as err:
+            gym.make_vec("QuadTrot-v0", num_envs=2, autoreset_mode=mode, **SHORT)
+        assert "make_config" not in str(err.value)
+
+
+def test_sb3_adapter_is_monitor_compatible():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    from quadgait_env.envs.sb3 import make_vec_env
+
+    env = make_vec_env(num_envs=2, **SHORT)
+    env.seed(0)
+    assert env.env_is_wrapped(Monitor) == [True, True]
+
+    class Zero:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros((len(obs), 2), np.float32), None
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rewards, lengths = evaluate_policy(Zero(), env, n_eval_episodes=2, return_episode_rewards=True)
+    assert lengths == [10, 10]
+    fit, _ = evaluate(np.zeros((1, 2)), normalized=True, seed=0, **SHORT)
+    assert rewards[0] == pytest.approx(-fit[0], rel=1e-12)
+
+
+def test_non_real_and_non_finite_actions_are_refused_everywhere():
+    env = QuadTrotEnv(**SHORT)
+    env.reset(seed=0)
+    vec = gym.make_vec("QuadTrot-v0", num_envs=2, **SHORT)
+    vec.reset(seed=0)
+    for bad in (np.array([0.5 + 1j, 0.0]), np.array(["0.5", "0.1"]), [True, False]):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+        with pytest.raises(ValueError, match="actions"):
+            vec.step(np.stack([bad, bad]))
+    pytest.importorskip("stable_baselines3")
+    from quadgait_env.envs.sb3 import make_vec_env
+
+    sb3 = make_vec_env(num_envs=2, **SHORT)
+    sb3.reset()
+    for bad in (np.inf, -np.inf, np.nan):
+        with pytest.raises(ValueError, match="finite"):
+            sb3.step(np.array([[bad, 0.0], [0.0, 0.0]]))
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_copies_mid_episode_continue_it_bit_for_bit(how):
+    env = gym.make("QuadTrot-v0", **SAGGY, target_velocity=(0.1, 0.4), gait="pace")
+    env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        env.step(rng.uniform(-1, 1, 2))
+    twin = copy.deepcopy(env) if how == "deepcopy" else pickle.loads(pickle.dumps(env))
+    actions = rng.uniform(-1, 1, (6, 2))
+    for a in actions:
+        out, out_twin = env.step(a), twin.step(a)
+        assert np.array_equal(out[0], out_twin[0])
+        assert out[1:4] == out_twin[1:4] and out[4] == out_twin[4]
+        if out[2] or out[3]:
+            break
+    # The generator continues identically too (an unseeded reset draws the same episode).
+    assert np.array_equal(env.reset()[0], twin.reset()[0])
+
+
+def test_evaluate_seed_modes():
+    x = np.array([[0.05, 1.6]] * 3)
+    kwargs = {**SHORT, "target_velocity": (0.1, 0.3)}
+    per_row, _ = evaluate(x, seed=7, **kwargs)
+    common, infos = evaluate(x, seed=7, seeds="common", **kwargs)
+    assert len(set(common)) == 1 and len(set(per_row)) == 3
+    assert np.array_equal(evaluate(x, seed=[7, 8, 9], **kwargs)[0], per_row)
+    assert np.array_equal(evaluate(x, seed=[7, 7, 7], **kwargs)[0], common)
+    with pytest.raises(ValueError, match="seeds = 'same' is invalid"):
+        evaluate(x, seed=7, seeds="same", **kwargs)
+
+
+def test_evaluate_feasible_set_option():
+    # At 0.3 m/s eq. 5.2 allows f in [1.2, 2.5] Hz (l_s = v / f <= 0.25 m).
+    ok = np.array([[0.05, 1.2], [0.05, 2.5]])
+    evaluate(ok, feasible="eq5.2", target_velocity=0.3, **SHORT)
+    bad = np.array([[0.05, 1.6], [0.05, 1.0]])
+    evaluate(bad, target_velocity=0.3, **SHORT)  # without the option: any in-bounds row
+    with pytest.raises(ValueError, match=r"params\[1\] .* outside eq. 5.2's feasible set"):
+        evaluate(bad, feasible="eq5.2", target_velocity=0.3, **SHORT)
+    with pytest.raises(ValueError, match="feasible = 'yes' is invalid"):
+        evaluate(ok, feasible="yes", target_velocity=0.3, **SHORT)
+
+
+def test_an_early_fall_scores_worse_than_the_same_parameters_completing():
+    # The same parameters and settings but the fall threshold: with fall_height = 0.485 m the
+    # trunk sagging 15 mm is a fall, which ends 10 of these 15 balance episodes within
+    # 0.2-0.7 s. Before issue 9's fix a fall at t scored (t/T) f(t) + 100: 100-105 here,
+    # below some complete episodes (53-131). Now f(t_fall) + 100, above each row's own
+    # complete episode. (Not a theorem: f_E early in an episode can be far below the complete
+    # f_E of the same parameters, see the report of issue 10's helper H1.)
+    x = np.array([[h, f] for h in (0.03, 0.065, 0.1) for f in (0.8, 1.2, 1.6, 2.0, 2.5)])
+    kwargs = {"fitness": "balance", "target_velocity": 0.3}
+    complete, done = evaluate(x, seeds="common", **kwargs)
+    fallen, ends = evaluate(x, seeds="common", fall_height=0.485, **kwargs)
+    fell = np.array([i["fell"] for i in ends])
+    assert not any(i["fell"] for i in done) and fell.sum() >= 5
+    assert np.all(fallen[fell] > complete[fell])
+    old = np.array([i["simulated_time"] / 7.5 * i["fitness_balance"] + 100.0 for i in ends])
+    assert np.all(fallen[fell] > old[fell])
+    # The return of a fallen episode is still -fitness (the terms telescope).
+    env = QuadTrotEnv(fall_height=0.485, **kwargs)
+    row = int(np.flatnonzero(fell)[0])
+    env.reset(seed=0)
+    total = 0.0
+    while True:
+        _, r, term, trunc, info = env.step(spec.to_action(x[row], ("step_height", "step_frequency")))
+        total += r
+        if term or trunc:
+            break
+    assert info["fell"] and info["fitness"] == fallen[row]
+    assert total == pytest.approx(-info["fitness"], rel=1e-12)
+
+
+def test_ctrl_c_interrupts_a_long_evaluate_quickly():
+    x = np.tile([[0.05, 1.6]], (20_000, 1))
+    timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    start = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(x, seeds="common")
+    reaction = time.perf_counter() - start - 0.3
+    timer.join()
+    # 20 000 episodes take minutes; the poll is 50 ms and a worker stops at its next
+    # decision (~1 ms of simulation): the interrupt must land within 0.2 s.
+    assert reaction < 0.2, reaction

@@ -1,0 +1,122 @@
+"""The one environment spec (``quadgait_env.spec``, read from ``rust/src/task/``): keyword
+ranges and their stability cross-checks, eqs. 5.1/5.2, the docstring tables."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from quadgait_env import QuadTrotEnv, spec
+
+SHORT = {"decision_interval": 0.05, "episode_duration": 0.5}
+
+
+def test_the_env_docstring_tables_are_the_spec():
+    doc = QuadTrotEnv.__doc__
+    assert spec.keyword_table().replace("\n", "\n    ") in doc
+    assert spec.action_table().replace("\n", "\n    ") in doc
+    for name, k in spec.KEYWORDS.items():
+        assert f"| {name} |" in doc, name
+
+
+def test_action_maps_eq_5_1_and_eq_5_2():
+    names = ("step_height", "step_frequency", "phase_offsets")
+    assert spec.action_dim(names) == 5
+    lo, hi = spec.action_bounds(names)
+    assert lo[0] == 0.03 and hi[1] == 2.5 and hi[2] == math.pi
+    x = np.array([0.05, 1.6, 0.1, -0.2, 3.0])
+    # One rounding in each map: the round trip is exact to a few ulps of the bounds.
+    assert np.allclose(spec.to_params(spec.to_action(x, names), names), x, rtol=0, atol=1e-15)
+    assert spec.step_size(0.3, 1.5) == 0.3 / 1.5
+    # Eq. 5.2 via 5.1 at 0.3 m/s: l_s = v / f <= 0.25 needs f >= 1.2; f <= 2.5 binds above.
+    assert spec.feasible_frequencies(0.3) == (0.3 / 0.25, 2.5)
+    # At 0.0125 m/s: f <= v / 0.01 = 1.25 Hz binds, and f >= 0.8.
+    assert spec.feasible_frequencies(0.0125) == pytest.approx((0.8, 1.25), abs=1e-15)
+    assert spec.feasible_frequencies(0.7) is None
+    with pytest.raises(ValueError, match="no feasible step frequency"):
+        spec.feasible_frequencies(0.7, strict=True)
+    with pytest.raises(ValueError, match="velocity"):
+        spec.feasible_frequencies(-0.1)
+
+
+# Issue 10's values that diverged on the first decision: each is now refused with its bound.
+DIVERGED = [
+    ({"contact_stiffness": 1e8}, "contact_stiffness", "below 1.9250e6"),
+    ({"contact_damping": 1e5}, "contact_damping", "below 9.6250e2"),
+    ({"slip_stiffness": 1e7}, "slip_stiffness", "below 1.9250e6"),
+    ({"dt": 5e-3}, "dt", "below"),
+    ({"fall_height": 0.5}, "fall_height", r"\[0, 0.49\]"),
+    ({"servo_gain_scale": 50.0}, "servo_gain_scale", "below"),
+    ({"friction": 2.0, "friction_epsilon": 0.1}, "friction_epsilon", "at least"),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "name", "bound"), DIVERGED)
+def test_values_that_diverged_are_refused_with_their_bound(kwargs, name, bound):
+    with pytest.raises(ValueError, match=f"{name} = .* is invalid: expected .*{bound}"):
+        QuadTrotEnv(**kwargs)
+
+
+def run_to_end(env, action):
+    env.reset(seed=0)
+    while True:
+        _, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return info
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1.25e-3])
+def test_every_allowed_value_runs_at_the_stability_bounds(dt):
+    # Just inside every bound at once, aid off, all corner actions of four CPG parameters:
+    # nothing diverges (a fall is allowed: it is physics, not a numerical failure).
+    points, m_foot = 8, 3.85
+    kwargs = {
+        "dt": dt,
+        "decision_interval": dt * round(0.25 / dt),
+        "contact_stiffness": 0.99 * 4 * m_foot / (points * dt**2),
+        "contact_damping": 0.99 * 2 * m_foot / (points * dt),
+        "slip_stiffness": 0.99 * 4 * m_foot / (points * dt**2),
+        "friction_epsilon": 0.1 * dt / 1e-3,
+        "servo_gain_scale": 38.0 * (1e-3 / dt) ** 2,
+        "cpg_coupling": 50.0,
+        "virtual_aid": False,
+        "fitness": "energy",
+    }
+    kwargs["episode_duration"] = 8 * kwargs["decision_interval"]
+    names = ("step_height", "step_frequency", "stance_height", "duty_factor")
+    env = QuadTrotEnv(action_params=names, **kwargs)
+    for corner in itertools.product((-1.0, 1.0), repeat=4):
+        info = run_to_end(env, np.array(corner))
+        assert not info["diverged"], corner
+
+
+def test_new_keywords_at_their_defaults_change_nothing():
+    a = QuadTrotEnv(**SHORT)
+    b = QuadTrotEnv(**SHORT, servo_gain_scale=1.0, friction_epsilon=0.1, cpg_coupling=0.5)
+    for action in (np.zeros(2), np.array([0.7, -0.4])):
+        assert run_to_end(a, action) == run_to_end(b, action)
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("servo_gain_scale", 4.0), ("friction_epsilon", 0.3), ("cpg_coupling", 5.0)]
+)
+def test_new_keywords_act(name, value):
+    base = run_to_end(QuadTrotEnv(**SHORT), np.zeros(2))
+    other = run_to_end(QuadTrotEnv(**SHORT, **{name: value}), np.zeros(2))
+    assert other["fitness"] != base["fitness"]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"servo_gain_scale": 0.0}, "servo_gain_scale"),
+        ({"cpg_coupling": 60.0}, "cpg_coupling"),
+        ({"friction_epsilon": 2.0}, "friction_epsilon"),
+        ({"servo_gain_scale": "2"}, "servo_gain_scale"),
+        ({"dt": 1e-3 + 0j}, "dt"),
+    ],
+)
+def test_bad_new_keywords_name_themselves(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        QuadTrotEnv(**kwargs)
