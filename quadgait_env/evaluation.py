@@ -123,9 +123,7 @@ def evaluate(
         actions = spec.to_action(x, names)
         physical = x
     if feasible == "eq5.2":
-        lo_v, hi_v = config["target_velocity"] if isinstance(
-            config["target_velocity"], tuple
-        ) else (config["target_velocity"],) * 2
+        lo_v, hi_v = config["target_velocity"]
         if lo_v != hi_v:
             raise ValueError(
                 "feasible = 'eq5.2' needs a single target_velocity, got a range "

@@ -3,7 +3,7 @@
 commanded velocity (``target_velocity=(low, high)``; the velocity is observation 0).
 
 The stack is ``QuadTrotSB3VecEnv -> FeasibleActions -> VecNormalize``: actions are mapped into
-:func:`quadgait_env.tuning.feasible_action_box` of each sub-env's commanded velocity (the same
+:func:`quadgait_env.spec.feasible_action_box` of each sub-env's commanded velocity (the same
 feasible set the GA and CMA-ES search), and observations and rewards are normalised (the
 fitness spans 1 to 1e5). The policy is scored as GA and CMA-ES are: the env's episode-end
 fitness ``info["fitness"]`` of its deterministic policy from ``reset(seed=s)``.
@@ -29,14 +29,24 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
-from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+
+_NEEDS_RL = (
+    "quadgait_env.ppo needs the 'rl' extra (PyTorch and Stable-Baselines3): "
+    "pip install 'quadgait-env[rl]'"
+)
+try:
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+except ImportError as exc:  # pragma: no cover - exercised only without the rl extra
+    if __name__ == "__main__":
+        raise SystemExit(f"{_NEEDS_RL} ({exc})") from None
+    raise ImportError(_NEEDS_RL) from exc
 
 from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config
 from quadgait_env.envs.sb3 import make_vec_env
-from quadgait_env.tuning import feasible_action_box
+from quadgait_env.spec import FITNESSES, feasible_action_box
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
 #: decisions (8 x 60 = 480 = 16 episodes of 30 decisions). Chosen by a sweep of five settings
@@ -327,19 +337,45 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import json
 
-    parser = argparse.ArgumentParser(description="Train PPO on QuadTrot-v0 and score it.")
+    parser = argparse.ArgumentParser(
+        description=(
+            "Train PPO (Stable-Baselines3) on QuadTrot-v0 through the native Rust batch and "
+            "score the deterministic policy by the episode fitness. Needs the 'rl' extra: "
+            "pip install 'quadgait-env[rl]'."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     parser.add_argument(
         "--velocity",
         type=float,
         nargs="+",
         required=True,
-        help="m/s; two values train a velocity-conditioned policy on [low, high]",
+        help=(
+            "The commanded velocity in m/s; two values (low high) train one policy "
+            "conditioned on a velocity drawn from [low, high] at each reset."
+        ),
     )
-    parser.add_argument("--fitness", choices=("balance", "energy", "weighted"), default="energy")
-    parser.add_argument("--action-params", nargs="+", default=["step_height", "step_frequency"])
-    parser.add_argument("--budget-seconds", type=float, default=3000.0, help="simulated s")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", required=True, help="folder for the model and TensorBoard logs")
+    parser.add_argument(
+        "--fitness", choices=FITNESSES, default="energy", help="The thesis fitness to minimise."
+    )
+    parser.add_argument(
+        "--action-params",
+        nargs="+",
+        default=["step_height", "step_frequency"],
+        help="The CPG parameters the policy sets (names of quadgait_env.spec.ACTION_BOUNDS).",
+    )
+    parser.add_argument(
+        "--budget-seconds",
+        type=float,
+        default=3000.0,
+        help="The training budget in simulated seconds (decisions times decision_interval).",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="The seed of PPO and the envs.")
+    parser.add_argument(
+        "--out",
+        required=True,
+        help="The folder for the policy, its normaliser and the TensorBoard logs.",
+    )
     args = parser.parse_args(argv)
     if len(args.velocity) > 2:
         parser.error("--velocity takes one value or (low, high)")

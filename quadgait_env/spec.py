@@ -120,13 +120,15 @@ def forward(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 def resolve(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """The full configuration of ``kwargs``: every keyword (defaults filled in, types
-    converted, validated by the core) plus the derived ``decision_steps``,
-    ``episode_decisions`` and ``action_dim``."""
+    converted, validated by the core; ``target_velocity`` as ``(low, high)``) plus the
+    derived ``decision_steps``, ``episode_decisions`` and ``action_dim``."""
     forwarded = forward(kwargs)
     derived = _core.check_config(forwarded)
     config = {name: DEFAULTS[name] for name in KEYWORDS}
     config.update(forwarded)
     config["action_params"] = tuple(config["action_params"])
+    tv = config["target_velocity"]
+    config["target_velocity"] = tuple(tv) if isinstance(tv, tuple) else (tv, tv)
     config.update(derived)
     return config
 
@@ -215,3 +217,45 @@ def action_table() -> str:
             f"{ACTION_DOCS[name]} |"
         )
     return "\n".join(rows)
+
+
+def feasible_action_box(
+    velocity: float | np.ndarray, action_params: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The normalised action box that keeps eq. 5.2's step size in range at each velocity.
+
+    When the step size is not an action it follows from eq. 5.1, ``l_s = v / f``, and the
+    thesis's ``0.01 <= l_s <= 0.25`` m becomes the step-frequency interval of
+    :func:`feasible_frequencies`, ``v / 0.25 <= f <= v / 0.01`` Hz within [0.8, 2.5]; every
+    other dimension (and all of them when ``step_size`` is an action) spans [-1, 1].
+
+    Parameters
+    ----------
+    velocity : float or array (n,)
+        Commanded velocity, m/s (> 0).
+    action_params : sequence of str
+        The env's ``action_params``.
+
+    Returns
+    -------
+    low, high : arrays (k,) or (n, k)
+        Bounds in normalised action units. ``ValueError`` if a velocity leaves no step
+        frequency of positive width.
+    """
+    v = np.asarray(velocity, dtype=np.float64)
+    if np.any(~np.isfinite(v)) or np.any(v <= 0):
+        raise ValueError(f"velocity = {velocity!r} is invalid: expected numbers > 0 m/s")
+    names = tuple(action_params)
+    k = action_dim(names)
+    low = np.full((*v.shape, k), -1.0)
+    high = np.full((*v.shape, k), 1.0)
+    if "step_size" not in names and "step_frequency" in names:
+        j = action_dim(names[: names.index("step_frequency")])
+        f_lo, f_hi = ACTION_BOUNDS["step_frequency"]
+        lo = np.clip(v / STEP_SIZE_RANGE[1], f_lo, f_hi)
+        hi = np.clip(v / STEP_SIZE_RANGE[0], f_lo, f_hi)
+        if np.any(lo >= hi):
+            raise ValueError(f"velocity = {velocity!r} leaves no feasible step frequency")
+        low[..., j] = to_action(lo[..., None], ("step_frequency",))[..., 0]
+        high[..., j] = to_action(hi[..., None], ("step_frequency",))[..., 0]
+    return low, high

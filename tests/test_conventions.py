@@ -4,6 +4,8 @@
 import copy
 import pickle
 import signal
+import subprocess
+import sys
 import threading
 import time
 import warnings
@@ -234,3 +236,14 @@ def test_ctrl_c_interrupts_a_long_evaluate_quickly():
     # 20 000 episodes take minutes; the poll is 50 ms and a worker stops at its next
     # decision (~1 ms of simulation): the interrupt must land within 0.2 s.
     assert reaction < 0.2, reaction
+
+
+def test_ppo_without_the_rl_extra_names_it():
+    code = (
+        "import sys, runpy; sys.modules['torch'] = None; "
+        "runpy.run_module('quadgait_env.ppo', run_name='__main__')"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode != 0
+    assert "pip install 'quadgait-env[rl]'" in out.stderr
+    assert "Traceback" not in out.stderr
