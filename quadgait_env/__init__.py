@@ -12,6 +12,7 @@ public surface. Frames, joint and leg order are documented once, in ``rust/src/m
 
 import gymnasium as gym
 
+from quadgait_env import spec
 from quadgait_env._core import (
     BODY_NAMES,
     JOINT_NAMES,
@@ -25,7 +26,6 @@ from quadgait_env._core import (
     robot_urdf,
     simulate,
 )
-from quadgait_env import spec
 from quadgait_env.envs.quadtrot import QuadTrotEnv
 from quadgait_env.envs.vector import QuadTrotVectorEnv
 from quadgait_env.evaluation import evaluate

@@ -41,7 +41,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "ACTIONS",
     "ACTION_BOUNDS",
+    "GAIT_DEFAULTS",
+    "KEYWORDS",
+    "OBSERVATION_LAYOUT",
+    "STEP_INFO_KEYS",
+    "SUMMARY_KEYS",
+    "check_config",
+    "feasible_frequencies",
+    "step_size",
     "BODY_NAMES",
     "BatchHandle",
     "EnvCoreHandle",
@@ -80,8 +89,47 @@ OBS_DIM: Final[int]
 
 ACTION_BOUNDS: Final[dict[str, tuple[float, float]]]
 """Physical (low, high) of each ``QuadTrot-v0`` action parameter, by name (m, Hz, rad, or
-dimensionless for the duty factor): the single source of
-``quadgait_env.envs.quadtrot.ACTION_BOUNDS``."""
+dimensionless for the duty factor): the single source of ``quadgait_env.spec.ACTION_BOUNDS``."""
+
+ACTIONS: Final[list[dict[str, Any]]]
+"""The action parameters in documentation order, each ``{"name", "dims", "low", "high",
+"unit", "doc"}`` (``rust/src/task/action.rs``), read by :mod:`quadgait_env.spec`."""
+
+KEYWORDS: Final[list[dict[str, Any]]]
+"""The ``QuadTrot-v0`` keywords in documentation order, each ``{"name", "kind", "choices",
+"default", "low", "high", "unit", "doc"}`` (``rust/src/task/spec.rs``), read by
+:mod:`quadgait_env.spec`."""
+
+GAIT_DEFAULTS: Final[dict[str, tuple[float, float, float, float, float]]]
+"""Base CPG values per gait name: (step height m, step frequency Hz, step size m, stance
+height m, duty factor), thesis §4.2."""
+
+OBSERVATION_LAYOUT: Final[list[tuple[str, int]]]
+"""The observation's blocks in order, (name, size); sizes sum to :data:`OBS_DIM`."""
+
+STEP_INFO_KEYS: Final[list[str]]
+"""The per-step info keys besides ``diverged``: ``reward_balance``, ``reward_energy``,
+``reward_fall`` (weighted; they sum to the reward), ``x_position`` (m), ``x_velocity`` (m/s),
+``step_size`` (m)."""
+
+SUMMARY_KEYS: Final[list[str]]
+"""The episode-summary keys (:meth:`EnvCoreHandle.summary`)."""
+
+def step_size(velocity: float, frequency: float) -> float:
+    """Eq. 5.1: the step size l_s = v / f, m, for velocity ``v`` (m/s) and frequency ``f``
+    (Hz)."""
+
+def feasible_frequencies(velocity: float) -> tuple[float, float] | None:
+    """Eq. 5.2 via eq. 5.1: the step-frequency interval (f_lo, f_hi), Hz, that keeps
+    l_s = v / f in [0.01, 0.25] m and f in [0.8, 2.5] Hz; None when it is empty."""
+
+def check_config(config: Mapping[str, Any]) -> dict[str, int]:
+    """Validates environment keywords (types converted by ``quadgait_env.spec.forward``) and
+    returns ``decision_steps``, ``episode_decisions`` and ``action_dim``.
+
+    Raises:
+        ValueError: a keyword out of range or unstable at ``dt``, naming it and the bound.
+    """
 
 OBS_LOW: Final[list[float]]
 """Lower bound of each of the :data:`OBS_DIM` observation components, in its unit (m/s, rad,
@@ -564,14 +612,14 @@ class EnvCoreHandle:
     episode semantics. A new handle is reset with seed 0.
 
     Args:
-        config: the configuration dict built by ``quadgait_env.envs.quadtrot.make_config`` (physical
-            units; validated again here).
+        config: environment keywords, types converted by ``quadgait_env.spec.forward``
+            (validated here; missing ones take their default).
 
     Raises:
-        ValueError: a missing or invalid configuration entry, naming it.
+        ValueError: an invalid keyword, naming it and its range.
     """
 
-    def __new__(cls, config: dict[str, Any]) -> EnvCoreHandle: ...
+    def __new__(cls, config: Mapping[str, Any]) -> EnvCoreHandle: ...
     def reset(self, seed: int | None = None) -> NDArray[np.float64]:
         """Starts an episode and returns its first observation, shape (:data:`OBS_DIM`,).
 
@@ -587,9 +635,9 @@ class EnvCoreHandle:
         clipped; shape (k,)) for ``decision_steps`` physics steps.
 
         Returns:
-            ``(obs, reward, terminated, truncated, info)``: ``info`` has ``reward_balance``,
-            ``reward_energy``, ``reward_fall``, ``diverged`` and ``step_size`` (m), plus the
-            episode summary (:meth:`summary`) at the episode's end.
+            ``(obs, reward, terminated, truncated, info)``: ``info`` has the
+            :data:`STEP_INFO_KEYS` and ``diverged``, plus the episode summary
+            (:meth:`summary`) at the episode's end.
 
         Raises:
             ValueError: wrong shape, NaN/inf (nothing is simulated), or the episode has
@@ -626,6 +674,24 @@ class EnvCoreHandle:
     def qv(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The robot state ``(q, v)``, shapes (23,) and (22,) (module layout)."""
 
+    def copy(self) -> EnvCoreHandle:
+        """An independent copy, the episode in progress included (``copy.deepcopy``)."""
+
+    def episode_record(self) -> tuple[list[int], int, tuple[int, int], list[float]]:
+        """What rebuilds the episode so far (for pickling): the generator at its reset as
+        ``(seed bytes (32), stream, word position as (high, low) 64-bit halves)`` and the
+        actions applied since, row-major."""
+
+    def replay(
+        self, seed: Sequence[int], stream: int, word_pos: tuple[int, int], actions: Sequence[float]
+    ) -> None:
+        """Rebuilds the episode of :meth:`episode_record` (a handle of the same keywords)
+        bit for bit.
+
+        Raises:
+            ValueError: a malformed record.
+        """
+
 @final
 class BatchHandle:
     """``num_envs`` ``QuadTrot-v0`` environments stepped in parallel in Rust (rayon, GIL
@@ -634,7 +700,7 @@ class BatchHandle:
     bits as an :class:`EnvCoreHandle` with the same seeds, on any number of threads.
 
     Args:
-        config: the configuration dict built by ``quadgait_env.envs.quadtrot.make_config``.
+        config: environment keywords (as for :class:`EnvCoreHandle`).
         num_envs: number of sub-environments, >= 1.
         num_threads: worker threads (0 = one per core).
 
@@ -642,7 +708,7 @@ class BatchHandle:
         ValueError: an invalid configuration entry, ``num_envs`` or ``num_threads``.
     """
 
-    def __new__(cls, config: dict[str, Any], num_envs: int, num_threads: int) -> BatchHandle: ...
+    def __new__(cls, config: Mapping[str, Any], num_envs: int, num_threads: int) -> BatchHandle: ...
     def reset(self, seeds: Sequence[int] | None = None) -> NDArray[np.float64]:
         """Resets every sub-env (sub-env ``i`` with ``seeds[i]``, or continuing its
         generator) and returns the observations, shape (num_envs, :data:`OBS_DIM`).
@@ -666,9 +732,9 @@ class BatchHandle:
         step is reset instead (its action ignored, reward 0, not done).
 
         Returns:
-            ``(obs (n, OBS_DIM), rewards (n,), terminated (n,), truncated (n,), terms (n, 4),
-            was_reset (n,))``; the rows of ``terms`` are ``(reward_balance, reward_energy,
-            reward_fall, diverged as 0/1)``.
+            ``(obs (n, OBS_DIM), rewards (n,), terminated (n,), truncated (n,), terms (n, 7),
+            was_reset (n,))``; the columns of ``terms`` are the :data:`STEP_INFO_KEYS`, then
+            ``diverged`` as 0/1.
 
         Raises:
             ValueError: wrong shape, not C-contiguous float64, or NaN/inf (checked before
@@ -689,12 +755,16 @@ class BatchHandle:
         """
 
 def evaluate(
-    config: dict[str, Any], actions: NDArray[np.float64], seeds: Sequence[int], num_threads: int
+    config: Mapping[str, Any],
+    actions: NDArray[np.float64],
+    seeds: Sequence[int],
+    num_threads: int,
 ) -> list[dict[str, Any]]:
     """Runs one whole episode per row of ``actions`` (float64, shape (n, k), normalised to
     [-1, 1]) with the action held constant, episode ``i`` reset with ``seeds[i]``, on
     ``num_threads`` workers (0 = one per core) with the GIL released; bit for bit what n
-    :class:`EnvCoreHandle` episodes give.
+    :class:`EnvCoreHandle` episodes give. Checks for signals every 50 ms: Ctrl-C stops the
+    workers at their next decision and raises ``KeyboardInterrupt``.
 
     Returns:
         One episode summary per row (keys of :meth:`EnvCoreHandle.summary`).

@@ -44,9 +44,9 @@ except ImportError as exc:  # pragma: no cover - exercised only without the rl e
         raise SystemExit(f"{_NEEDS_RL} ({exc})") from None
     raise ImportError(_NEEDS_RL) from exc
 
-from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config
-from quadgait_env.envs.sb3 import make_vec_env
-from quadgait_env.spec import FITNESSES, feasible_action_box
+from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config  # noqa: E402 (after the rl-extra check)
+from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402 (after the rl-extra check)
+from quadgait_env.spec import FITNESSES, feasible_action_box  # noqa: E402 (after the rl-extra check)
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
 #: decisions (8 x 60 = 480 = 16 episodes of 30 decisions). Chosen by a sweep of five settings

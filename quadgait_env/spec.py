@@ -29,7 +29,9 @@ DEFAULTS: dict[str, Any] = {name: k["default"] for name, k in KEYWORDS.items()}
 
 _ACTIONS = {a["name"]: a for a in _core.ACTIONS}
 #: Physical (low, high) of each action parameter (eq. 5.2 for the first three).
-ACTION_BOUNDS: dict[str, tuple[float, float]] = {n: (a["low"], a["high"]) for n, a in _ACTIONS.items()}
+ACTION_BOUNDS: dict[str, tuple[float, float]] = {
+    n: (a["low"], a["high"]) for n, a in _ACTIONS.items()
+}
 #: Action dimensions each parameter takes (phase offsets: FR, HL, HR relative to FL).
 ACTION_DIMS: dict[str, int] = {n: a["dims"] for n, a in _ACTIONS.items()}
 #: Unit of each action parameter ("-" if dimensionless).
@@ -90,7 +92,10 @@ def forward(kwargs: Mapping[str, Any]) -> dict[str, Any]:
                         f"{name} = {value!r} is invalid: expected a number or (low, high) "
                         f"in [{spec['low']}, {spec['high']}]"
                     )
-                out[name] = (_number(f"{name}[0]", value[0], spec), _number(f"{name}[1]", value[1], spec))
+                out[name] = (
+                    _number(f"{name}[0]", value[0], spec),
+                    _number(f"{name}[1]", value[1], spec),
+                )
             else:
                 out[name] = _number(name, value, spec)
         elif kind == "bool":

@@ -125,7 +125,9 @@ def test_sb3_adapter_is_monitor_compatible():
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        rewards, lengths = evaluate_policy(Zero(), env, n_eval_episodes=2, return_episode_rewards=True)
+        rewards, lengths = evaluate_policy(
+            Zero(), env, n_eval_episodes=2, return_episode_rewards=True
+        )
     assert lengths == [10, 10]
     fit, _ = evaluate(np.zeros((1, 2)), normalized=True, seed=0, **SHORT)
     assert rewards[0] == pytest.approx(-fit[0], rel=1e-12)
@@ -216,7 +218,9 @@ def test_an_early_fall_scores_worse_than_the_same_parameters_completing():
     env.reset(seed=0)
     total = 0.0
     while True:
-        _, r, term, trunc, info = env.step(spec.to_action(x[row], ("step_height", "step_frequency")))
+        _, r, term, trunc, info = env.step(
+            spec.to_action(x[row], ("step_height", "step_frequency"))
+        )
         total += r
         if term or trunc:
             break

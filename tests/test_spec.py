@@ -16,7 +16,7 @@ def test_the_env_docstring_tables_are_the_spec():
     doc = QuadTrotEnv.__doc__
     assert spec.keyword_table().replace("\n", "\n    ") in doc
     assert spec.action_table().replace("\n", "\n    ") in doc
-    for name, k in spec.KEYWORDS.items():
+    for name in spec.KEYWORDS:
         assert f"| {name} |" in doc, name
 
 

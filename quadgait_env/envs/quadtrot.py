@@ -24,6 +24,7 @@ from quadgait_env.spec import (  # noqa: F401  (re-exported for existing callers
     to_params,
 )
 
+
 def _indent(table: str) -> str:
     return "\n".join("    " + line for line in table.splitlines())
 
@@ -150,7 +151,8 @@ class QuadTrotEnv(gym.Env):
 
     Every step's ``info`` also has ``x_position`` (trunk centre x after the step, world frame,
     m), ``x_velocity`` (its mean rate over the step, m/s), ``step_size`` (the l_s in use, m)
-    and ``diverged``. The terms telescope, so the **episode return is exactly minus the episode fitness**
+    and ``diverged``. The terms telescope, so the **episode return is exactly minus the
+    episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
     thesis fitness itself. GA, CMA-ES and PPO are all scored by this number. With the aid off,
     f_B is 0.
@@ -198,8 +200,8 @@ class QuadTrotEnv(gym.Env):
     ``slip_stiffness < 1.9e6`` N/m, ``contact_damping < 962`` N·s/m,
     ``servo_gain_scale < 39``, ``friction_epsilon >= 0.1 · friction / 0.8`` m/s; at the
     default contact damping, ``dt < 1.9`` ms. ``servo_gain_scale`` multiplies every servo kp by
-    itself and every kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of each joint
-    is unchanged.
+    itself and every kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of
+    each joint is unchanged.
 
     ``gym.make`` registers ``max_episode_steps = 30`` (7.5 s / 0.25 s, the defaults). The env
     truncates by itself at ``episode_duration``; if you pass another ``episode_duration`` or
@@ -338,8 +340,6 @@ class QuadTrotEnv(gym.Env):
             self._core.replay(*state["record"])
 
 
-QuadTrotEnv.__doc__ = (
-    QuadTrotEnv.__doc__.replace("    ACTION_TABLE", _indent(spec.action_table())).replace(
-        "    KEYWORD_TABLE", _indent(spec.keyword_table())
-    )
-)
+QuadTrotEnv.__doc__ = QuadTrotEnv.__doc__.replace(
+    "    ACTION_TABLE", _indent(spec.action_table())
+).replace("    KEYWORD_TABLE", _indent(spec.keyword_table()))

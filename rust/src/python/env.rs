@@ -14,11 +14,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::error::Error;
 use crate::physics::model::Model;
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{robot_boxes, Camera, Renderer};
 use crate::task::batch::{evaluate as evaluate_batch, Batch};
-use crate::error::Error;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
 use crate::task::spec::{self, Kind, Value};

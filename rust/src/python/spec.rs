@@ -29,10 +29,7 @@ fn feasible_frequencies(velocity: f64) -> Option<(f64, f64)> {
 /// Validates environment keywords (the Rust checks, once) and returns the derived integers:
 /// `decision_steps`, `episode_decisions`, `action_dim`.
 #[pyfunction]
-fn check_config<'py>(
-    py: Python<'py>,
-    config: &Bound<'py, PyDict>,
-) -> PyResult<Bound<'py, PyDict>> {
+fn check_config<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
     let c = config_from_dict(config)?;
     c.validate().map_err(to_py_err)?;
     let d = PyDict::new(py);

@@ -158,7 +158,10 @@ mod tests {
             let (lo, hi) = feasible_frequencies(v).unwrap();
             for f in [lo, hi] {
                 let l = step_size(v, f);
-                assert!((0.01 - 1e-15..=0.25 + 1e-15).contains(&l), "v {v} f {f} l {l}");
+                assert!(
+                    (0.01 - 1e-15..=0.25 + 1e-15).contains(&l),
+                    "v {v} f {f} l {l}"
+                );
             }
         }
         assert_eq!(feasible_frequencies(0.7), None);

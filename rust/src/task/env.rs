@@ -529,7 +529,7 @@ impl EnvCore {
     /// generator and bookkeeping bit for bit (the simulation is deterministic).
     pub fn replay(&mut self, record: &EpisodeRecord) -> Result<(), Error> {
         let dim = self.config.action_dim();
-        if record.actions.len() % dim != 0 {
+        if !record.actions.len().is_multiple_of(dim) {
             return Err(Error::invalid(
                 "record.actions",
                 format!("{} values", record.actions.len()),
@@ -577,4 +577,3 @@ impl EnvCore {
         }
     }
 }
-

@@ -127,7 +127,10 @@ mod tests {
 
     #[test]
     fn the_layout_covers_the_observation() {
-        assert_eq!(OBSERVATION_LAYOUT.iter().map(|(_, n)| n).sum::<usize>(), OBS_DIM);
+        assert_eq!(
+            OBSERVATION_LAYOUT.iter().map(|(_, n)| n).sum::<usize>(),
+            OBS_DIM
+        );
     }
 
     #[test]

@@ -150,8 +150,22 @@ pub const KEYWORDS: [Keyword; 21] = [
         "s",
         "episode length T, a multiple of decision_interval",
     ),
-    float("reset_noise", 0.01, 0.0, 0.05, "rad", "joint-angle noise at reset"),
-    float("fall_tilt", 0.5, 0.05, 1.5, "rad", "fallen when the roll or pitch magnitude exceeds it"),
+    float(
+        "reset_noise",
+        0.01,
+        0.0,
+        0.05,
+        "rad",
+        "joint-angle noise at reset",
+    ),
+    float(
+        "fall_tilt",
+        0.5,
+        0.05,
+        1.5,
+        "rad",
+        "fallen when the roll or pitch magnitude exceeds it",
+    ),
     float(
         "fall_height",
         0.25,
@@ -168,7 +182,14 @@ pub const KEYWORDS: [Keyword; 21] = [
         "-",
         "added to the full-window fitness of an episode that falls",
     ),
-    float("dt", 1e-3, 1e-5, 5e-3, "s", "physics step (stability-checked, see below)"),
+    float(
+        "dt",
+        1e-3,
+        1e-5,
+        5e-3,
+        "s",
+        "physics step (stability-checked, see below)",
+    ),
     float(
         "contact_stiffness",
         1e5,
@@ -434,10 +455,7 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
                     Error::invalid(
                         "action_params",
                         format!("{n:?}"),
-                        &format!(
-                            "names from {}",
-                            ActionParam::ALL.map(|(n, _)| n).join(", ")
-                        ),
+                        &format!("names from {}", ActionParam::ALL.map(|(n, _)| n).join(", ")),
                     )
                 })
             })
