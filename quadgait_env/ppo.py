@@ -46,7 +46,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the rl e
 
 from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config  # noqa: E402 (after the rl-extra check)
 from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402 (after the rl-extra check)
-from quadgait_env.spec import FITNESSES, feasible_action_box  # noqa: E402 (after the rl-extra check)
+from quadgait_env.spec import FITNESSES, denormalize, feasible_action_box  # noqa: E402 (after the rl-extra check)
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
 #: decisions (8 x 60 = 480 = 16 episodes of 30 decisions). Chosen by a sweep of five settings
@@ -81,7 +81,7 @@ def map_actions(actions: np.ndarray, velocity: np.ndarray, action_params: Sequen
         Env actions, normalised units.
     """
     lo, hi = feasible_action_box(np.asarray(velocity, dtype=np.float64), action_params)
-    return lo + 0.5 * (np.clip(actions, -1.0, 1.0) + 1.0) * (hi - lo)
+    return denormalize(actions, lo, hi)
 
 
 class FeasibleActions(VecEnvWrapper):

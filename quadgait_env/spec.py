@@ -154,18 +154,33 @@ def action_dim(action_params: Sequence[str]) -> int:
     return sum(ACTION_DIMS[n] for n in action_params)
 
 
+def _broadcast(x: Any, low: Any, high: Any) -> tuple[np.ndarray, ...]:
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (x, low, high)))
+    return tuple(np.ascontiguousarray(a) for a in arrays)
+
+
+def denormalize(a: Any, low: Any, high: Any) -> np.ndarray:
+    """``low + (clip(a, -1, 1) + 1) / 2 · (high − low)`` elementwise (broadcast): the map the
+    env applies to actions, computed by the Rust core (``rust/src/task/action.rs``)."""
+    return _core.denormalize(*_broadcast(a, low, high))
+
+
+def normalize(x: Any, low: Any, high: Any) -> np.ndarray:
+    """``2 (x − low) / (high − low) − 1`` elementwise (broadcast, not clipped): the inverse
+    of :func:`denormalize`, computed by the Rust core."""
+    return _core.normalize(*_broadcast(x, low, high))
+
+
 def to_action(params: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
-    """Maps physical CPG parameters (..., k) to normalised actions:
-    ``a = 2 (x − low) / (high − low) − 1`` (the inverse of :func:`to_params`)."""
-    lo, hi = action_bounds(action_params)
-    return 2.0 * (np.asarray(params, dtype=np.float64) - lo) / (hi - lo) - 1.0
+    """Maps physical CPG parameters (..., k) to normalised actions (:func:`normalize` with the
+    action bounds; the inverse of :func:`to_params`)."""
+    return normalize(params, *action_bounds(action_params))
 
 
 def to_params(action: np.ndarray, action_params: Sequence[str]) -> np.ndarray:
-    """Maps normalised actions (clipped to [-1, 1]) to physical CPG parameters:
-    ``x = low + (a + 1) / 2 · (high − low)``, the map the env applies."""
-    lo, hi = action_bounds(action_params)
-    return lo + 0.5 * (np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) + 1.0) * (hi - lo)
+    """Maps normalised actions (..., k), clipped to [-1, 1], to physical CPG parameters: the
+    map the env applies (:func:`denormalize` with the action bounds)."""
+    return denormalize(action, *action_bounds(action_params))
 
 
 def step_size(velocity: float, frequency: float) -> float:
@@ -256,11 +271,14 @@ def feasible_action_box(
     high = np.full((*v.shape, k), 1.0)
     if "step_size" not in names and "step_frequency" in names:
         j = action_dim(names[: names.index("step_frequency")])
-        f_lo, f_hi = ACTION_BOUNDS["step_frequency"]
-        lo = np.clip(v / STEP_SIZE_RANGE[1], f_lo, f_hi)
-        hi = np.clip(v / STEP_SIZE_RANGE[0], f_lo, f_hi)
-        if np.any(lo >= hi):
-            raise ValueError(f"velocity = {velocity!r} leaves no feasible step frequency")
-        low[..., j] = to_action(lo[..., None], ("step_frequency",))[..., 0]
-        high[..., j] = to_action(hi[..., None], ("step_frequency",))[..., 0]
+        flat = v.reshape(-1)
+        box = np.empty((len(flat), 2))
+        for i, vi in enumerate(flat):
+            interval = _core.feasible_frequencies(float(vi))
+            if interval is None or interval[0] >= interval[1]:
+                raise ValueError(f"velocity = {velocity!r} leaves no feasible step frequency")
+            box[i] = interval
+        box = to_action(box.reshape(*v.shape, 2, 1), ("step_frequency",))[..., 0]
+        low[..., j] = box[..., 0]
+        high[..., j] = box[..., 1]
     return low, high

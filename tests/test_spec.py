@@ -120,3 +120,32 @@ def test_new_keywords_act(name, value):
 def test_bad_new_keywords_name_themselves(kwargs, name):
     with pytest.raises(ValueError, match=name):
         QuadTrotEnv(**kwargs)
+
+
+def test_the_python_maps_are_the_cores_bit_for_bit():
+    # The env maps actions in Rust; spec.to_params/to_action call the same functions, so an
+    # action's physical value in Python is exactly what the env simulates.
+    names = ("step_height", "step_frequency", "duty_factor", "phase_offsets")
+    rng = np.random.default_rng(0)
+    a = rng.uniform(-1.3, 1.3, (50, 6))
+    lo, hi = spec.action_bounds(names)
+    assert np.array_equal(spec.to_params(a, names), lo + 0.5 * (np.clip(a, -1, 1) + 1) * (hi - lo))
+    x = spec.to_params(a, names)
+    assert np.array_equal(spec.to_action(x, names), 2.0 * (x - lo) / (hi - lo) - 1.0)
+    env = QuadTrotEnv(**SHORT, action_params=("step_height", "step_frequency", "duty_factor"))
+    env.reset(seed=0)
+    obs = env.step(a[0, :3])[0]
+    cpg = spec.to_params(a[0, :3], ("step_height", "step_frequency", "duty_factor"))
+    assert (obs[55], obs[56], obs[59]) == tuple(cpg)
+
+
+def test_feasible_action_box_follows_eq_5_2():
+    v = np.array([0.0125, 0.05, 0.1, 0.3, 0.6])
+    low, high = spec.feasible_action_box(v, ("step_height", "step_frequency"))
+    assert np.all(low[:, 0] == -1.0) and np.all(high[:, 0] == 1.0)
+    f_lo = spec.to_params(low, ("step_height", "step_frequency"))[:, 1]
+    f_hi = spec.to_params(high, ("step_height", "step_frequency"))[:, 1]
+    for vi, lo, hi in zip(v, f_lo, f_hi, strict=True):
+        assert (lo, hi) == pytest.approx(spec.feasible_frequencies(vi), rel=1e-15)
+    with pytest.raises(ValueError, match="no feasible step frequency"):
+        spec.feasible_action_box(0.625, ("step_frequency",))

@@ -1,7 +1,7 @@
-//! pyo3 bindings of the environment core ([`crate::task::env`]) and the batch ([`crate::task::batch`]).
-//! The Python classes in `quadgait_env.env` / `quadgait_env.vector` validate keyword
-//! arguments and build the configuration dict read here; every value is validated again by
-//! [`EnvConfig::validate`], whose errors become `ValueError`.
+//! pyo3 bindings of the environment core ([`crate::task::env`]) and the batch
+//! ([`crate::task::batch`]). The Python classes in `quadgait_env.envs` convert keyword
+//! types (`quadgait_env.spec.forward`) and pass the keyword dict here; it is validated once,
+//! by [`spec::build_config`], whose errors become `ValueError`.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};

@@ -3,6 +3,8 @@
 //! observation layout and bounds, the info and summary keys, the gait defaults; and eqs. 5.1
 //! and 5.2 as functions.
 
+use numpy::{ndarray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -24,6 +26,53 @@ fn step_size(velocity: f64, frequency: f64) -> f64 {
 #[pyfunction]
 fn feasible_frequencies(velocity: f64) -> Option<(f64, f64)> {
     action::feasible_frequencies(velocity)
+}
+
+/// The action map of the env, elementwise over equal-shape float64 arrays:
+/// `low + (clip(a, −1, 1) + 1) / 2 · (high − low)` ([`action::denormalize`]).
+#[pyfunction]
+fn denormalize<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArrayDyn<'py, f64>,
+    low: PyReadonlyArrayDyn<'py, f64>,
+    high: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    elementwise(py, a, low, high, action::denormalize)
+}
+
+/// Its inverse, not clipped: `2 (x − low) / (high − low) − 1` ([`action::normalize`]).
+#[pyfunction]
+fn normalize<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    low: PyReadonlyArrayDyn<'py, f64>,
+    high: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    elementwise(py, x, low, high, action::normalize)
+}
+
+fn elementwise<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    low: PyReadonlyArrayDyn<'py, f64>,
+    high: PyReadonlyArrayDyn<'py, f64>,
+    f: fn(f64, f64, f64) -> f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if x.shape() != low.shape() || x.shape() != high.shape() {
+        return Err(PyValueError::new_err(format!(
+            "x, low and high must have one shape, got {:?}, {:?}, {:?}",
+            x.shape(),
+            low.shape(),
+            high.shape()
+        )));
+    }
+    let (x, low, high) = (x.as_array(), low.as_array(), high.as_array());
+    let mut out = x.to_owned();
+    ndarray::Zip::from(&mut out)
+        .and(&low)
+        .and(&high)
+        .for_each(|o, l, h| *o = f(*o, *l, *h));
+    Ok(PyArrayDyn::from_owned_array(py, out))
 }
 
 /// Validates environment keywords (the Rust checks, once) and returns the derived integers:
@@ -90,6 +139,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(step_size, m)?)?;
     m.add_function(wrap_pyfunction!(feasible_frequencies, m)?)?;
     m.add_function(wrap_pyfunction!(check_config, m)?)?;
+    m.add_function(wrap_pyfunction!(denormalize, m)?)?;
+    m.add_function(wrap_pyfunction!(normalize, m)?)?;
     m.add("KEYWORDS", keywords(py)?)?;
     m.add("ACTIONS", actions(py)?)?;
     let bounds = PyDict::new(py);
