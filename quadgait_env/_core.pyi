@@ -49,7 +49,9 @@ __all__ = [
     "STEP_INFO_KEYS",
     "SUMMARY_KEYS",
     "check_config",
+    "denormalize",
     "feasible_frequencies",
+    "normalize",
     "step_size",
     "BODY_NAMES",
     "BatchHandle",
@@ -122,6 +124,26 @@ def step_size(velocity: float, frequency: float) -> float:
 def feasible_frequencies(velocity: float) -> tuple[float, float] | None:
     """Eq. 5.2 via eq. 5.1: the step-frequency interval (f_lo, f_hi), Hz, that keeps
     l_s = v / f in [0.01, 0.25] m and f in [0.8, 2.5] Hz; None when it is empty."""
+
+def denormalize(
+    a: NDArray[np.float64], low: NDArray[np.float64], high: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``low + (clip(a, -1, 1) + 1) / 2 · (high − low)`` elementwise over three float64 arrays
+    of one shape: the env's action map.
+
+    Raises:
+        ValueError: the shapes differ.
+    """
+
+def normalize(
+    x: NDArray[np.float64], low: NDArray[np.float64], high: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``2 (x − low) / (high − low) − 1`` elementwise (not clipped), the inverse of
+    :func:`denormalize`.
+
+    Raises:
+        ValueError: the shapes differ.
+    """
 
 def check_config(config: Mapping[str, Any]) -> dict[str, int]:
     """Validates environment keywords (types converted by ``quadgait_env.spec.forward``) and

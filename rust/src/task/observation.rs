@@ -33,7 +33,7 @@ pub const OBS_LIMIT: f64 = 1e4;
 const OBS_UNBOUNDED: std::ops::Range<usize> = 4..43;
 
 /// Lower and upper bound of every observation component (see [`EnvCore::observation`]):
-/// the commanded-velocity range of [`EnvConfig::validate`], the ranges of the Z-Y-X Euler
+/// the commanded-velocity range of [`crate::task::env::EnvConfig::validate`], the ranges of the Z-Y-X Euler
 /// angles, ±1 for sin/cos, 0/1 contact flags, the ranges [`crate::gait::cpg::CpgParams::validate`] accepts for
 /// the CPG parameters, and ±[`OBS_LIMIT`] for the rest.
 pub fn observation_bounds() -> ([f64; OBS_DIM], [f64; OBS_DIM]) {

@@ -318,11 +318,11 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     };
     let mut c = EnvConfig::default();
     let tv = keyword("target_velocity").expect("listed");
-    c.target_velocity = match get("target_velocity") {
-        None => (0.2, 0.2),
-        Some(Value::Float(x)) => (*x, *x),
-        Some(Value::Pair(lo, hi)) => (*lo, *hi),
-        Some(v) => {
+    c.target_velocity = match (get("target_velocity"), tv.default) {
+        (None, Default::Float(x)) => (x, x),
+        (Some(Value::Float(x)), _) => (*x, *x),
+        (Some(Value::Pair(lo, hi)), _) => (*lo, *hi),
+        (v, _) => {
             return Err(Error::invalid(
                 "target_velocity",
                 format!("{v:?}"),
@@ -341,10 +341,13 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.fitness = Fitness::parse(&text("fitness")?).expect("validated name");
     c.balance_weight = num("balance_weight")?;
     c.energy_weight = num("energy_weight")?;
-    c.virtual_aid = match get("virtual_aid") {
-        None => true,
-        Some(Value::Bool(b)) => *b,
-        Some(v) => {
+    c.virtual_aid = match (
+        get("virtual_aid"),
+        keyword("virtual_aid").expect("listed").default,
+    ) {
+        (None, Default::Bool(b)) => b,
+        (Some(Value::Bool(b)), _) => *b,
+        (v, _) => {
             return Err(Error::invalid(
                 "virtual_aid",
                 format!("{v:?}"),
@@ -356,8 +359,15 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.gait = gait.parse().expect("validated name");
     c.cpg = gait_defaults(c.gait);
     c.cpg.coupling = num("cpg_coupling")?;
+    let default_names = match keyword("action_params").expect("listed").default {
+        Default::Names(n) => n.iter().map(|s| s.to_string()).collect(),
+        _ => Vec::new(),
+    };
     c.action_params = match get("action_params") {
-        None => vec![ActionParam::StepHeight, ActionParam::StepFrequency],
+        None => default_names
+            .iter()
+            .map(|n: &String| ActionParam::parse(n).expect("valid default"))
+            .collect(),
         Some(Value::Names(names)) => names
             .iter()
             .map(|n| {
