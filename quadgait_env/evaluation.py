@@ -57,8 +57,9 @@ def evaluate(
     params : array (n, k)
         CPG parameters in the order of ``action_params`` — physical units (m, Hz, rad …)
         unless ``normalized``, in which case they are actions (values outside [-1, 1] are
-        clipped, as the env clips actions). Physical values are mapped to actions with
-        :func:`quadgait_env.spec.to_action` and must lie within the action bounds.
+        clipped, as the env clips actions). Physical values must lie within the action bounds
+        and are simulated exactly as given (no round trip through the normalised map, which
+        would move ~1.5 % of values by one ulp): what an optimiser decoded is what runs.
     seed : int or sequence of n ints
         An int is expanded by ``seeds``; a sequence gives row ``i`` the episode of
         ``QuadTrotEnv.reset(seed=seed[i])``.
@@ -66,8 +67,9 @@ def evaluate(
         For an int ``seed``: ``"per_row"`` resets row ``i`` as ``reset(seed=seed + i)`` (the
         Gymnasium vector convention; rows get independent noise); ``"common"`` resets every
         row as ``reset(seed=seed)`` (common random numbers: rows differ only by their
-        parameters, what the benchmark and the GA compare). Either way ``evaluate`` returns
-        bit for bit what env episodes with those seeds and constant actions give.
+        parameters, what the benchmark and the GA compare). With ``normalized`` rows,
+        ``evaluate`` returns bit for bit what env episodes with those seeds and constant
+        actions give (physical rows: the same up to the map's last-ulp rounding).
     feasible : None (default) or "eq5.2"
         ``"eq5.2"`` refuses (``ValueError`` naming the first row) parameters outside eq. 5.2's
         set: step size (given, or ``v / f`` by eq. 5.1) in [0.01, 0.25] m, at the commanded
@@ -120,7 +122,7 @@ def evaluate(
                 f"params[{i}, {j}] = {x[i, j]} is out of range: expected [{lo[j]}, {hi[j]}] "
                 f"for {names}"
             )
-        actions = spec.to_action(x, names)
+        actions = x
         physical = x
     if feasible == "eq5.2":
         lo_v, hi_v = config["target_velocity"]
@@ -151,6 +153,10 @@ def evaluate(
             raise ValueError(f"seed has {len(seed_list)} entries: expected {n}")
         core_seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seed_list]
     infos = _core.evaluate(
-        spec.forward(kwargs), np.ascontiguousarray(actions), core_seeds, int(num_threads)
+        spec.forward(kwargs),
+        np.ascontiguousarray(actions),
+        core_seeds,
+        int(num_threads),
+        physical=not normalized,
     )
     return np.array([info["fitness"] for info in infos]), infos

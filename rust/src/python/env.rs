@@ -18,6 +18,7 @@ use crate::error::Error;
 use crate::physics::model::Model;
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{robot_boxes, Camera, Renderer};
+use crate::task::action::Units;
 use crate::task::batch::{evaluate as evaluate_batch, Batch};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
@@ -282,6 +283,7 @@ impl EnvCoreHandle {
             stream,
             word_pos: ((word_pos.0 as u128) << 64) | word_pos.1 as u128,
             actions,
+            units: Units::Normalized,
         };
         let inner = &mut self.inner;
         py.detach(|| inner.replay(&record)).map_err(to_py_err)?;
@@ -420,17 +422,24 @@ impl BatchHandle {
 /// How often a long native call checks for signals (Ctrl-C).
 const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
-/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1]),
-/// episode `i` reset with `seeds[i]`, on `num_threads` workers with the GIL released; returns
-/// one summary dict per episode.
+/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1], or
+/// physical CPG parameters with `physical`), episode `i` reset with `seeds[i]`, on
+/// `num_threads` workers with the GIL released; returns one summary dict per episode.
 #[pyfunction]
+#[pyo3(signature = (config, actions, seeds, num_threads, physical=false))]
 pub fn evaluate<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyDict>,
     actions: PyReadonlyArray2<'py, f64>,
     seeds: Vec<u64>,
     num_threads: usize,
+    physical: bool,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let units = if physical {
+        Units::Physical
+    } else {
+        Units::Normalized
+    };
     let c = config_from_dict(config)?;
     let dim = c.action_dim();
     if actions.shape() != [seeds.len(), dim] {
@@ -447,7 +456,7 @@ pub fn evaluate<'py>(
         let rx = std::sync::Mutex::new(rx);
         let (a, seeds, cancel) = (&a, &seeds, &cancel);
         scope.spawn(move || {
-            let _ = tx.send(evaluate_batch(c, a, seeds, num_threads, cancel));
+            let _ = tx.send(evaluate_batch(c, a, seeds, num_threads, units, cancel));
         });
         // The episodes run on the worker thread; this one waits with the GIL released and
         // checks for signals (Ctrl-C) every SIGNAL_POLL: an interrupt stops the workers at

@@ -98,6 +98,15 @@ impl ActionParam {
     }
 }
 
+/// The units of an action's values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Units {
+    /// Normalised to [−1, 1] (the Gymnasium action).
+    Normalized,
+    /// Physical (m, Hz, rad, -), as [`ActionParam::unit`] says.
+    Physical,
+}
+
 /// Eq. 5.2: step-height interval, m.
 pub const STEP_HEIGHT_RANGE: (f64, f64) = (0.03, 0.1);
 /// Eq. 5.2: step-frequency interval, Hz.

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use crate::error::Error;
 use crate::physics::model::Model;
+use crate::task::action::Units;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
 
@@ -178,8 +179,7 @@ impl Batch {
     }
 }
 
-/// Runs one full episode per row of `actions` (row-major (n, action_dim), normalised to
-/// [−1, 1]) with the action held constant, episode `i` reset with `seeds[i]`, in parallel on
+/// Runs one full episode per row of `actions` (row-major (n, action_dim), in `units`) with the action held constant, episode `i` reset with `seeds[i]`, in parallel on
 /// `threads` workers. Exactly what `n` environment episodes with those seeds and constant
 /// actions give. Setting `cancel` stops every episode at its next decision (with an error).
 pub fn evaluate(
@@ -187,6 +187,7 @@ pub fn evaluate(
     actions: &[f64],
     seeds: &[u64],
     threads: usize,
+    units: Units,
     cancel: &AtomicBool,
 ) -> Result<Vec<EpisodeSummary>, Error> {
     let dim = config.action_dim();
@@ -213,7 +214,10 @@ pub fn evaluate(
                     if cancel.load(Ordering::Relaxed) {
                         return Err(Error::invalid("evaluate", "interrupted", "no interrupt"));
                     }
-                    env.step(a)?;
+                    match units {
+                        Units::Normalized => env.step(a)?,
+                        Units::Physical => env.step_physical(a)?,
+                    };
                 }
                 Ok(env.summary())
             })

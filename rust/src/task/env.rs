@@ -27,7 +27,7 @@ use crate::gait::cpg::{CpgParams, Gait};
 use crate::gait::pose::standing_state;
 use crate::physics::model::{Model, ModelParams};
 use crate::physics::state::{Data, State};
-use crate::task::action::{denormalize, step_size, ActionParam};
+use crate::task::action::{denormalize, step_size, ActionParam, Units};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 
 /// Everything that defines an environment (validated by [`EnvConfig::validate`]).
@@ -209,6 +209,8 @@ pub struct EpisodeRecord {
     pub word_pos: u128,
     /// The actions applied, row-major.
     pub actions: Vec<f64>,
+    /// Their units (one per episode: the units of its last step).
+    pub units: Units,
 }
 
 /// The episode's fitness values, reported when it ends.
@@ -256,6 +258,7 @@ pub struct EnvCore {
     rng: ChaCha8Rng,
     episode_rng: ChaCha8Rng,
     actions: Vec<f64>,
+    units: Units,
     target_velocity: f64,
     decisions: usize,
     shares: (f64, f64),
@@ -297,6 +300,7 @@ impl EnvCore {
             rng: ChaCha8Rng::seed_from_u64(0),
             episode_rng: ChaCha8Rng::seed_from_u64(0),
             actions: Vec::new(),
+            units: Units::Normalized,
             target_velocity: 0.0,
             decisions: 0,
             shares: (0.0, 0.0),
@@ -356,6 +360,7 @@ impl EnvCore {
     pub fn reset_with_rng(&mut self) {
         self.episode_rng = self.rng.clone();
         self.actions.clear();
+        self.units = Units::Normalized;
         let c = &self.config;
         let mut state = standing_state(&self.model, c.cpg.stance_height, c.cpg.foot_spread)
             .expect("validated stance");
@@ -387,8 +392,14 @@ impl EnvCore {
     }
 
     /// The CPG parameters an action gives (clipped to bounds; eq. 5.1 for the step size when
-    /// it is not an action) and the phase offsets it sets, if any.
-    pub fn action_to_cpg(&self, action: &[f64]) -> (CpgParams, Option<[f64; 4]>) {
+    /// it is not an action) and the phase offsets it sets, if any. `units` says whether the
+    /// action is normalised (mapped by [`denormalize`]) or physical (used as given, clipped
+    /// to the bounds).
+    pub fn action_to_cpg(&self, action: &[f64], units: Units) -> (CpgParams, Option<[f64; 4]>) {
+        let map = |a: f64, lo: f64, hi: f64| match units {
+            Units::Normalized => denormalize(a, lo, hi),
+            Units::Physical => a.clamp(lo, hi),
+        };
         let c = &self.config;
         let mut p = c.cpg;
         let mut offsets = None;
@@ -396,7 +407,7 @@ impl EnvCore {
         let mut has_size = false;
         for param in &c.action_params {
             let (lo, hi) = param.bounds();
-            let x = denormalize(action[i], lo, hi);
+            let x = map(action[i], lo, hi);
             match param {
                 ActionParam::StepHeight => p.step_height = x,
                 ActionParam::StepFrequency => p.step_frequency = x,
@@ -411,8 +422,8 @@ impl EnvCore {
                     offsets = Some([
                         0.0,
                         x,
-                        denormalize(action[i + 1], lo, hi),
-                        denormalize(action[i + 2], lo, hi),
+                        map(action[i + 1], lo, hi),
+                        map(action[i + 2], lo, hi),
                     ]);
                 }
             }
@@ -430,6 +441,17 @@ impl EnvCore {
     /// `action` must have [`EnvConfig::action_dim`] finite entries (checked; on error nothing
     /// is simulated); finite entries outside [−1, 1] are clipped.
     pub fn step(&mut self, action: &[f64]) -> Result<StepResult, Error> {
+        self.step_in(action, Units::Normalized)
+    }
+
+    /// [`EnvCore::step`] with the CPG parameters in physical units (m, Hz, rad …, clipped to
+    /// the action bounds): what a black-box optimiser decoded is simulated exactly, without a
+    /// round trip through the normalised map (which moves ~1.5 % of values by one ulp).
+    pub fn step_physical(&mut self, params: &[f64]) -> Result<StepResult, Error> {
+        self.step_in(params, Units::Physical)
+    }
+
+    fn step_in(&mut self, action: &[f64], units: Units) -> Result<StepResult, Error> {
         let dim = self.config.action_dim();
         if action.len() != dim {
             return Err(Error::invalid(
@@ -446,9 +468,10 @@ impl EnvCore {
                 "reset() first",
             ));
         }
-        let (params, offsets) = self.action_to_cpg(action);
+        let (params, offsets) = self.action_to_cpg(action, units);
         self.walker.set_params(params)?;
         self.actions.extend_from_slice(action);
+        self.units = units;
         if let Some(o) = offsets {
             self.walker
                 .cpg
@@ -521,6 +544,7 @@ impl EnvCore {
             stream: self.episode_rng.get_stream(),
             word_pos: self.episode_rng.get_word_pos(),
             actions: self.actions.clone(),
+            units: self.units,
         }
     }
 
@@ -542,7 +566,7 @@ impl EnvCore {
         self.rng = rng;
         self.reset_with_rng();
         for a in record.actions.chunks(dim) {
-            self.step(a)?;
+            self.step_in(a, record.units)?;
         }
         Ok(())
     }

@@ -126,6 +126,22 @@ mod tests {
     use crate::task::env::EnvConfig;
 
     #[test]
+    fn physical_actions_are_simulated_exactly_as_given() {
+        let config = Arc::new(EnvConfig {
+            decision_steps: 10,
+            ..EnvConfig::default()
+        });
+        let model = Arc::new(Model::new(config.model).unwrap());
+        let mut env = EnvCore::new(config, model).unwrap();
+        // 0.03 + 11 · 0.07 / 31 m and 0.8 + 5 · 1.7 / 31 Hz, values of a 5-bit GA grid.
+        let x = [0.03 + 11.0 * 0.07 / 31.0, 0.8 + 5.0 * 1.7 / 31.0];
+        env.step_physical(&x).unwrap();
+        let mut obs = [0.0; OBS_DIM];
+        env.observation(&mut obs);
+        assert_eq!((obs[55], obs[56]), (x[0], x[1]));
+    }
+
+    #[test]
     fn the_layout_covers_the_observation() {
         assert_eq!(
             OBSERVATION_LAYOUT.iter().map(|(_, n)| n).sum::<usize>(),
