@@ -786,9 +786,9 @@ def evaluate(
     """Runs one whole episode per row of ``actions`` (float64, shape (n, k), normalised to
     [-1, 1], or with ``physical`` CPG parameters in physical units, used exactly as given and
     clipped to the action bounds) with the action held constant, episode ``i`` reset with
-    ``seeds[i]``, on ``num_threads`` workers (0 = one per core) with the GIL released; bit for bit what n
-    :class:`EnvCoreHandle` episodes give. Checks for signals every 50 ms: Ctrl-C stops the
-    workers at their next decision and raises ``KeyboardInterrupt``.
+    ``seeds[i]``, on ``num_threads`` workers (0 = one per core) with the GIL released; bit
+    for bit what n :class:`EnvCoreHandle` episodes give. Checks for signals every 50 ms:
+    Ctrl-C stops the workers at their next decision and raises ``KeyboardInterrupt``.
 
     Returns:
         One episode summary per row (keys of :meth:`EnvCoreHandle.summary`).
