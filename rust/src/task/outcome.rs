@@ -1,0 +1,78 @@
+//! What an episode reports: the result of one decision ([`StepResult`]) and the episode's
+//! fitness values when it ends ([`EpisodeSummary`]); see [`crate::task::env`] for how they are
+//! computed.
+
+/// What one decision step returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepResult {
+    /// `reward_balance + reward_energy + reward_fall`, summed in that order (so the three
+    /// terms add up to it exactly, bit for bit).
+    pub reward: f64,
+    /// `w_B r_B` with `r_B = −ΔF_B` (weighted, as Gymnasium's Ant-v5 reports its terms).
+    pub reward_balance: f64,
+    /// `w_E r_E` with `r_E = −ΔF_E` (weighted).
+    pub reward_energy: f64,
+    /// `−fall_penalty` on a fall, else 0.
+    pub reward_fall: f64,
+    /// Trunk centre x after the step, world frame, m.
+    pub x_position: f64,
+    /// Mean forward velocity over the step, `Δx / Δt`, m/s (0 for a step that did nothing).
+    pub x_velocity: f64,
+    /// The robot fell or the simulation diverged.
+    pub terminated: bool,
+    /// The episode reached its duration.
+    pub truncated: bool,
+    /// The simulation produced a non-finite value (the state is the last finite one).
+    pub diverged: bool,
+    /// The step size in use, m (eq. 5.1 when not an action).
+    pub step_size: f64,
+}
+
+impl StepResult {
+    /// The result of a step that did nothing (an autoreset step).
+    pub fn zero() -> StepResult {
+        StepResult {
+            reward: 0.0,
+            reward_balance: 0.0,
+            reward_energy: 0.0,
+            reward_fall: 0.0,
+            x_position: 0.0,
+            x_velocity: 0.0,
+            terminated: false,
+            truncated: false,
+            diverged: false,
+            step_size: 0.0,
+        }
+    }
+}
+
+/// The episode's fitness values, reported when it ends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeSummary {
+    /// The selected fitness of the episode, `−return`: for a complete episode exactly the
+    /// thesis fitness f(T); for one that fell or diverged at `t_fall`, `f(t_fall)` (extrapolated
+    /// to the whole window) plus `fall_penalty`; for one still running, `(t / T) f(t)`.
+    pub fitness: f64,
+    /// f_B (eq. 5.4) over the simulated time, N·m.
+    pub fitness_balance: f64,
+    /// f_E (eq. 6.1) over the simulated time, J/m.
+    pub fitness_energy: f64,
+    /// w1 f_B + w2 f_E (eq. 7.1).
+    pub fitness_weighted: f64,
+    /// Mean forward velocity V̄, m/s.
+    pub mean_velocity: f64,
+    /// V̄ − commanded velocity, m/s.
+    pub velocity_error: f64,
+    /// Dimensionless cost of transport P̄ / (m g V̄).
+    pub cost_of_transport: f64,
+    /// Mean actuator power P̄, W.
+    pub mean_power: f64,
+    /// Commanded velocity, m/s.
+    pub target_velocity: f64,
+    /// Simulated time, s.
+    pub simulated_time: f64,
+    /// Whether the robot fell.
+    pub fell: bool,
+    /// Whether the simulation diverged.
+    pub diverged: bool,
+}
