@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from quadgait_env import spec
+
 __all__ = [
     "ENCODINGS",
     "FIXED_WINDOW",
@@ -42,12 +44,12 @@ __all__ = [
     "ExperimentOptions",
 ]
 
-#: Eq. 5.2: 0.03 m < h_s < 0.1 m.
-STEP_HEIGHT_RANGE = (0.03, 0.1)
+#: Eq. 5.2: 0.03 m < h_s < 0.1 m (the env's action bound, :data:`quadgait_env.spec.ACTION_BOUNDS`).
+STEP_HEIGHT_RANGE = spec.ACTION_BOUNDS["step_height"]
 #: Eq. 5.2: 0.8 s⁻¹ < ω_s < 2.5 s⁻¹ (also the env's hard action bound for the frequency).
-FREQUENCY_RANGE = (0.8, 2.5)
+FREQUENCY_RANGE = spec.ACTION_BOUNDS["step_frequency"]
 #: Eq. 5.2: 0.01 m < l_s < 0.25 m.
-STEP_SIZE_RANGE = (0.01, 0.25)
+STEP_SIZE_RANGE = spec.STEP_SIZE_RANGE
 #: The period range equivalent to eq. 5.2's frequency range, T = 1/f, s.
 PERIOD_RANGE = (1.0 / FREQUENCY_RANGE[1], 1.0 / FREQUENCY_RANGE[0])
 ENCODINGS = ("frequency", "period", "step_size")
@@ -208,6 +210,7 @@ class ExperimentOptions:
         elif self.encoding == "period":
             f = np.clip(1.0 / g[:, 1], *FREQUENCY_RANGE)
         else:
+            # Eq. 5.1 solved for f: l_s = v / f  <=>  f = v / l_s (spec.step_size's inverse).
             f = velocity / g[:, 1]
         return np.column_stack([g[:, 0], f])
 
@@ -224,7 +227,8 @@ class ExperimentOptions:
         if not (math.isfinite(velocity) and velocity > 0):
             raise ValueError(f"velocity = {velocity!r} is invalid: expected a number > 0 m/s")
         lo_f, hi_f = FREQUENCY_RANGE
-        lo_s, hi_s = STEP_SIZE_RANGE
+        # Eq. 5.2 through eq. 5.1 as an interval of f (None: no feasible frequency).
+        interval = spec.feasible_frequencies(velocity)
 
         def hard(genes: np.ndarray) -> bool:
             f = float(self.to_params(genes, velocity)[0, 1])
@@ -232,7 +236,7 @@ class ExperimentOptions:
 
         def eq_5_2(genes: np.ndarray) -> bool:
             f = float(self.to_params(genes, velocity)[0, 1])
-            return lo_f <= f <= hi_f and lo_s <= velocity / f <= hi_s
+            return interval is not None and interval[0] <= f <= interval[1]
 
         return (eq_5_2 if self.intervals == "always" else hard), eq_5_2
 

@@ -13,69 +13,27 @@ import argparse
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_action
 from quadgait_env.evaluation import evaluate
-from quadgait_env.experiment import STEP_SIZE_RANGE, ExperimentOptions
+from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import THESIS_GENES, GAConfig, GAResult, run
 from quadgait_env.results import HelpFormatter, check_out_file, write_atomic
+from quadgait_env.spec import step_size as spec_step_size
+from quadgait_env.spec import to_action
 
 #: Names of the thesis's tuned parameters (the env's default ``action_params``).
 THESIS_GENES_NAMES = tuple(name for name, _, _ in THESIS_GENES)
 __all__ = [
-    "STEP_SIZE_RANGE",
     "THESIS_GENES_NAMES",
     "CachedEvaluator",
     "TuningResult",
-    "feasible_action_box",
     "tune",
 ]
-
-
-def feasible_action_box(
-    velocity: float | np.ndarray, action_params: Sequence[str]
-) -> tuple[np.ndarray, np.ndarray]:
-    """The normalised action box that keeps eq. 5.2's step size in range.
-
-    When the step size is not an action it follows from eq. 5.1, ``l_s = v / f``, and the
-    thesis's constraint ``0.01 <= l_s <= 0.25`` m (the GA's :func:`step_size_constraint`)
-    becomes ``v / 0.25 <= f <= v / 0.01`` Hz: the step-frequency interval shrinks with the
-    velocity. Otherwise the box is the full [-1, 1].
-
-    Parameters
-    ----------
-    velocity : float or array (n,)
-        Commanded velocity, m/s (> 0).
-    action_params : sequence of str
-        The env's ``action_params``.
-
-    Returns
-    -------
-    low, high : arrays (k,) or (n, k)
-        Bounds in normalised action units.
-    """
-    v = np.asarray(velocity, dtype=np.float64)
-    if np.any(~np.isfinite(v)) or np.any(v <= 0):
-        raise ValueError(f"velocity = {velocity!r} is invalid: expected numbers > 0 m/s")
-    names = tuple(action_params)
-    k = sum(ACTION_DIMS[n] for n in names)
-    low = np.full((*v.shape, k), -1.0)
-    high = np.full((*v.shape, k), 1.0)
-    if "step_size" not in names and "step_frequency" in names:
-        j = sum(ACTION_DIMS[n] for n in names[: names.index("step_frequency")])
-        f_lo, f_hi = ACTION_BOUNDS["step_frequency"]
-        lo = np.clip(v / STEP_SIZE_RANGE[1], f_lo, f_hi)
-        hi = np.clip(v / STEP_SIZE_RANGE[0], f_lo, f_hi)
-        if np.any(lo >= hi):
-            raise ValueError(f"velocity = {velocity!r} leaves no feasible step frequency")
-        low[..., j] = 2.0 * (lo - f_lo) / (f_hi - f_lo) - 1.0
-        high[..., j] = 2.0 * (hi - f_lo) / (f_hi - f_lo) - 1.0
-    return low, high
 
 
 #: A cache of episodes: (parameter row, window s) -> (fitness, episode summary). Only share
@@ -211,7 +169,7 @@ class TuningResult:
     @property
     def step_size(self) -> float:
         """Step size from eq. 5.1, m."""
-        return self.velocity / self.step_frequency
+        return spec_step_size(self.velocity, self.step_frequency)
 
     @property
     def speed_feasible(self) -> bool:

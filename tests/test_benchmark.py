@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from quadgait_env.parallel import PopulationEvaluator
-from quadgait_env.tuning import feasible_action_box
+from quadgait_env.spec import feasible_action_box
 from training import benchmark as bm
 
 

@@ -7,7 +7,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from quadgait_env import ppo  # noqa: E402
-from quadgait_env.tuning import feasible_action_box  # noqa: E402
+from quadgait_env.spec import feasible_action_box  # noqa: E402
 
 
 def test_trains_saves_and_reloads_identically(tmp_path):

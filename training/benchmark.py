@@ -25,7 +25,7 @@ Parameter spaces:
 
 * **thesis2d** — step height, step frequency (step size by eq. 5.1; the GA's eq. 5.2 step-size
   constraint becomes a velocity-dependent frequency interval for CMA-ES and PPO,
-  :func:`quadgait_env.tuning.feasible_action_box`);
+  :func:`quadgait_env.spec.feasible_action_box`);
 * **rich8d** — step height, step frequency, stance height, duty factor, foot spread and the
   three phase offsets (FR, HL, HR, in [-pi, pi]); the GA gets a 5-bit gene for each (40 bits).
   The step size stays tied to the command by eq. 5.1 (with the same constraint as thesis2d):
@@ -56,11 +56,17 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, to_params
 from quadgait_env.ga import THESIS_GENES, BinaryGA, GAConfig, step_size_constraint
 from quadgait_env.parallel import BACKENDS, PopulationEvaluator
 from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
-from quadgait_env.tuning import STEP_SIZE_RANGE, CachedEvaluator, feasible_action_box
+from quadgait_env.spec import (
+    ACTION_BOUNDS,
+    ACTION_DIMS,
+    STEP_SIZE_RANGE,
+    feasible_action_box,
+    to_params,
+)
+from quadgait_env.tuning import CachedEvaluator
 
 SPACES: dict[str, tuple[str, ...]] = {
     "thesis2d": ("step_height", "step_frequency"),

@@ -19,6 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from quadgait_env import spec
 from quadgait_env.experiment import FREQUENCY_RANGE, STEP_HEIGHT_RANGE, ExperimentOptions
 from quadgait_env.ga import GAConfig
 from quadgait_env.results import write_atomic
@@ -63,8 +64,9 @@ def cell_problem(
         return f"step_frequency = {f!r} is outside {list(FREQUENCY_RANGE)} Hz"
     if not (_finite(h) and STEP_HEIGHT_RANGE[0] <= h <= STEP_HEIGHT_RANGE[1]):
         return f"step_height = {h!r} is outside {list(STEP_HEIGHT_RANGE)} m"
-    if not (_finite(size) and abs(size - velocity / f) <= 1e-9 * max(1.0, size)):
-        return f"step_size = {size!r} is not v / f = {velocity / f!r} m (eq. 5.1)"
+    expected = spec.step_size(velocity, f)
+    if not (_finite(size) and abs(size - expected) <= 1e-9 * max(1.0, size)):
+        return f"step_size = {size!r} is not v / f = {expected!r} m (eq. 5.1)"
     for key in ("best_fitness", "mean_velocity"):
         if not _finite(record.get(key)):
             return f"{key} = {record.get(key)!r} is not a finite number"

@@ -255,6 +255,7 @@ def aid_off_grid(
     options' window and episode seed (energy-scored: the dynamics do not depend on the
     fitness). ``cache`` (keyed by the settings) lets variants with the same physics and window
     share the result."""
+    from quadgait_env import spec
     from quadgait_env.evaluation import evaluate
     from quadgait_env.experiment import FREQUENCY_RANGE, STEP_HEIGHT_RANGE, STEP_SIZE_RANGE
 
@@ -288,7 +289,7 @@ def aid_off_grid(
                 **env_kwargs,
             )
             fell = sum(bool(i["fell"] or i["diverged"]) for i in infos)
-            inside = STEP_SIZE_RANGE[0] <= v / f <= STEP_SIZE_RANGE[1]
+            inside = STEP_SIZE_RANGE[0] <= spec.step_size(v, f) <= STEP_SIZE_RANGE[1]
             falls += fell
             episodes += points
             if inside:

@@ -153,7 +153,8 @@ def rollout_angles(fitness: str, velocity: float, params, options: ExperimentOpt
     """Trunk roll/pitch/yaw every 10 ms over one episode with constant tuned parameters, with
     the aid as tuned; the window is the one the GA scored, rounded up to 10 ms (decisions
     every 10 ms with the same action change nothing)."""
-    from quadgait_env.envs.quadtrot import QuadTrotEnv, to_action
+    from quadgait_env.envs.quadtrot import QuadTrotEnv
+    from quadgait_env.spec import to_action
 
     window = float(options.window_seconds(np.array([params[1]]))[0])
     env = QuadTrotEnv(

@@ -62,6 +62,25 @@ VARIANTS: tuple[Variant, ...] = (
     Variant("speed_tol=0.1", _D.with_(speed_tol=0.1), "feasible only if |v̄ − v|/v ≤ 0.1"),
     Variant("legacy", ExperimentOptions.legacy(), "intervals=always and window=fixed"),
     Variant("ga_seed=1", _D, "GA seed 1 instead of 0 (noise floor)", seed=1),
+    # Physics the thesis does not state (env keywords; defaults 1.0, 0.1 m/s, 0.5 rad/s).
+    Variant(
+        "servo_gain_scale=4",
+        _D,
+        "servo kp × 4 (kd × 2): stiffer tracking",
+        env_kwargs={"servo_gain_scale": 4.0},
+    ),
+    Variant(
+        "friction_epsilon=0.3",
+        _D,
+        "eq. 3.18's viscous-friction speed ε 0.1 → 0.3 m/s",
+        env_kwargs={"friction_epsilon": 0.3},
+    ),
+    Variant(
+        "cpg_coupling=2",
+        _D,
+        "eq. 4.1's coupling λ 0.5 → 2 rad/s",
+        env_kwargs={"cpg_coupling": 2.0},
+    ),
 )
 #: ``--quick``: three variants on a CI budget.
 QUICK_VARIANTS = ("default", "intervals=always", "speed_tol=0.1")

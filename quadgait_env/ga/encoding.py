@@ -9,11 +9,13 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from quadgait_env import spec
+
 #: Tuned parameters of the thesis (§5.1, eq. 5.2): step height in m and step
 #: frequency in s^-1 (Hz), as ``(name, low, high)``.
 THESIS_GENES: tuple[tuple[str, float, float], ...] = (
-    ("step_height", 0.03, 0.1),
-    ("step_frequency", 0.8, 2.5),
+    ("step_height", *spec.ACTION_BOUNDS["step_height"]),
+    ("step_frequency", *spec.ACTION_BOUNDS["step_frequency"]),
 )
 
 

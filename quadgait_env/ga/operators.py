@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from quadgait_env import spec
 from quadgait_env.ga.encoding import decode_integers, encode_integers
 
 
@@ -71,8 +72,8 @@ def mutate_one_gene(chromosome: np.ndarray, bits: int, rng: np.random.Generator)
 def step_size_constraint(
     velocity: float,
     frequency_index: int = 1,
-    low: float = 0.01,
-    high: float = 0.25,
+    low: float = spec.STEP_SIZE_RANGE[0],
+    high: float = spec.STEP_SIZE_RANGE[1],
 ) -> Callable[[np.ndarray], bool]:
     """Feasibility test for the step size of eqs. 5.1/5.2.
 
@@ -102,7 +103,7 @@ def step_size_constraint(
         raise ValueError(f"need finite 0 <= low < high; got low={low!r}, high={high!r}")
 
     def feasible(params: np.ndarray) -> bool:
-        step = velocity / params[frequency_index]
+        step = spec.step_size(velocity, params[frequency_index])
         return bool(low <= step <= high)
 
     return feasible
