@@ -64,10 +64,10 @@ VARIANTS: tuple[Variant, ...] = (
     Variant("ga_seed=1", _D, "GA seed 1 instead of 0 (noise floor)", seed=1),
     # Physics the thesis does not state (env keywords; defaults 1.0, 0.1 m/s, 0.5 rad/s).
     Variant(
-        "servo_gain_scale=4",
+        "servo_gain_scale=1.8",
         _D,
-        "servo kp × 4 (kd × 2): stiffer tracking",
-        env_kwargs={"servo_gain_scale": 4.0},
+        "servo kp × 1.8, kd × 1.34: the stiffest the dt = 1 ms stability bound allows (~1.9)",
+        env_kwargs={"servo_gain_scale": 1.8},
     ),
     Variant(
         "friction_epsilon=0.3",
