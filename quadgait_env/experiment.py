@@ -36,6 +36,7 @@ __all__ = [
     "FIXED_WINDOW",
     "FREQUENCY_RANGE",
     "INTERVAL_MODES",
+    "PHYSICS_KEYWORDS",
     "PERIOD_RANGE",
     "SPEED_PENALTY",
     "STEP_HEIGHT_RANGE",
@@ -57,6 +58,8 @@ INTERVAL_MODES = ("initial", "always")
 WINDOWS = ("six_steps", "fixed")
 #: The fixed window, s: six steps at the slowest frequency, 6 / 0.8 Hz.
 FIXED_WINDOW = 7.5
+#: The physics options, named as the env keywords they set.
+PHYSICS_KEYWORDS = ("servo_gain_scale", "friction_epsilon", "cpg_coupling")
 #: Fitness offset of an individual that misses the speed tolerance: it is scored
 #: ``SPEED_PENALTY * (1 + relative speed error)``, above every feasible fitness (the
 #: evaluator checks that no feasible fitness reaches it), so feasible individuals always rank
@@ -107,6 +110,12 @@ class ExperimentOptions:
     episode_seed : int
         Reset seed of every episode (common random numbers: the fitness is a deterministic
         function of the genes). Default 0.
+    servo_gain_scale, friction_epsilon, cpg_coupling : float or None
+        Physics the thesis does not state, passed to the env as the keywords of the same name
+        (None = the env's default: 1.0; 0.1 m/s; 0.5 rad/s; ranges and stability bounds in
+        :data:`quadgait_env.spec.KEYWORDS`): the servo gains' scale (kp × s, kd × √s; the
+        thesis names no gains), eq. 3.18's viscous-friction speed ε, and eq. 4.1's coupling
+        λ (the thesis gives no value). The env validates them.
     """
 
     encoding: str = "frequency"
@@ -116,6 +125,9 @@ class ExperimentOptions:
     speed_tol: float | None = None
     virtual_aid: bool = True
     episode_seed: int = 0
+    servo_gain_scale: float | None = None
+    friction_epsilon: float | None = None
+    cpg_coupling: float | None = None
 
     def __post_init__(self) -> None:
         for name, allowed in (
@@ -153,6 +165,23 @@ class ExperimentOptions:
             raise ValueError(f"episode_seed = {self.episode_seed!r} is invalid: expected int >= 0")
         if self.episode_seed < 0:
             raise ValueError(f"episode_seed = {self.episode_seed!r} is invalid: expected >= 0")
+        for name in PHYSICS_KEYWORDS:
+            value = getattr(self, name)
+            if value is not None and (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
+                raise ValueError(f"{name} = {value!r} is invalid: expected None or a number")
+
+    @property
+    def physics_kwargs(self) -> dict[str, float]:
+        """The env keywords of the physics options that are set (not None)."""
+        return {
+            name: float(getattr(self, name))
+            for name in PHYSICS_KEYWORDS
+            if getattr(self, name) is not None
+        }
 
     @classmethod
     def thesis_text(cls) -> ExperimentOptions:
@@ -253,7 +282,7 @@ class ExperimentOptions:
     def episode_kwargs(self, frequency: float, dt: float = 1e-3) -> dict[str, Any]:
         """The env keywords of one episode at step frequency ``frequency``: the aid and the
         window (``decision_interval``/``episode_duration``)."""
-        kwargs: dict[str, Any] = {"virtual_aid": self.virtual_aid}
+        kwargs: dict[str, Any] = {"virtual_aid": self.virtual_aid, **self.physics_kwargs}
         if self.window == "fixed":
             kwargs["episode_duration"] = float(self.fixed_window)
         else:

@@ -252,6 +252,9 @@ def tune(
             )
     config = config or GAConfig()
     options = options or ExperimentOptions()
+    both = sorted(set(env_kwargs) & set(options.physics_kwargs))
+    if both:
+        raise ValueError(f"{both} set both in ExperimentOptions and as env keywords: set each once")
     evaluator = CachedEvaluator(
         velocity,
         fitness,
@@ -319,6 +322,17 @@ def add_option_arguments(parser: argparse.ArgumentParser) -> None:
         default=d.fixed_window,
         help="The window of --window fixed, in s (a multiple of 0.25). Default: %(default)s.",
     )
+    for name, unit in (
+        ("servo_gain_scale", "kp x s, kd x sqrt(s)"),
+        ("friction_epsilon", "m/s, eq. 3.18"),
+        ("cpg_coupling", "rad/s, eq. 4.1's lambda"),
+    ):
+        parser.add_argument(
+            f"--{name.replace('_', '-')}",
+            type=float,
+            default=None,
+            help=f"Env physics keyword {name} ({unit}). Default: the env's.",
+        )
     parser.add_argument(
         "--speed-tol",
         type=float,
@@ -336,6 +350,9 @@ def options_from_args(args: argparse.Namespace, **changes: Any) -> ExperimentOpt
         window=args.window,
         fixed_window=args.fixed_window,
         speed_tol=args.speed_tol,
+        servo_gain_scale=args.servo_gain_scale,
+        friction_epsilon=args.friction_epsilon,
+        cpg_coupling=args.cpg_coupling,
         **changes,
     )
 

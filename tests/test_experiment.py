@@ -121,3 +121,15 @@ def test_options_round_trip_and_presets():
     assert ExperimentOptions.legacy().intervals == "always"
     with pytest.raises(ValueError, match="unknown"):
         ExperimentOptions.from_dict({"encoding": "period", "bits": 6})
+
+
+def test_physics_options_reach_the_env_and_change_the_episode():
+    options = ExperimentOptions(cpg_coupling=2.0, window="fixed", fixed_window=1.0)
+    assert options.episode_kwargs(1.6)["cpg_coupling"] == 2.0
+    genes = np.array([[0.05, 1.6]])
+    base = CachedEvaluator(0.3, "energy", options=options.with_(cpg_coupling=None))(genes)
+    coupled = CachedEvaluator(0.3, "energy", options=options)(genes)
+    assert base[0] != coupled[0]
+    # The env validates the value and names the keyword.
+    with pytest.raises(ValueError, match="servo_gain_scale"):
+        CachedEvaluator(0.3, "energy", options=options.with_(servo_gain_scale=1e3))(genes)

@@ -147,7 +147,13 @@ def run_cells(
         record = load_cell(path, fitness, velocity, settings)
         if record is None:
             key = json.dumps(
-                [velocity, fitness, options.episode_seed, options.virtual_aid, env_kwargs],
+                [
+                    velocity,
+                    fitness,
+                    options.episode_seed,
+                    options.virtual_aid,
+                    {**options.physics_kwargs, **env_kwargs},
+                ],
                 sort_keys=True,
             )
             result = tune(

@@ -267,7 +267,7 @@ def aid_off_grid(
             options.window,
             options.fixed_window,
             options.episode_seed,
-            env_kwargs,
+            {**options.physics_kwargs, **env_kwargs},
         ],
         sort_keys=True,
     )

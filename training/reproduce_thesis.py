@@ -161,6 +161,7 @@ def rollout_angles(fitness: str, velocity: float, params, options: ExperimentOpt
         target_velocity=velocity,
         fitness=fitness,
         virtual_aid=options.virtual_aid,
+        **options.physics_kwargs,
         decision_interval=0.01,
         episode_duration=np.ceil(window / 0.01 - 1e-9) * 0.01,
     )
@@ -349,7 +350,9 @@ def reproduce(
     written = write_figures(out, cells, velocities, options) if figures else []
     validation = no_aid_validation(out, cells, velocities, options, env_kwargs)
     grid = aid_off_grid(velocities, options, env_kwargs, grid_points, grid_cache)
-    ch4 = chapter4 if chapter4 is not None else chapter4_measurements(env_kwargs)
+    if chapter4 is None:
+        chapter4 = chapter4_measurements({**options.physics_kwargs, **env_kwargs})
+    ch4 = chapter4
     full = tuple(velocities) == VELOCITIES
     findings = all_findings(cells, velocities, validation, grid, ch4)
     ratios = speed_range(cells)

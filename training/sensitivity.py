@@ -65,21 +65,18 @@ VARIANTS: tuple[Variant, ...] = (
     # Physics the thesis does not state (env keywords; defaults 1.0, 0.1 m/s, 0.5 rad/s).
     Variant(
         "servo_gain_scale=1.8",
-        _D,
+        _D.with_(servo_gain_scale=1.8),
         "servo kp × 1.8, kd × 1.34: the stiffest the dt = 1 ms stability bound allows (~1.9)",
-        env_kwargs={"servo_gain_scale": 1.8},
     ),
     Variant(
         "friction_epsilon=0.3",
-        _D,
+        _D.with_(friction_epsilon=0.3),
         "eq. 3.18's viscous-friction speed ε 0.1 → 0.3 m/s",
-        env_kwargs={"friction_epsilon": 0.3},
     ),
     Variant(
         "cpg_coupling=2",
-        _D,
+        _D.with_(cpg_coupling=2.0),
         "eq. 4.1's coupling λ 0.5 → 2 rad/s",
-        env_kwargs={"cpg_coupling": 2.0},
     ),
 )
 #: ``--quick``: three variants on a CI budget.
@@ -231,9 +228,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in bar:
         variant = by_name[name]
         bar.set_postfix_str(name)
-        physics = json.dumps(variant.env_kwargs, sort_keys=True)
+        physics_kwargs = {**variant.options.physics_kwargs, **variant.env_kwargs}
+        physics = json.dumps(physics_kwargs, sort_keys=True)
         if physics not in chapter4:
-            chapter4[physics] = chapter4_measurements(variant.env_kwargs)
+            chapter4[physics] = chapter4_measurements(physics_kwargs)
         summary = reproduce(
             out / "variants" / name.replace("=", "_"),
             tuple(settings["velocities"]),
