@@ -3,6 +3,7 @@ ranges and their stability cross-checks, eqs. 5.1/5.2, the docstring tables."""
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -40,15 +41,16 @@ def test_action_maps_eq_5_1_and_eq_5_2():
         spec.feasible_frequencies(-0.1)
 
 
-# Issue 10's values that diverged on the first decision: each is now refused with its bound.
+# Issue 10's values that diverged on the first decision: each is now refused with its bound
+# (those of rust/src/physics/stability.rs at the default dt = 1 ms and the other defaults).
 DIVERGED = [
-    ({"contact_stiffness": 1e8}, "contact_stiffness", "below 1.9250e6"),
-    ({"contact_damping": 1e5}, "contact_damping", "below 9.6250e2"),
-    ({"slip_stiffness": 1e7}, "slip_stiffness", "below 1.9250e6"),
-    ({"dt": 5e-3}, "dt", "below"),
+    ({"contact_stiffness": 1e8}, "contact_stiffness", "at most 5.1977e5 N/m"),
+    ({"contact_damping": 1e5}, "contact_damping", "at most 7.0988e2 N·s/m"),
+    ({"slip_stiffness": 1e7}, "slip_stiffness", "at most 3.1124e6 N/m"),
+    ({"dt": 5e-3}, "dt", "at most 1.3402e-3 s"),
     ({"fall_height": 0.5}, "fall_height", r"\[0, 0.49\]"),
-    ({"servo_gain_scale": 50.0}, "servo_gain_scale", "below"),
-    ({"friction": 2.0, "friction_epsilon": 0.1}, "friction_epsilon", "at least"),
+    ({"servo_gain_scale": 50.0}, "servo_gain_scale", "at most 1.9113e0"),
+    ({"friction": 2.0, "friction_epsilon": 0.1}, "friction_epsilon", "at least 2.5000e-1"),
 ]
 
 
@@ -66,19 +68,29 @@ def run_to_end(env, action):
             return info
 
 
-@pytest.mark.parametrize("dt", [1e-3, 1.25e-3])
-def test_every_allowed_value_runs_at_the_stability_bounds(dt):
-    # Just inside every bound at once, aid off, all corner actions of four CPG parameters:
-    # nothing diverges (a fall is allowed: it is physics, not a numerical failure).
-    points, m_foot = 8, 3.85
-    kwargs = {
-        "dt": dt,
-        "decision_interval": dt * round(0.25 / dt),
-        "contact_stiffness": 0.99 * 4 * m_foot / (points * dt**2),
-        "contact_damping": 0.99 * 2 * m_foot / (points * dt),
-        "slip_stiffness": 0.99 * 4 * m_foot / (points * dt**2),
-        "friction_epsilon": 0.1 * dt / 1e-3,
-        "servo_gain_scale": 38.0 * (1e-3 / dt) ** 2,
+def stated_bound(name, value, **kwargs):
+    """The bound on ``name`` that the refusal of ``value`` (beyond it) states."""
+    with pytest.raises(ValueError, match=f"^{name} = ") as refusal:
+        QuadTrotEnv(**{name: value}, **kwargs)
+    return float(re.search(r"at (?:most|least) ([0-9.e+-]+)", str(refusal.value)).group(1))
+
+
+@pytest.mark.parametrize(
+    ("dt", "dominant", "beyond"),
+    [(1e-3, "contact_stiffness", 1e8), (1.25e-3, "contact_damping", 1e6)],
+)
+def test_every_allowed_value_runs_at_the_stability_bounds(dt, dominant, beyond):
+    # Just inside every bound at once (the contact pair shares one budget: at 1 ms the spring
+    # takes it, at 1.25 ms the damper), aid off, all corner actions of four CPG parameters:
+    # nothing diverges (a fall is allowed: it is physics, not a numerical failure). The bounds
+    # are read from the refusals, so this checks the numbers the user is told.
+    base = {"dt": dt, "decision_interval": dt * round(0.25 / dt)}
+    eps = base | {"friction_epsilon": 1.0}
+    kwargs = base | {
+        dominant: 0.99 * stated_bound(dominant, beyond, **eps),
+        "slip_stiffness": 0.99 * stated_bound("slip_stiffness", 1e8, **eps),
+        "servo_gain_scale": 0.99 * stated_bound("servo_gain_scale", 100.0, **eps),
+        "friction_epsilon": 1.001 * stated_bound("friction_epsilon", 1e-3, **base),
         "cpg_coupling": 50.0,
         "virtual_aid": False,
         "fitness": "energy",
@@ -99,7 +111,7 @@ def test_new_keywords_at_their_defaults_change_nothing():
 
 
 @pytest.mark.parametrize(
-    ("name", "value"), [("servo_gain_scale", 4.0), ("friction_epsilon", 0.3), ("cpg_coupling", 5.0)]
+    ("name", "value"), [("servo_gain_scale", 1.5), ("friction_epsilon", 0.3), ("cpg_coupling", 5.0)]
 )
 def test_new_keywords_act(name, value):
     base = run_to_end(QuadTrotEnv(**SHORT), np.zeros(2))

@@ -195,13 +195,14 @@ class QuadTrotEnv(gym.Env):
     ``render_mode`` (None, "rgb_array" — the headless software renderer — or "human") and
     ``render_size`` ((480, 480): frame width, height in px) are the other keywords. The
     stability-checked keywords are refused beyond what semi-implicit Euler integrates stably
-    at the given ``dt`` (the bound is in the error; the derivation in
-    ``rust/src/task/spec.rs``): at the default 1 ms, ``contact_stiffness`` and
-    ``slip_stiffness < 1.9e6`` N/m, ``contact_damping < 962`` N·s/m,
-    ``servo_gain_scale < 39``, ``friction_epsilon >= 0.1 · friction / 0.8`` m/s; at the
-    default contact damping, ``dt < 1.9`` ms. ``servo_gain_scale`` multiplies every servo kp by
-    itself and every kd by its square root, so that the damping ratio ζ = kd / (2 √(kp I)) of
-    each joint is unchanged.
+    at the given ``dt``, the bounds every physics model is checked against (the bound is in
+    the error; the derivation in ``rust/src/physics/stability.rs``): at the default 1 ms and
+    the other defaults, ``contact_stiffness <= 5.2e5`` N/m, ``contact_damping <= 710`` N·s/m
+    (the two share one budget), ``slip_stiffness <= 3.1e6`` N/m, ``servo_gain_scale <= 1.91``,
+    ``friction_epsilon >= 0.1 · friction / 0.8`` m/s (the last grows with ``dt``); at the
+    other defaults, ``dt <= 1.34`` ms, and ``friction_epsilon`` must then be raised with it.
+    ``servo_gain_scale`` multiplies every servo kp by itself and every kd by its square root,
+    so that the damping ratio ζ = kd / (2 √(kp I)) of each joint is unchanged.
 
     ``gym.make`` registers ``max_episode_steps = 30`` (7.5 s / 0.25 s, the defaults). The env
     truncates by itself at ``episode_duration``; if you pass another ``episode_duration`` or

@@ -40,7 +40,9 @@ use nalgebra::{DMatrix, SymmetricEigen};
 
 use crate::error::Error;
 use crate::physics::dynamics::{forward_kinematics, mass_matrix};
-use crate::physics::model::{Model, RobotParams, FOOT_POINTS, N_DOF, N_JOINTS, N_LEGS};
+use crate::physics::model::{
+    Model, ModelParams, RobotParams, FOOT_POINTS, N_DOF, N_JOINTS, N_LEGS,
+};
 use crate::physics::state::{Data, State};
 
 /// Fraction of the stability boundary `(k dt² + 2 c dt) λ < 4` that parameters may use is
@@ -324,7 +326,11 @@ pub fn check_integrable(model: &Model) -> Result<(), Error> {
 /// # Errors
 /// As [`inverse_masses`].
 pub fn max_stable_dt(model: &Model) -> Result<f64, Error> {
-    let lam = inverse_masses(model)?;
+    Ok(max_stable_dt_of(&model.params, &inverse_masses(model)?))
+}
+
+/// [`max_stable_dt`] of `params` with modes `lam`.
+fn max_stable_dt_of(params: &ModelParams, lam: &InverseMasses) -> f64 {
     let budget = 4.0 / SAFETY;
     // (k λ) dt² + (2 c λ) dt - budget = 0, written to stay exact when k = 0.
     let root = |kl: f64, cl: f64| -> f64 {
@@ -335,9 +341,9 @@ pub fn max_stable_dt(model: &Model) -> Result<f64, Error> {
             f64::INFINITY
         }
     };
-    let (p, s) = (&model.params, &model.params.servo);
+    let (p, s) = (params, &params.servo);
     let c = &p.contact;
-    Ok([
+    [
         root(
             c.stiffness * lam.contact_vertical,
             c.damping * lam.contact_vertical,
@@ -351,7 +357,126 @@ pub fn max_stable_dt(model: &Model) -> Result<f64, Error> {
         ),
     ]
     .into_iter()
-    .fold(f64::INFINITY, f64::min))
+    .fold(f64::INFINITY, f64::min)
+}
+
+/// `params` with every servo `kp` multiplied by `scale` and every `kd` by `√scale` (the
+/// damping ratio `kd / (2 √(kp I))` of each joint unchanged). Scalings compose:
+/// `scaled_servo(scaled_servo(p, a), b) = scaled_servo(p, a b)`.
+pub fn scaled_servo(params: &ModelParams, scale: f64) -> ModelParams {
+    let mut p = *params;
+    for k in 0..4 {
+        p.servo.kp[k] *= scale;
+        p.servo.kd[k] *= scale.sqrt();
+    }
+    p
+}
+
+/// The bounds [`check_integrable`] puts on the parameters an environment exposes, at
+/// `params`' `dt` and with every other parameter as set (from [`stable_limits`]); a value is
+/// accepted iff it is at most its bound (at least, for `friction_epsilon`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StableLimits {
+    /// Highest contact stiffness K_z (eq. 3.17), N/m, with the contact damping as set.
+    pub contact_stiffness: f64,
+    /// Highest contact damping B_z (eq. 3.17), N·s/m, with the contact stiffness as set.
+    pub contact_damping: f64,
+    /// Highest anti-slip stiffness K_xy (eq. 3.19), N/m.
+    pub slip_stiffness: f64,
+    /// Highest factor `s` of [`scaled_servo`] on the servo gains as set.
+    pub servo_scale: f64,
+    /// Highest time step, s ([`max_stable_dt`]).
+    pub dt: f64,
+    /// Lowest friction ε (eq. 3.18), m/s ([`min_friction_epsilon`]).
+    pub friction_epsilon: f64,
+}
+
+/// A model with `params`' robot and servo gains, which alone set the modes of
+/// [`inverse_masses`], and no other spring or damper, at the smallest `dt` (where the servo
+/// passes up to a million times its thesis gains), so that the modes can be had for
+/// parameters [`check_integrable`] refuses.
+fn probe(params: &ModelParams) -> Result<Model, Error> {
+    let mut p = *params;
+    p.integrator.dt = 1e-6;
+    (
+        p.contact.stiffness,
+        p.contact.damping,
+        p.contact.slip_stiffness,
+    ) = (1.0, 0.0, 0.0);
+    (p.servo.limit_stiffness, p.servo.limit_damping) = (0.0, 0.0);
+    (p.aid.stiffness, p.aid.damping) = (0.0, 0.0);
+    Model::new(p)
+}
+
+/// Servo budget use `(λ_kp dt² + 2 λ_kd dt)` of `params` with its gains scaled by `scale`.
+fn servo_use(params: &ModelParams, scale: f64) -> Result<f64, Error> {
+    let l = inverse_masses(&probe(&scaled_servo(params, scale))?)?;
+    let dt = params.integrator.dt;
+    Ok(l.servo_kp * dt * dt + 2.0 * l.servo_kd * dt)
+}
+
+/// The [`StableLimits`] of `params` (module docs for the bound; each is the value at which
+/// that element's `(k dt² + 2 c dt) λ` reaches `4 / SAFETY`). The servo factor is found by
+/// bisection on the exact modes (the joint friction added to `kd` makes it not quite a
+/// power law), to a relative 1e-12.
+///
+/// # Errors
+/// As [`crate::physics::model::ModelParams::validate`] for parameters out of their own
+/// ranges.
+pub fn stable_limits(params: &ModelParams) -> Result<StableLimits, Error> {
+    let model = probe(params)?;
+    let lam = inverse_masses(&model)?;
+    let budget = 4.0 / SAFETY;
+    let dt = params.integrator.dt;
+    let c = &params.contact;
+    let lv = lam.contact_vertical;
+    let servo_scale = if servo_use(params, 1.0)? > budget {
+        bisect_scale(params, 0.0, 1.0, budget)?
+    } else {
+        let mut hi = 2.0;
+        while hi < 1e12 && servo_use(params, hi)? <= budget {
+            hi *= 2.0;
+        }
+        bisect_scale(params, 0.5 * hi, hi, budget)?
+    };
+    Ok(StableLimits {
+        contact_stiffness: ((budget - 2.0 * c.damping * dt * lv) / (dt * dt * lv)).max(0.0),
+        contact_damping: ((budget - c.stiffness * dt * dt * lv) / (2.0 * dt * lv)).max(0.0),
+        slip_stiffness: budget / (dt * dt * lam.contact_horizontal),
+        servo_scale,
+        dt: max_stable_dt_of(params, &lam),
+        friction_epsilon: min_friction_epsilon(c.friction, dt),
+    })
+}
+
+/// The highest scale in `[lo, hi]` (`lo` accepted) at which the servo uses at most `budget`.
+fn bisect_scale(params: &ModelParams, mut lo: f64, mut hi: f64, budget: f64) -> Result<f64, Error> {
+    while hi - lo > 1e-12 * hi {
+        let mid = 0.5 * (lo + hi);
+        if servo_use(params, mid)? <= budget {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// Lowest friction ε (m/s) of eq. 3.18 for friction coefficient `friction` (B_xy) at time
+/// step `dt`: `ε ≥ 0.1 m/s · (μ / 0.8) · (dt / 1 ms)`.
+///
+/// Below the slip speed ε the friction of eq. 3.18 is viscous, a damper `μ f_z / ε` per
+/// contact point on the same horizontal foot modes as the anti-slip spring, so by the bound
+/// above it is integrable while `2 μ f_z dt λ / ε < 4`: ε must grow with `μ dt` and with the
+/// load `f_z`, which is not a parameter (landing impacts reach kN). The bound keeps the
+/// dimensionless gain `μ dt / ε` at or below that of the thesis defaults (ε = 0.1 m/s at
+/// μ = 0.8, dt = 1 ms), verified through landing impacts at the extreme actions. It is not
+/// part of [`check_integrable`]: the friction force is capped at `μ f_z` (eq. 3.18), so too
+/// small an ε makes the feet chatter rather than the step diverge, which a user of the
+/// physics alone may want to study; the environment refuses it
+/// ([`crate::task::spec::build_config`]).
+pub fn min_friction_epsilon(friction: f64, dt: f64) -> f64 {
+    0.1 * (friction / 0.8) * (dt / 1e-3)
 }
 
 #[cfg(test)]

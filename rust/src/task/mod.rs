@@ -1,6 +1,6 @@
 //! The task layer (thesis Chapters 5–7): the [`fitness`] functions (eqs. 5.4, 6.1, 7.1), the
-//! `QuadTrot-v0` keyword [`spec`] and its [`stability`] bounds, the [`action`] (eqs. 5.1,
-//! 5.2), the episode ([`mod@env`]), its [`observation`] and [`outcome`], and the rayon [`batch`].
+//! `QuadTrot-v0` keyword [`spec`] (its stability bounds are those of
+//! [`crate::physics::stability`]), the [`action`] (eqs. 5.1, 5.2), the episode ([`mod@env`]), its [`observation`] and [`outcome`], and the rayon [`batch`].
 
 pub mod action;
 pub mod batch;
@@ -9,4 +9,3 @@ pub mod fitness;
 pub mod observation;
 pub mod outcome;
 pub mod spec;
-pub mod stability;

@@ -5,15 +5,17 @@
 //! turns them into an [`EnvConfig`].
 //!
 //! Besides its own range, a keyword is cross-checked against the others where the explicit
-//! integration needs it ([`crate::task::stability`]): every value [`build_config`] accepts
+//! integration needs it, by the one derivation of [`crate::physics::stability`] (the bounds of
+//! [`ModelParams::validate`], which every model passes): every value [`build_config`] accepts
 //! runs.
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::{CpgParams, Gait};
+use crate::physics::model::ModelParams;
+use crate::physics::stability::{scaled_servo, stable_limits, SAFETY};
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
-use crate::task::stability::{below, stability_limits};
 
 /// The type of a keyword's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,9 +54,9 @@ pub struct Keyword {
     pub kind: Kind,
     /// Default value.
     pub default: Default,
-    /// Lowest allowed value (numbers only; further bounded by [`crate::task::stability`]).
+    /// Lowest allowed value (numbers only; further bounded by [`crate::physics::stability`]).
     pub low: f64,
-    /// Highest allowed value (numbers only; further bounded by [`crate::task::stability`]).
+    /// Highest allowed value (numbers only; further bounded by [`crate::physics::stability`]).
     pub high: f64,
     /// Unit ("-" if dimensionless or not a number).
     pub unit: &'static str,
@@ -423,56 +425,88 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     m.contact.slip_stiffness = num("slip_stiffness")?;
     m.contact.friction_epsilon = num("friction_epsilon")?;
     let scale = num("servo_gain_scale")?;
-    let limits = stability_limits(m, dt);
-    let why = |what: &str| format!("{what} at dt = {dt} s: semi-implicit Euler stability");
-    let dt_only = |name: &str| get("dt").is_some() && get(name).is_none();
-    let checks = [
+    *m = scaled_servo(m, scale);
+    check_stability(m, scale, &|name| get(name).is_some())?;
+    c.validate()?;
+    Ok(c)
+}
+
+/// Refuses the stability-checked keywords beyond the bounds of
+/// [`crate::physics::stability::check_integrable`] (and the friction-ε bound of
+/// [`crate::physics::stability::min_friction_epsilon`]) for the model `m`, whose servo gains
+/// are already multiplied by `scale`; `set(name)` says whether the caller gave the keyword.
+/// The error names the keyword the caller set: a spring, damper or gain scale over its bound
+/// with the others as given, or `dt` when only `dt` was given (then with the largest `dt` at
+/// which the rest passes).
+fn check_stability(m: &ModelParams, scale: f64, set: &dyn Fn(&str) -> bool) -> Result<(), Error> {
+    let lim = stable_limits(m)?;
+    let dt = m.integrator.dt;
+    let c = &m.contact;
+    let why = format!(
+        "at dt = {dt} s: semi-implicit Euler is stable only for (k dt² + 2 c dt)/m < 4, \
+         kept within a safety factor {SAFETY} (rust/src/physics/stability.rs)"
+    );
+    let over = [
         (
             "contact_stiffness",
-            m.contact.stiffness,
-            limits.contact_stiffness,
-            "4 m_foot / (8 dt²)",
+            c.stiffness,
+            lim.contact_stiffness,
+            format!("N/m with contact_damping = {} N·s/m {why}", c.damping),
         ),
         (
             "contact_damping",
-            m.contact.damping,
-            limits.contact_damping,
-            "2 m_foot / (8 dt)",
+            c.damping,
+            lim.contact_damping,
+            format!("N·s/m with contact_stiffness = {} N/m {why}", c.stiffness),
         ),
         (
             "slip_stiffness",
-            m.contact.slip_stiffness,
-            limits.slip_stiffness,
-            "4 m_foot / (8 dt²)",
+            c.slip_stiffness,
+            lim.slip_stiffness,
+            format!("N/m {why}"),
         ),
         (
             "servo_gain_scale",
             scale,
-            limits.servo_gain_scale,
-            "min(4 I / (kp dt²), (2 I / (kd dt))²)",
+            scale * lim.servo_scale,
+            format!("(kp × scale, kd × √scale) {why}"),
         ),
-    ];
-    for (name, value, limit, formula) in checks {
-        let power = if name == "contact_damping" { 1 } else { 2 };
-        below(name, value, limit, &why(formula), dt, power, dt_only(name))?;
-    }
-    let eps_min = limits.friction_epsilon_per_friction * m.contact.friction;
-    if m.contact.friction_epsilon < eps_min {
+    ]
+    .into_iter()
+    .filter(|(_, value, limit, _)| value > limit)
+    .collect::<Vec<_>>();
+    let given = over.iter().find(|(name, ..)| set(name));
+    if let Some((name, value, limit, unit)) = given.or(over.first().filter(|_| !set("dt"))) {
         return Err(Error::invalid(
-            "friction_epsilon",
-            m.contact.friction_epsilon,
+            name,
+            value,
+            &format!("at most {limit:.4e} {unit}"),
+        ));
+    }
+    if !over.is_empty() || dt > lim.dt {
+        return Err(Error::invalid(
+            "dt",
+            dt,
             &format!(
-                "at least {eps_min:.4e} m/s = 0.1 m/s · (friction / 0.8) · (dt / 1 ms), \
-                 the viscous friction gain of the default"
+                "at most {:.4e} s for the springs, dampers and servo gains as set: \
+                 semi-implicit Euler is stable only for (k dt² + 2 c dt)/m < 4, kept within a \
+                 safety factor {SAFETY} (rust/src/physics/stability.rs)",
+                lim.dt
             ),
         ));
     }
-    for k in 0..4 {
-        m.servo.kp[k] *= scale;
-        m.servo.kd[k] *= scale.sqrt();
+    if c.friction_epsilon < lim.friction_epsilon {
+        return Err(Error::invalid(
+            "friction_epsilon",
+            c.friction_epsilon,
+            &format!(
+                "at least {:.4e} m/s = 0.1 m/s · (friction / 0.8) · (dt / 1 ms) at friction = {} \
+                 and dt = {dt} s, the viscous friction gain of the default (eq. 3.18)",
+                lim.friction_epsilon, c.friction
+            ),
+        ));
     }
-    c.validate()?;
-    Ok(c)
+    Ok(())
 }
 
 /// The base CPG parameters of a gait (those an action does not set): thesis §4.2 — walk/crawl
@@ -502,26 +536,44 @@ mod tests {
     }
 
     #[test]
-    fn stability_bounds_refuse_and_name_the_keyword() {
+    fn stability_bounds_are_the_physics_bounds_and_name_the_keyword() {
         let one = |name: &str, x: f64| build_config(&[(name.to_string(), Value::Float(x))]);
-        let limits = stability_limits(&ModelParams::default(), 1e-3);
-        assert!(one("contact_stiffness", 0.99 * limits.contact_stiffness).is_ok());
-        let err = one("contact_stiffness", limits.contact_stiffness).unwrap_err();
-        assert!(err.to_string().starts_with("contact_stiffness = "), "{err}");
-        let err = one("dt", 5e-3).unwrap_err();
+        let lim = stable_limits(&ModelParams::default()).unwrap();
+        let cases = [
+            ("contact_stiffness", lim.contact_stiffness),
+            ("contact_damping", lim.contact_damping),
+            ("slip_stiffness", lim.slip_stiffness),
+            ("servo_gain_scale", lim.servo_scale),
+        ];
+        for (name, bound) in cases {
+            // Accepted just inside, by the physics check too; refused just outside, by name.
+            let config = one(name, bound * (1.0 - 1e-9)).unwrap();
+            assert!(config.model.validate().is_ok(), "{name}");
+            let err = one(name, bound * (1.0 + 1e-9)).unwrap_err().to_string();
+            assert!(
+                err.starts_with(&format!("{name} = "))
+                    && err.contains(&format!("at most {bound:.4e}")),
+                "{err}"
+            );
+        }
+        // Only dt given: dt is named, with the largest dt the defaults allow.
+        let err = one("dt", 5e-3).unwrap_err().to_string();
         assert!(
-            err.to_string().starts_with("dt = 0.005 is invalid"),
+            err.starts_with("dt = 0.005 is invalid")
+                && err.contains(&format!("at most {:.4e} s", lim.dt)),
             "{err}"
         );
-        let scaled = one("servo_gain_scale", 4.0).unwrap();
-        assert_eq!(
-            scaled.model.servo.kp[0],
-            4.0 * ModelParams::default().servo.kp[0]
+        // The friction-ε bound at a longer step: 0.1 m/s · (0.8/0.8) · 1.25.
+        let err = build_config(&[("dt".to_string(), Value::Float(1.25e-3))]).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("friction_epsilon = 0.1 is invalid: expected at least 1.2500e-1"),
+            "{err}"
         );
-        assert_eq!(
-            scaled.model.servo.kd[0],
-            2.0 * ModelParams::default().servo.kd[0]
-        );
+        let scaled = one("servo_gain_scale", 1.5).unwrap();
+        let base = ModelParams::default().servo;
+        assert_eq!(scaled.model.servo.kp[0], 1.5 * base.kp[0]);
+        assert_eq!(scaled.model.servo.kd[0], 1.5f64.sqrt() * base.kd[0]);
     }
 
     #[test]
