@@ -2,6 +2,7 @@
 ``evaluate``) and the reliability defects of issue 10, each reproduced first."""
 
 import copy
+import math
 import pickle
 import signal
 import subprocess
@@ -15,6 +16,8 @@ import numpy as np
 import pytest
 
 from quadgait_env import QuadTrotEnv, evaluate, spec
+
+EPS = np.finfo(np.float64).eps
 
 SHORT = {"decision_interval": 0.05, "episode_duration": 0.5}
 SAGGY = {**SHORT, "fall_height": 0.485}
@@ -196,36 +199,47 @@ def test_evaluate_feasible_set_option():
         evaluate(ok, feasible="yes", target_velocity=0.3, **SHORT)
 
 
-def test_an_early_fall_scores_worse_than_the_same_parameters_completing():
+@pytest.mark.parametrize("fitness", ["balance", "energy", "weighted"])
+def test_every_fall_scores_worse_than_every_completion(fitness):
     # The same parameters and settings but the fall threshold: with fall_height = 0.485 m the
-    # trunk sagging 15 mm is a fall, which ends 10 of these 15 balance episodes within
-    # 0.2-0.7 s. Before issue 9's fix a fall at t scored (t/T) f(t) + 100: 100-105 here,
-    # below some complete episodes (53-131). Now f(t_fall) + 100, above each row's own
-    # complete episode. (Not a theorem: f_E early in an episode can be far below the complete
-    # f_E of the same parameters, see the report of issue 10's helper H1.)
+    # trunk sagging 15 mm is a fall, which ends most of these episodes within 0.2-0.7 s of a
+    # 2 s window. A fall at t scores C + fall_penalty (1 - t/T) (issue 9): above every
+    # complete episode, whatever its fitness (f_E so far can be far below the complete f_E of
+    # the same parameters, which ranked early falls above finishing before), and the earlier
+    # the worse.
     x = np.array([[h, f] for h in (0.03, 0.065, 0.1) for f in (0.8, 1.2, 1.6, 2.0, 2.5)])
-    kwargs = {"fitness": "balance", "target_velocity": 0.3}
+    kwargs = {"fitness": fitness, "target_velocity": 0.3, "episode_duration": 2.0}
+    ceiling, penalty = spec.DEFAULTS["fitness_ceiling"], spec.DEFAULTS["fall_penalty"]
     complete, done = evaluate(x, seeds="common", **kwargs)
     fallen, ends = evaluate(x, seeds="common", fall_height=0.485, **kwargs)
     fell = np.array([i["fell"] for i in ends])
-    assert not any(i["fell"] for i in done) and fell.sum() >= 5
-    assert np.all(fallen[fell] > complete[fell])
-    old = np.array([i["simulated_time"] / 7.5 * i["fitness_balance"] + 100.0 for i in ends])
-    assert np.all(fallen[fell] > old[fell])
-    # The return of a fallen episode is still -fitness (the terms telescope).
+    assert not any(i["fell"] for i in done) and 5 <= fell.sum() < len(x)
+    assert np.all(complete <= ceiling) and np.all(fallen[~fell] == complete[~fell])
+    assert fallen[fell].min() > complete.max()
+    t = np.array([i["simulated_time"] for i in ends])[fell]
+    assert np.allclose(fallen[fell], ceiling + penalty * (1.0 - t / 2.0), rtol=4 * EPS, atol=0)
+    # Earlier falls score worse: the score falls strictly with the fall time.
+    order = np.argsort(t)
+    assert np.all(np.diff(t[order]) > 0) and np.all(np.diff(fallen[fell][order]) < 0)
+    # The env agrees with evaluate, and its return is -fitness (the terms telescope; the
+    # fall step's reward_fall carries the difference to the score).
     env = QuadTrotEnv(fall_height=0.485, **kwargs)
     row = int(np.flatnonzero(fell)[0])
     env.reset(seed=0)
-    total = 0.0
+    rewards, falls = [], []
     while True:
         _, r, term, trunc, info = env.step(
             spec.to_action(x[row], ("step_height", "step_frequency"))
         )
-        total += r
+        rewards.append(r)
+        falls.append(info["reward_fall"])
+        assert r == info["reward_balance"] + info["reward_energy"] + info["reward_fall"]
         if term or trunc:
             break
-    assert info["fell"] and info["fitness"] == fallen[row]
-    assert total == pytest.approx(-info["fitness"], rel=1e-12)
+    assert term and info["fell"] and info["fitness"] == fallen[row]
+    assert falls[:-1] == [0.0] * (len(falls) - 1) and falls[-1] < -ceiling / 2
+    # Each reward carries <= 3 roundings of eps/2 of terms <= ~C: |sum + f| <= 2 eps n C.
+    assert abs(math.fsum(rewards) + info["fitness"]) <= 2 * EPS * len(rewards) * 2 * ceiling
 
 
 def test_ctrl_c_interrupts_a_long_evaluate_quickly():

@@ -12,7 +12,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import quadgait_env  # noqa: F401  (registers QuadTrot-v0)
-from quadgait_env import QuadTrotEnv
+from quadgait_env import QuadTrotEnv, spec
 
 #: Short episodes (10 decisions of 50 ms) keep the suite fast.
 SHORT = {"decision_interval": 0.05, "episode_duration": 0.5}
@@ -155,19 +155,20 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
         )
         assert abs(math.fsum(ep["rewards"]) + fit) <= 4 * EPS * (magnitude + abs(fit))
         assert [i["reward_fall"] for i in infos[:-1]] == [0.0] * (len(infos) - 1)
+        ceiling = spec.DEFAULTS["fitness_ceiling"]
         selected = {"balance": "fitness_balance", "energy": "fitness_energy"}.get(
             fitness, "fitness_weighted"
         )
         if last["fell"]:
             ended["fell"] += 1
-            assert ep["terminated"] and last["reward_fall"] == -100.0
-            # f = f(t_fall) + penalty for an episode cut short: its fitness so far stands for
-            # the whole window (to a few roundings of the weighted sum and the penalty).
-            assert last["simulated_time"] < duration
-            assert fit - 100.0 == pytest.approx(last[selected], rel=8 * EPS, abs=8 * EPS * 100.0)
+            # A fall at t scores C + penalty (1 − t/T), above every complete episode (≤ C);
+            # to the roundings of t/T (T summed from dt differs from the keyword by ulps).
+            assert ep["terminated"] and last["simulated_time"] < duration
+            expected = ceiling + 100.0 * (1.0 - last["simulated_time"] / duration)
+            assert fit == pytest.approx(expected, rel=4 * EPS) and fit > ceiling
         else:
             ended["complete"] += 1
-            assert not ep["terminated"] and last["reward_fall"] == 0.0
+            assert not ep["terminated"] and last["reward_fall"] == 0.0 and fit <= ceiling
             # A complete episode's fitness is the thesis fitness itself, bit for bit.
             assert fit == last[selected]
         assert (
@@ -177,6 +178,23 @@ def test_reward_terms_sum_to_the_reward_and_the_return_to_minus_the_fitness(fitn
         # f_E (eq. 6.1) = P̄ / max(V̄, 0.005 m/s): the same IEEE division, bit for bit.
         assert last["fitness_energy"] == last["mean_power"] / max(last["mean_velocity"], 0.005)
     assert ended["fell"] and ended["complete"], ended
+
+
+def test_a_complete_episode_above_the_ceiling_scores_the_ceiling():
+    # min(f, C): the excess goes into the last step's reward_fall, so the return is still -C;
+    # the balance and energy terms and the info fitnesses are untouched.
+    base = QuadTrotEnv(**SHORT, fitness="energy")
+    free = run_episode(base, 0)
+    f = free["infos"][-1]["fitness"]
+    capped = run_episode(QuadTrotEnv(**SHORT, fitness="energy", fitness_ceiling=f / 2), 0)
+    last = capped["infos"][-1]
+    assert not free["terminated"] and f > 1.0 and last["fitness"] == f / 2
+    assert last["fitness_energy"] == free["infos"][-1]["fitness_energy"] == f
+    assert last["reward_fall"] == f - f / 2
+    for a, b in zip(free["infos"], capped["infos"], strict=True):
+        assert a["reward_energy"] == b["reward_energy"]
+    n = len(capped["rewards"])
+    assert math.fsum(capped["rewards"]) == pytest.approx(-f / 2, rel=8 * EPS * n)
 
 
 def test_without_the_walking_aid_the_balance_fitness_is_zero():
@@ -230,6 +248,7 @@ FLOAT_KEYWORDS = [
     "fall_tilt",
     "fall_height",
     "fall_penalty",
+    "fitness_ceiling",
     "dt",
     "contact_stiffness",
     "contact_damping",
@@ -258,6 +277,7 @@ BAD_KWARGS = [
     ({"balance_weight": -1.0}, "balance_weight"),
     ({"energy_weight": -0.1}, "energy_weight"),
     ({"fall_penalty": -1.0}, "fall_penalty"),
+    ({"fitness_ceiling": 0.5}, "fitness_ceiling"),
     ({"virtual_aid": "yes"}, "virtual_aid"),
     ({"render_mode": "rgb"}, "render_mode"),
     ({"render_mode": "ansi"}, "render_mode"),

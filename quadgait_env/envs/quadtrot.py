@@ -146,16 +146,20 @@ class QuadTrotEnv(gym.Env):
       torques change sign), N·m;
     - ``r_E = −Δ[(t/T) f_E(t)]``: f_E (eq. 6.1) ``= P̄ / V̄``, the mean of
       ``Σ_j |τ_j q̇_j|`` (W) over the mean forward velocity (m/s, floored at 0.005), J/m;
-    - ``reward_fall = −fall_penalty`` on the step where the robot falls or the simulation
-      diverges, else 0.
+    - ``reward_fall``, the ordering term: 0 except on the last step, where it makes the return
+      minus the episode's score (see Episode End): on the step where the robot falls or the
+      simulation diverges at ``t_fall``, ``−(C + fall_penalty · (1 − t_fall/T) − F(t_fall))``
+      with ``F`` the weighted ``(t/T) f`` so far and ``C`` the ``fitness_ceiling``; on the
+      last step of a complete episode with ``f > C``, ``f − C``.
 
     Every step's ``info`` also has ``x_position`` (trunk centre x after the step, world frame,
     m), ``x_velocity`` (its mean rate over the step, m/s), ``step_size`` (the l_s in use, m)
     and ``diverged``. The terms telescope, so the **episode return is exactly minus the
     episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
-    thesis fitness itself. GA, CMA-ES and PPO are all scored by this number. With the aid off,
-    f_B is 0.
+    thesis fitness itself (``min(f, C)``; the default ``C`` = 1e6 is ~400× the largest
+    complete-episode fitness of the thesis's action box, so it never binds there). GA,
+    CMA-ES and PPO are all scored by this number. With the aid off, f_B is 0.
 
     ## Starting State
 
@@ -168,12 +172,13 @@ class QuadTrotEnv(gym.Env):
 
     - Termination: the robot falls (|roll| or |pitch| > ``fall_tilt`` rad, or the trunk centre
       below ``fall_height`` m); or the simulation diverges (``info["diverged"] = True``; the
-      observation is the last finite state — never NaN). **A fall always scores worse than
-      finishing**: a fallen or diverged episode's fitness is its fitness so far
-      extrapolated to the whole window, ``f(t_fall)`` (not the share ``(t_fall / T)
-      f(t_fall)``, which would make an early fall cheap), plus ``fall_penalty``; the fall
-      step's reward terms are ``−(f(t_fall) − F(t_prev))``, so the return is still exactly
-      −fitness.
+      observation is the last finite state — never NaN). **Every fall scores worse than every
+      completion**, by construction: a complete episode scores ``min(f, C)`` with ``C`` the
+      ``fitness_ceiling`` (in the fitness's units, default 1e6), a fallen or diverged one
+      ``C + fall_penalty · (1 − t_fall / T)`` whatever its fitness so far — above every
+      complete episode (strictly, for ``fall_penalty > 0``), and the earlier the fall the
+      worse. The fall step's ``reward_fall`` makes up the difference, so the return is still
+      exactly −fitness.
     - Truncation: after ``episode_duration`` seconds (default 7.5 s: six steps at the slowest
       thesis frequency, 0.8 Hz, §5.4.2).
 

@@ -8,15 +8,21 @@
 //! ([`crate::task::fitness`]): with `F(t) = (t / T) f(t)`, where `f(t)` is the fitness of the
 //! episode so far and `T` the episode duration, the balance and energy terms are
 //! `r_B = −ΔF_B` and `r_E = −ΔF_E`, so that they telescope: over an episode that runs to `T`,
-//! `Σ r_B = −f_B` and `Σ r_E = −f_E` exactly. `reward = w_B r_B + w_E r_E + r_fall`, with
-//! `r_fall = −fall_penalty` on the step where the robot falls and 0 otherwise; the episode
-//! return is minus the episode fitness reported at the end.
+//! `Σ r_B = −f_B` and `Σ r_E = −f_E` exactly. `reward = w_B r_B + w_E r_E + r_fall`, where
+//! the ordering term `r_fall` is 0 except on the last step of an episode, where it makes the
+//! return exactly minus the episode fitness reported at the end (below).
 //!
-//! **Falls score worse than finishing.** An episode that falls (or diverges) at `t_fall` is
-//! scored as if its fitness so far held for the whole window, `F = f(t_fall)` (not the share
-//! `(t_fall / T) f(t_fall)`, which would make an early fall cheap), plus `fall_penalty`. The
-//! fall step's terms are then `−(f(t_fall) − F(t_prev))` per fitness, so the rewards still
-//! telescope to exactly `−F`.
+//! **Every fall scores worse than every completion** (issue 9), by construction, with the
+//! fitness ceiling `C` ([`EnvConfig::fitness_ceiling`], in the fitness's units):
+//! - a complete episode scores `min(f(T), C)`, the thesis fitness unless it exceeds `C`
+//!   (then `r_fall = f(T) − C` on its last step); the default `C` = 1e6 never binds in the
+//!   thesis's action box (see the keyword's docs);
+//! - an episode that falls (or diverges) at `t_fall` scores `C + fall_penalty (1 − t_fall/T)`
+//!   whatever its fitness so far, so it is worse than every complete episode (strictly, for
+//!   `fall_penalty > 0`), and an earlier fall worse than a later one. Its fall step's balance
+//!   and energy terms are the usual shares; `r_fall = −(C + fall_penalty (1 − t_fall/T) −
+//!   F(t_fall))` makes up the difference, so the rewards still telescope to exactly minus
+//!   the score.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -63,8 +69,12 @@ pub struct EnvConfig {
     pub fall_tilt: f64,
     /// The robot has fallen when the trunk centre is lower than this, m.
     pub fall_height: f64,
-    /// Added to the episode fitness when the robot falls.
+    /// An episode that falls at `t_fall` scores `fitness_ceiling + fall_penalty (1 − t_fall/T)`
+    /// (module docs), in the fitness's units.
     pub fall_penalty: f64,
+    /// The ceiling `C` of a complete episode's fitness, `min(f(T), C)`, and the base score of
+    /// a fall (module docs), in the fitness's units (N·m, J/m or their weighted sum).
+    pub fitness_ceiling: f64,
 }
 
 impl Default for EnvConfig {
@@ -85,6 +95,7 @@ impl Default for EnvConfig {
             fall_tilt: 0.5,
             fall_height: 0.25,
             fall_penalty: 100.0,
+            fitness_ceiling: crate::task::spec::FITNESS_CEILING,
         }
     }
 }
@@ -145,6 +156,8 @@ impl EnvConfig {
             check_range(name, value, k.low, k.high)?;
         }
         check_non_negative("fall_penalty", self.fall_penalty)?;
+        let k = crate::task::spec::keyword("fitness_ceiling").expect("a listed keyword");
+        check_range("fitness_ceiling", self.fitness_ceiling, k.low, k.high)?;
         check_positive("dt", self.model.integrator.dt)?;
         Ok(())
     }
@@ -436,10 +449,8 @@ impl EnvCore {
         result.diverged = self.diverged;
         result.truncated = !result.terminated && self.decisions >= c.episode_decisions;
         // t / T; exactly 1 at the end of a complete episode (the summed time step drifts by
-        // ulps from T), so that its fitness is exactly the thesis fitness f(T). A fallen or
-        // diverged episode is extrapolated to the whole window (scale 1: its fitness so far,
-        // f(t_fall), stands for the whole episode) and then penalised; see `summary`.
-        let scale = if result.truncated || result.terminated {
+        // ulps from T), so that its fitness is exactly the thesis fitness f(T).
+        let scale = if result.truncated {
             1.0
         } else {
             self.acc.time / c.episode_duration()
@@ -449,8 +460,11 @@ impl EnvCore {
         result.reward_balance = wb * -(shares.0 - self.shares.0);
         result.reward_energy = we * -(shares.1 - self.shares.1);
         self.shares = shares;
+        let so_far = wb * shares.0 + we * shares.1;
         if result.terminated {
-            result.reward_fall = -c.fall_penalty;
+            result.reward_fall = -(self.fall_score() - so_far);
+        } else if result.truncated && so_far > c.fitness_ceiling {
+            result.reward_fall = so_far - c.fitness_ceiling;
         }
         result.reward = result.reward_balance + result.reward_energy + result.reward_fall;
         result.x_position = self.state.base_position.x;
@@ -497,18 +511,28 @@ impl EnvCore {
         Ok(())
     }
 
+    /// The score of an episode that fell or diverged at `t_fall` (the simulated time):
+    /// `C + fall_penalty (1 − t_fall / T)` (module docs).
+    fn fall_score(&self) -> f64 {
+        let c = &self.config;
+        c.fitness_ceiling + c.fall_penalty * (1.0 - self.acc.time / c.episode_duration())
+    }
+
     /// The episode's fitness values so far (final once the episode ended).
     pub fn summary(&self) -> EpisodeSummary {
         let c = &self.config;
         let (wb, we) = c.fitness.weights(c.balance_weight, c.energy_weight);
-        let penalty = if self.fell || self.diverged {
-            c.fall_penalty
+        let so_far = wb * self.shares.0 + we * self.shares.1;
+        let fitness = if self.fell || self.diverged {
+            self.fall_score()
+        } else if self.done {
+            so_far.min(c.fitness_ceiling)
         } else {
-            0.0
+            so_far
         };
         let v = self.acc.mean_velocity();
         EpisodeSummary {
-            fitness: wb * self.shares.0 + we * self.shares.1 + penalty,
+            fitness,
             fitness_balance: self.acc.balance(),
             fitness_energy: self.acc.energy(),
             fitness_weighted: self

@@ -8,4 +8,5 @@ pub mod env;
 pub mod fitness;
 pub mod observation;
 pub mod outcome;
+pub mod refusal;
 pub mod spec;

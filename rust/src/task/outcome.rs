@@ -12,7 +12,9 @@ pub struct StepResult {
     pub reward_balance: f64,
     /// `w_E r_E` with `r_E = −ΔF_E` (weighted).
     pub reward_energy: f64,
-    /// `−fall_penalty` on a fall, else 0.
+    /// The ordering term ([`crate::task::env`]): on the step an episode falls or diverges
+    /// at `t_fall`, `−(fitness_ceiling + fall_penalty (1 − t_fall/T) − F(t_fall))`; on the last
+    /// step of a complete episode whose fitness exceeds `fitness_ceiling`, the excess; else 0.
     pub reward_fall: f64,
     /// Trunk centre x after the step, world frame, m.
     pub x_position: f64,
@@ -49,9 +51,10 @@ impl StepResult {
 /// The episode's fitness values, reported when it ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpisodeSummary {
-    /// The selected fitness of the episode, `−return`: for a complete episode exactly the
-    /// thesis fitness f(T); for one that fell or diverged at `t_fall`, `f(t_fall)` (extrapolated
-    /// to the whole window) plus `fall_penalty`; for one still running, `(t / T) f(t)`.
+    /// The selected fitness of the episode, `−return`: for a complete episode the thesis
+    /// fitness `min(f(T), fitness_ceiling)` (exactly f(T) below the ceiling); for one that fell
+    /// or diverged at `t_fall`, `fitness_ceiling + fall_penalty (1 − t_fall / T)`, worse than
+    /// every complete episode; for one still running, `(t / T) f(t)`.
     pub fitness: f64,
     /// f_B (eq. 5.4) over the simulated time, N·m.
     pub fitness_balance: f64,

@@ -5,17 +5,17 @@
 //! turns them into an [`EnvConfig`].
 //!
 //! Besides its own range, a keyword is cross-checked against the others where the explicit
-//! integration needs it, by the one derivation of [`crate::physics::stability`] (the bounds of
-//! [`ModelParams::validate`], which every model passes): every value [`build_config`] accepts
-//! runs.
+//! integration needs it, by the one derivation of [`crate::physics::stability`] (the bounds
+//! of [`crate::physics::model::ModelParams::validate`], which every model passes;
+//! [`crate::task::refusal`] names the keyword): every value [`build_config`] accepts runs.
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::{CpgParams, Gait};
-use crate::physics::model::ModelParams;
-use crate::physics::stability::{scaled_servo, stable_limits, SAFETY};
+use crate::physics::stability::scaled_servo;
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
+use crate::task::refusal::check_stability;
 
 /// The type of a keyword's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +89,7 @@ pub const FITNESSES: &[&str] = &["balance", "energy", "weighted"];
 pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
 
 /// Every keyword, in documentation order. Defaults are the thesis's where it states one.
-pub const KEYWORDS: [Keyword; 21] = [
+pub const KEYWORDS: [Keyword; 22] = [
     Keyword {
         name: "target_velocity",
         kind: Kind::Range,
@@ -183,7 +183,15 @@ pub const KEYWORDS: [Keyword; 21] = [
         0.0,
         1e9,
         "-",
-        "added to the full-window fitness of an episode that falls",
+        "a fall at t scores fitness_ceiling + fall_penalty · (1 − t/T)",
+    ),
+    float(
+        "fitness_ceiling",
+        FITNESS_CEILING,
+        1.0,
+        1e12,
+        "-",
+        "C: a complete episode scores min(f, C), in the fitness's units; a fall scores above it",
     ),
     float(
         "dt",
@@ -250,6 +258,17 @@ pub const KEYWORDS: [Keyword; 21] = [
 /// below the start leaves the first step alone; whether the gait then sags below it is a
 /// genuine fall.
 pub const FALL_HEIGHT_MAX: f64 = 0.49;
+
+/// Default `fitness_ceiling` `C`, in the fitness's units (N·m for balance, J/m for energy):
+/// a complete episode scores `min(f, C)` and a fall `C + fall_penalty (1 − t_fall / T)`
+/// ([`crate::task::env`]). It never binds in the thesis's box: over an 8 × 8 grid of the
+/// default action box (step height 0.03–0.1 m × step frequency 0.8–2.5 Hz, trot, aid on,
+/// 7.5 s) at the thesis's 0.1, 0.3 and 0.6 m/s every episode completes, and the largest
+/// fitnesses are f_B = 357 N·m, f_E = 2460 J/m and f_B + f_E = 2817 (all at 0.6 m/s), three
+/// orders of magnitude below it. f_E is unbounded above (eq. 6.1 divides by
+/// `max(V̄, 0.005 m/s)`: ~1.3e5 J/m for a gait that stands still), so the ceiling sits above
+/// that too; a user with larger weights can raise it up to 1e12.
+pub const FITNESS_CEILING: f64 = 1e6;
 
 /// Looks a keyword up by name.
 pub fn keyword(name: &str) -> Option<&'static Keyword> {
@@ -417,6 +436,7 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.fall_tilt = num("fall_tilt")?;
     c.fall_height = num("fall_height")?;
     c.fall_penalty = num("fall_penalty")?;
+    c.fitness_ceiling = num("fitness_ceiling")?;
     let m = &mut c.model;
     m.integrator.dt = dt;
     m.contact.stiffness = num("contact_stiffness")?;
@@ -429,84 +449,6 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     check_stability(m, scale, &|name| get(name).is_some())?;
     c.validate()?;
     Ok(c)
-}
-
-/// Refuses the stability-checked keywords beyond the bounds of
-/// [`crate::physics::stability::check_integrable`] (and the friction-ε bound of
-/// [`crate::physics::stability::min_friction_epsilon`]) for the model `m`, whose servo gains
-/// are already multiplied by `scale`; `set(name)` says whether the caller gave the keyword.
-/// The error names the keyword the caller set: a spring, damper or gain scale over its bound
-/// with the others as given, or `dt` when only `dt` was given (then with the largest `dt` at
-/// which the rest passes).
-fn check_stability(m: &ModelParams, scale: f64, set: &dyn Fn(&str) -> bool) -> Result<(), Error> {
-    let lim = stable_limits(m)?;
-    let dt = m.integrator.dt;
-    let c = &m.contact;
-    let why = format!(
-        "at dt = {dt} s: semi-implicit Euler is stable only for (k dt² + 2 c dt)/m < 4, \
-         kept within a safety factor {SAFETY} (rust/src/physics/stability.rs)"
-    );
-    let over = [
-        (
-            "contact_stiffness",
-            c.stiffness,
-            lim.contact_stiffness,
-            format!("N/m with contact_damping = {} N·s/m {why}", c.damping),
-        ),
-        (
-            "contact_damping",
-            c.damping,
-            lim.contact_damping,
-            format!("N·s/m with contact_stiffness = {} N/m {why}", c.stiffness),
-        ),
-        (
-            "slip_stiffness",
-            c.slip_stiffness,
-            lim.slip_stiffness,
-            format!("N/m {why}"),
-        ),
-        (
-            "servo_gain_scale",
-            scale,
-            scale * lim.servo_scale,
-            format!("(kp × scale, kd × √scale) {why}"),
-        ),
-    ]
-    .into_iter()
-    .filter(|(_, value, limit, _)| value > limit)
-    .collect::<Vec<_>>();
-    let given = over.iter().find(|(name, ..)| set(name));
-    if let Some((name, value, limit, unit)) = given.or(over.first().filter(|_| !set("dt"))) {
-        return Err(Error::invalid(
-            name,
-            value,
-            &format!("at most {limit:.4e} {unit}"),
-        ));
-    }
-    if !over.is_empty() || dt > lim.dt {
-        return Err(Error::invalid(
-            "dt",
-            dt,
-            &format!(
-                "at most {:.4e} s for the springs, dampers and servo gains as set: \
-                 semi-implicit Euler is stable only for (k dt² + 2 c dt)/m < 4, kept within a \
-                 safety factor {SAFETY} (rust/src/physics/stability.rs)",
-                lim.dt
-            ),
-        ));
-    }
-    if c.friction_epsilon < lim.friction_epsilon {
-        return Err(Error::invalid(
-            "friction_epsilon",
-            c.friction_epsilon,
-            &format!(
-                "at least {:.4e} m/s = 0.1 m/s · (friction / 0.8) · (dt / 1 ms) at friction = {} \
-                 and dt = {dt} s, the viscous friction gain of the default (eq. 3.18)",
-                lim.friction_epsilon, c.friction
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// The base CPG parameters of a gait (those an action does not set): thesis §4.2 — walk/crawl
@@ -523,6 +465,7 @@ pub fn gait_defaults(gait: Gait) -> CpgParams {
 mod tests {
     use super::*;
     use crate::physics::model::ModelParams;
+    use crate::physics::stability::stable_limits;
 
     #[test]
     fn the_defaults_are_the_default_config_and_every_keyword_is_listed_once() {
