@@ -82,8 +82,10 @@ def evaluate(
     Returns
     -------
     fitness : array (n,)
-        The episode fitness (``info["fitness"]`` = −return) of each row; a fallen row scores
-        its extrapolated fitness plus the penalty, worse than completing.
+        The episode fitness (``info["fitness"]`` = −return) of each row: ``min(f, C)`` for a
+        complete episode, ``C + fall_penalty · (1 − t_fall / T)`` for one that fell or
+        diverged (``C`` = ``fitness_ceiling``, default 1e6), so every fall scores worse than
+        every completion.
     infos : list of n dicts
         The episode summaries (f_B, f_E, weighted, mean velocity, cost of transport, fell …).
 
