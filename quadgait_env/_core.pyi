@@ -111,8 +111,9 @@ OBSERVATION_LAYOUT: Final[list[tuple[str, int]]]
 
 STEP_INFO_KEYS: Final[list[str]]
 """The per-step info keys besides ``diverged``: ``reward_balance``, ``reward_energy``,
-``reward_fall`` (weighted; they sum to the reward), ``x_position`` (m), ``x_velocity`` (m/s),
-``step_size`` (m)."""
+``reward_fall`` (weighted; they sum to the reward; ``reward_fall`` is the ordering term of a
+fall or of a complete episode above ``fitness_ceiling``), ``x_position`` (m), ``x_velocity``
+(m/s), ``step_size`` (m)."""
 
 SUMMARY_KEYS: Final[list[str]]
 """The episode-summary keys (:meth:`EnvCoreHandle.summary`)."""
@@ -253,7 +254,9 @@ class Simulator:
             in [0.3, 0.56].
 
     Raises:
-        ValueError: a parameter out of range, naming it and the allowed range.
+        ValueError: a parameter out of range, naming it and the allowed range; or a spring,
+            damper or servo gain that semi-implicit Euler cannot integrate at ``dt``, naming
+            it and its largest allowed value (rust/src/physics/stability.rs).
     """
 
     def __new__(
