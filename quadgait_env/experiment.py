@@ -297,8 +297,19 @@ class ExperimentOptions:
             return True
         return abs(mean_velocity - velocity) / velocity <= self.speed_tol
 
-    def penalised(self, fitness: float, mean_velocity: float, velocity: float) -> float:
-        """The GA's score of an episode: its fitness, or the speed-tolerance penalty."""
+    def penalised(
+        self, fitness: float, mean_velocity: float, velocity: float, fell: bool = False
+    ) -> float:
+        """The GA's score of an episode: its fitness, or the speed-tolerance penalty.
+
+        With ``speed_tol`` set, an episode that falls (or diverges) is infeasible whatever its
+        speed, and ranks after every complete infeasible one: ``SPEED_PENALTY * (2 + error)``
+        against ``SPEED_PENALTY * (1 + error)`` (errors are below 1 for any speed under
+        twice the command; above that the ranking is by error alone). Without it, the env's
+        fall score (``fitness_ceiling`` and up) already ranks falls last.
+        """
+        if self.speed_tol is not None and fell:
+            return SPEED_PENALTY * (2.0 + abs(mean_velocity - velocity) / velocity)
         if self.speed_feasible(mean_velocity, velocity):
             if fitness >= SPEED_PENALTY:
                 raise RuntimeError(

@@ -125,7 +125,8 @@ class CachedEvaluator:
         fitness, info = self.cache[key]
         if self.options is None:
             return fitness
-        return self.options.penalised(fitness, info["mean_velocity"], self.velocity)
+        fell = bool(info["fell"] or info["diverged"])
+        return self.options.penalised(fitness, info["mean_velocity"], self.velocity, fell)
 
     def info(self, params: np.ndarray) -> dict[str, Any]:
         """The episode summary of an evaluated row (genes with ``options``, else params)."""

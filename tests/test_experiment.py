@@ -95,6 +95,10 @@ def test_speed_tolerance_ranks_every_feasible_individual_first():
     slower = options.penalised(1.0, 0.1, v)
     assert SPEED_PENALTY < slow < slower
     assert ExperimentOptions().penalised(1.0, 0.1, v) == 1.0  # off by default
+    # A fall is infeasible even at the commanded speed, and ranks after every complete
+    # infeasible individual with a speed error below 1.
+    fallen = options.penalised(1e6, 0.2, v, fell=True)
+    assert fallen > options.penalised(1.0, 0.01, v) > slower
 
 
 @pytest.mark.parametrize(
