@@ -59,6 +59,7 @@ __all__ = [
     "evaluate",
     "robot_urdf",
     "simulate",
+    "simulate_batch",
 ]
 
 JOINT_NAMES: Final[list[str]]
@@ -473,7 +474,35 @@ class Rollout:
         (step_height, step_size, step_frequency, duty_factor, stance_height, foot_spread,
         coupling, amplitude_gain; the gait's defaults filled in), changes (as complete
         parameter dicts), duration, virtual_aid, seed, reset_noise, hold_until_locked,
-        record_interval, dt, max_tilt, min_height."""
+        record_interval, dt, max_tilt, min_height, switch_duration, switch_shape,
+        switch_phase."""
+
+    @property
+    def simulated_time(self) -> float:
+        """Simulated time of the completed physics steps, s."""
+
+    @property
+    def final_base_position(self) -> tuple[float, float, float]:
+        """Trunk centre position after the last completed step, world frame, m."""
+
+    @property
+    def energy(self) -> float:
+        """Actuator energy ``Σ_steps Σ_j |τ_j q̇_j| dt`` of every completed step, J (eq. 6.1's
+        numerator times the duration; exact, not from the samples)."""
+
+    @property
+    def aid_impulse(self) -> tuple[float, float, float]:
+        """``Σ_steps |u| dt`` of the walking-aid torques (roll, pitch, yaw; eq. 5.3), N·m·s:
+        eq. 5.4's f_B times the duration, per axis (0 with the aid off)."""
+
+    @property
+    def tilt_square_integral(self) -> tuple[float, float]:
+        """``Σ_steps φ² dt`` of trunk roll and pitch, rad²·s (RMS tilt =
+        ``sqrt(integral / simulated_time)``)."""
+
+    @property
+    def switch_start(self) -> float | None:
+        """When the gait switch began, s; None without a switch (or if the run ended first)."""
 
     def __len__(self) -> int:
         """Number of samples."""
@@ -501,6 +530,9 @@ def simulate(
     dt: float = 1e-3,
     max_tilt: float = 0.5,
     min_height: float = 0.25,
+    switch_duration: float = 0.0,
+    switch_shape: str = "linear",
+    switch_phase: float | None = None,
 ) -> Rollout:
     """Walks the thesis robot with the closed loop of Chapter 4 (Fig. 4.8): at every physics
     step the Kuramoto CPG (eqs. 4.1-4.3) gives toe-tip targets in the hip frames, the leg IK
@@ -551,11 +583,28 @@ def simulate(
         dt: physics time step, s, [1e-6, 0.01].
         max_tilt: fall threshold on |roll| and |pitch|, rad, [0.01, 1.5].
         min_height: fall threshold on the trunk-centre height, m, [0, 1].
+        switch_duration: s, [0, 10]. 0: the connection matrix is replaced at once (§4.4);
+            otherwise each leg's phase offset moves from the old gait's to the new gait's
+            over this time (and the connection matrix of eq. 4.1 with them).
+        switch_shape: ``"linear"`` (weight s of the new offsets at switch fraction s) or
+            ``"smooth"`` (3s² − 2s³).
+        switch_phase: rad, [0, 2π): if given, the switch begins at the first step at or
+            after ``switch_time`` at which FL's CPG phase passes this value.
 
     Raises:
         ValueError: an argument is out of range, NaN or inconsistent; the message starts with
             its name.
     """
+
+def simulate_batch(
+    scenarios: Sequence[Mapping[str, Any]], *, num_threads: int = 0
+) -> list[Rollout]:
+    """Runs one :func:`simulate` per scenario (a dict of its keyword arguments, ``gait``
+    included; unknown keys are refused) in parallel on ``num_threads`` Rust threads (0 = one
+    per core, at most 256) with the GIL released. Each run owns its state and generator, so
+    the rollouts are bit-identical to calling :func:`simulate` one by one, on any thread
+    count. Every scenario is validated before any is simulated; a ``ValueError`` names the
+    scenario index and the parameter."""
 
 @final
 class EnvCoreHandle:

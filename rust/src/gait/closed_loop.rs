@@ -241,6 +241,43 @@ pub struct ParamChange {
     pub params: CpgParams,
 }
 
+/// How the phase offsets (and so the connection matrix of eq. 4.1) move across a gait switch
+/// of nonzero [`WalkConfig::switch_duration`]: with `s` the elapsed fraction of the switch,
+/// each offset is `old + w(s) (new − old)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SwitchShape {
+    /// `w(s) = s`.
+    #[default]
+    Linear,
+    /// `w(s) = 3 s² − 2 s³` (smoothstep: zero rate of change at both ends).
+    Smooth,
+}
+
+impl SwitchShape {
+    /// The weight `w(s)` of the new offsets at switch fraction `s` in [0, 1].
+    pub fn weight(self, s: f64) -> f64 {
+        match self {
+            SwitchShape::Linear => s,
+            SwitchShape::Smooth => s * s * (3.0 - 2.0 * s),
+        }
+    }
+
+    /// Lower-case name ("linear", "smooth").
+    pub fn name(self) -> &'static str {
+        match self {
+            SwitchShape::Linear => "linear",
+            SwitchShape::Smooth => "smooth",
+        }
+    }
+}
+
+/// Whether the forward phase arc from `from` to `to` (rad, one step of a phase that only
+/// advances) passes `target` (rad); all three are compared modulo 2π.
+fn crossed(from: f64, to: f64, target: f64) -> bool {
+    let tau = std::f64::consts::TAU;
+    (target - from).rem_euclid(tau) <= (to - from).rem_euclid(tau)
+}
+
 /// A walking scenario for [`simulate`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct WalkConfig {
@@ -255,6 +292,17 @@ pub struct WalkConfig {
     /// Optional gait switch `(gait, time)` (§4.4: crawl → trot at 4 s), time in s within
     /// `[0, duration]`: the connection matrix is replaced, phases and amplitudes continue.
     pub switch: Option<(Gait, f64)>,
+    /// Duration of the switch, s, in [0, 10]: 0 replaces the connection matrix at once (§4.4);
+    /// otherwise the phase offsets move from the old gait's to the new gait's over this time
+    /// along [`WalkConfig::switch_shape`] ([`Cpg::set_offsets`] at every step) and reach the
+    /// new gait's exactly at its end.
+    pub switch_duration: f64,
+    /// Interpolation of the offsets during a switch of nonzero duration.
+    pub switch_shape: SwitchShape,
+    /// Optional phase trigger, rad in [0, 2π): the switch then begins at the first step at or
+    /// after the switch time during whose preceding step FL's CPG phase θ_FL passed this
+    /// value (at most one cycle later).
+    pub switch_phase: Option<f64>,
     /// Parameter changes (Fig. 4.1: frequency and amplitude modulation), in nondecreasing
     /// time order within `[0, duration]`.
     pub changes: Vec<ParamChange>,
@@ -284,6 +332,9 @@ impl WalkConfig {
             duration: 20.0,
             aid: false,
             switch: None,
+            switch_duration: 0.0,
+            switch_shape: SwitchShape::Linear,
+            switch_phase: None,
             changes: Vec::new(),
             hold_until_locked: true,
             seed: 0,
@@ -303,6 +354,16 @@ impl WalkConfig {
         check_range("duration", self.duration, dt, 600.0)?;
         if let Some((_, time)) = self.switch {
             check_range("switch_time", time, 0.0, self.duration)?;
+        }
+        check_range("switch_duration", self.switch_duration, 0.0, 10.0)?;
+        if let Some(phase) = self.switch_phase {
+            if !(phase.is_finite() && (0.0..std::f64::consts::TAU).contains(&phase)) {
+                return Err(Error::invalid(
+                    "switch_phase",
+                    phase,
+                    "a finite number in [0, 2π) rad",
+                ));
+            }
         }
         let mut earliest = 0.0;
         for (i, change) in self.changes.iter().enumerate() {
@@ -385,6 +446,21 @@ pub struct Rollout {
     pub fall_time: Option<f64>,
     /// Whether the integration diverged ([`Error::Diverged`]); the run then stops too.
     pub diverged: bool,
+    /// Simulated time of the completed physics steps, s.
+    pub simulated_time: f64,
+    /// Trunk centre position after the last completed step, world, m.
+    pub final_base_position: [f64; 3],
+    /// Actuator energy of every completed step, `Σ_steps Σ_j |τ_j q̇_j| dt`, J (the numerator
+    /// of eq. 6.1's f_E times the duration; exact, not from the samples).
+    pub energy: f64,
+    /// `Σ_steps |u| dt` of each walking-aid torque (roll, pitch, yaw; eq. 5.3), N·m·s: eq. 5.4's
+    /// f_B times the duration, per axis.
+    pub aid_impulse: [f64; 3],
+    /// `Σ_steps φ² dt` of trunk roll and pitch, rad²·s (the RMS tilt is
+    /// `sqrt(integral / simulated_time)`).
+    pub tilt_square_integral: [f64; 2],
+    /// When the gait switch began, s (`None` without a switch or before it).
+    pub switch_start: Option<f64>,
 }
 
 impl Rollout {
@@ -419,6 +495,21 @@ impl Rollout {
         self.phase_error.push(walker.cpg.phase_errors());
         self.in_swing.push(walker.cpg.in_swing());
         self.clamped.push(walker.clamped());
+    }
+
+    /// Adds one completed physics step from `before` to `after` (forces in `data`) to the
+    /// running integrals.
+    fn accumulate(&mut self, before: &State, after: &State, data: &Data, dt: f64) {
+        self.energy += data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
+        for (sum, u) in self.aid_impulse.iter_mut().zip(data.aid_torque) {
+            *sum += u.abs() * dt;
+        }
+        let [roll, pitch, _] = before.roll_pitch_yaw();
+        self.tilt_square_integral[0] += roll * roll * dt;
+        self.tilt_square_integral[1] += pitch * pitch * dt;
+        self.simulated_time = after.time;
+        let p = after.base_position;
+        self.final_base_position = [p.x, p.y, p.z];
     }
 
     /// Number of samples.
@@ -482,17 +573,47 @@ pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
     let mut data = Data::default();
     let steps = (config.duration / dt).round() as usize;
     let mut switch = config.switch;
+    // An interpolated switch in progress: (start time, old offsets, new gait).
+    let mut blending: Option<(f64, [f64; 4], Gait)> = None;
+    let mut previous_phase = walker.cpg.phases()[0];
     let mut changes = config.changes.iter().peekable();
     let mut rollout = Rollout::default();
     let samples = steps.div_ceil(stride);
     rollout.time.reserve(samples);
+    rollout.final_base_position = [
+        state.base_position.x,
+        state.base_position.y,
+        state.base_position.z,
+    ];
     for i in 0..steps {
         // Half a step of slack so that an event time on the grid is not missed by rounding.
         let due = |time: f64| state.time + 0.5 * dt >= time;
+        let phase = walker.cpg.phases()[0];
         if let Some((gait, time)) = switch {
-            if due(time) {
-                walker.cpg.set_gait(gait);
+            let on_phase = config
+                .switch_phase
+                .is_none_or(|target| i > 0 && crossed(previous_phase, phase, target));
+            if due(time) && on_phase {
+                if config.switch_duration > 0.0 {
+                    blending = Some((state.time, walker.cpg.offsets(), gait));
+                } else {
+                    walker.cpg.set_gait(gait);
+                }
+                rollout.switch_start = Some(state.time);
                 switch = None;
+            }
+        }
+        previous_phase = phase;
+        if let Some((start, old, gait)) = blending {
+            let s = (state.time - start) / config.switch_duration;
+            if s + 0.5 * dt / config.switch_duration >= 1.0 {
+                walker.cpg.set_gait(gait);
+                blending = None;
+            } else {
+                let w = config.switch_shape.weight(s);
+                let new = gait.phase_offsets();
+                let offsets = std::array::from_fn(|l| old[l] + w * (new[l] - old[l]));
+                walker.cpg.set_offsets(offsets).map_err(cpg_error)?;
             }
         }
         while let Some(change) = changes.next_if(|c| due(c.time)) {
@@ -503,6 +624,7 @@ pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
             rollout.diverged = true;
             break;
         }
+        rollout.accumulate(&before, &state, &data, dt);
         if i % stride == 0 {
             // `data` holds the kinematics and forces evaluated at `before`.
             rollout.record(model, &before, &data, &before_walker);
@@ -514,4 +636,32 @@ pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
         }
     }
     Ok(rollout)
+}
+
+/// Runs every `(model, config)` job with [`simulate`] on a pool of `threads` workers
+/// (0 = one per core), in parallel (rayon). Each run owns its state and generator, so the
+/// results are bit-identical to running the jobs one by one, whatever `threads` is.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for an unusable thread count; per job, as [`simulate`].
+pub fn simulate_batch(
+    jobs: &[(Model, WalkConfig)],
+    threads: usize,
+) -> Result<Vec<Result<Rollout, Error>>, Error> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| {
+            Error::invalid(
+                "num_threads",
+                threads,
+                &format!("a usable thread count ({e})"),
+            )
+        })?;
+    Ok(pool.install(|| {
+        jobs.par_iter()
+            .map(|(model, config)| simulate(model, config))
+            .collect()
+    }))
 }

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::gait::closed_loop::{
-    simulate as run, thesis_params, FallCriterion, ParamChange, Rollout as RustRollout, WalkConfig,
+    simulate as run, simulate_batch as run_batch, thesis_params, FallCriterion, ParamChange,
+    Rollout as RustRollout, SwitchShape, WalkConfig,
 };
 use crate::gait::cpg::CpgParams;
 use crate::gait::cpg::Gait;
@@ -149,6 +150,18 @@ struct Rollout {
     diverged: bool,
     #[pyo3(get)]
     params: Py<PyDict>,
+    #[pyo3(get)]
+    simulated_time: f64,
+    #[pyo3(get)]
+    final_base_position: (f64, f64, f64),
+    #[pyo3(get)]
+    energy: f64,
+    #[pyo3(get)]
+    aid_impulse: (f64, f64, f64),
+    #[pyo3(get)]
+    tilt_square_integral: (f64, f64),
+    #[pyo3(get)]
+    switch_start: Option<f64>,
     samples: usize,
 }
 
@@ -177,6 +190,12 @@ impl Rollout {
             fall_time: r.fall_time,
             diverged: r.diverged,
             params,
+            simulated_time: r.simulated_time,
+            final_base_position: r.final_base_position.into(),
+            energy: r.energy,
+            aid_impulse: r.aid_impulse.into(),
+            tilt_square_integral: r.tilt_square_integral.into(),
+            switch_start: r.switch_start,
             samples: r.len(),
         })
     }
@@ -206,13 +225,239 @@ impl Rollout {
     }
 }
 
+/// The arguments of one `simulate` run (defaults as in its signature).
+struct Scenario {
+    gait: String,
+    cpg: [Option<f64>; 8],
+    duration: f64,
+    virtual_aid: bool,
+    switch_to: Option<String>,
+    switch_time: Option<f64>,
+    switch_duration: f64,
+    switch_shape: String,
+    switch_phase: Option<f64>,
+    seed: i128,
+    reset_noise: f64,
+    hold_until_locked: bool,
+    record_interval: f64,
+    dt: f64,
+    max_tilt: f64,
+    min_height: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            gait: "trot".into(),
+            cpg: [None; 8],
+            duration: 20.0,
+            virtual_aid: false,
+            switch_to: None,
+            switch_time: None,
+            switch_duration: 0.0,
+            switch_shape: "linear".into(),
+            switch_phase: None,
+            seed: 0,
+            reset_noise: 0.005,
+            hold_until_locked: true,
+            record_interval: 0.01,
+            dt: 1e-3,
+            max_tilt: 0.5,
+            min_height: 0.25,
+        }
+    }
+}
+
+/// Every key a `simulate_batch` scenario dict may hold (the `simulate` keywords).
+const SCENARIO_KEYS: [&str; 16] = [
+    "gait",
+    "duration",
+    "virtual_aid",
+    "switch_to",
+    "switch_time",
+    "switch_duration",
+    "switch_shape",
+    "switch_phase",
+    "changes",
+    "seed",
+    "reset_noise",
+    "hold_until_locked",
+    "record_interval",
+    "dt",
+    "max_tilt",
+    "min_height",
+];
+
+/// Extracts `d[key]` as `T` if present, naming the scenario and key on a type error.
+fn item<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
+    d: &Bound<'py, PyDict>,
+    key: &str,
+    index: usize,
+) -> PyResult<Option<T>> {
+    match d.get_item(key)? {
+        None => Ok(None),
+        Some(v) if v.is_none() => Ok(None),
+        Some(v) => v.extract().map(Some).map_err(|_| {
+            PyValueError::new_err(format!(
+                "scenarios[{index}].{key} = {v} is invalid: wrong type for this keyword"
+            ))
+        }),
+    }
+}
+
+impl Scenario {
+    /// Reads a scenario dict (keys as the `simulate` keywords; unknown keys refused).
+    fn from_dict(d: &Bound<'_, PyDict>, index: usize) -> PyResult<Scenario> {
+        for key in d.keys() {
+            let key: String = key.extract()?;
+            if !SCENARIO_KEYS.contains(&key.as_str()) && !CPG_FIELDS.contains(&key.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "scenarios[{index}] has key {key:?}: expected simulate() keywords ({}, {})",
+                    SCENARIO_KEYS.join(", "),
+                    CPG_FIELDS.join(", ")
+                )));
+            }
+        }
+        let mut s = Scenario::default();
+        if let Some(v) = item(d, "gait", index)? {
+            s.gait = v;
+        }
+        for (slot, name) in s.cpg.iter_mut().zip(CPG_FIELDS) {
+            *slot = item(d, name, index)?;
+        }
+        macro_rules! read {
+            ($field:ident) => {
+                if let Some(v) = item(d, stringify!($field), index)? {
+                    s.$field = v;
+                }
+            };
+        }
+        read!(duration);
+        read!(virtual_aid);
+        read!(switch_duration);
+        read!(switch_shape);
+        read!(seed);
+        read!(reset_noise);
+        read!(hold_until_locked);
+        read!(record_interval);
+        read!(dt);
+        read!(max_tilt);
+        read!(min_height);
+        s.switch_to = item(d, "switch_to", index)?;
+        s.switch_time = item(d, "switch_time", index)?;
+        s.switch_phase = item(d, "switch_phase", index)?;
+        Ok(s)
+    }
+
+    /// Validates the scenario and returns its model, configuration and `Rollout.params`.
+    fn prepare(
+        &self,
+        py: Python<'_>,
+        changes: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(Model, WalkConfig, Py<PyDict>)> {
+        let initial = parse_gait("gait", &self.gait)?;
+        let seed = u64::try_from(self.seed).map_err(|_| {
+            PyValueError::new_err(format!(
+                "seed = {} is invalid: expected an integer in [0, 2**64)",
+                self.seed
+            ))
+        })?;
+        let switch = match (&self.switch_to, self.switch_time) {
+            (None, None) => None,
+            (Some(to), time) => Some((parse_gait("switch_to", to)?, time.unwrap_or(4.0))),
+            (None, Some(t)) => {
+                return Err(PyValueError::new_err(format!(
+                    "switch_time = {t} is invalid: it needs switch_to (the gait to switch to)"
+                )))
+            }
+        };
+        let switch_shape = match self.switch_shape.as_str() {
+            "linear" => SwitchShape::Linear,
+            "smooth" => SwitchShape::Smooth,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "switch_shape = {other:?} is invalid: expected 'linear' or 'smooth'"
+                )))
+            }
+        };
+        let mut params = thesis_params(initial);
+        for (name, value) in CPG_FIELDS.iter().zip(self.cpg) {
+            if let (Some(slot), Some(v)) = (field(&mut params, name), value) {
+                *slot = v;
+            }
+        }
+        let changes = match changes {
+            Some(obj) => parse_changes(obj, params)?,
+            None => Vec::new(),
+        };
+        let config = WalkConfig {
+            gait: initial,
+            params,
+            duration: self.duration,
+            aid: self.virtual_aid,
+            switch,
+            switch_duration: self.switch_duration,
+            switch_shape,
+            switch_phase: self.switch_phase,
+            changes,
+            hold_until_locked: self.hold_until_locked,
+            seed,
+            reset_noise: self.reset_noise,
+            record_interval: self.record_interval,
+            fall: FallCriterion {
+                max_tilt: self.max_tilt,
+                min_height: self.min_height,
+            },
+        };
+        let change_dicts: Vec<(f64, Py<PyDict>)> = config
+            .changes
+            .iter()
+            .map(|c| {
+                let d = PyDict::new(py);
+                for name in CPG_FIELDS {
+                    let mut p = c.params;
+                    d.set_item(name, *field(&mut p, name).expect("a CPG field"))?;
+                }
+                Ok((c.time, d.unbind()))
+            })
+            .collect::<PyResult<_>>()?;
+        let mut model_params = ModelParams::default();
+        model_params.integrator.dt = self.dt;
+        let model = Model::new(model_params).map_err(to_py_err)?;
+        config.validate(self.dt).map_err(to_py_err)?;
+
+        let d = PyDict::new(py);
+        d.set_item("gait", initial.name())?;
+        d.set_item("switch_to", switch.map(|(g, _)| g.name()))?;
+        d.set_item("switch_time", switch.map(|(_, t)| t))?;
+        d.set_item("switch_duration", self.switch_duration)?;
+        d.set_item("switch_shape", switch_shape.name())?;
+        d.set_item("switch_phase", self.switch_phase)?;
+        for name in CPG_FIELDS {
+            d.set_item(name, *field(&mut params, name).expect("a CPG field"))?;
+        }
+        d.set_item("changes", change_dicts)?;
+        d.set_item("duration", self.duration)?;
+        d.set_item("virtual_aid", self.virtual_aid)?;
+        d.set_item("seed", seed)?;
+        d.set_item("reset_noise", self.reset_noise)?;
+        d.set_item("hold_until_locked", self.hold_until_locked)?;
+        d.set_item("record_interval", self.record_interval)?;
+        d.set_item("dt", self.dt)?;
+        d.set_item("max_tilt", self.max_tilt)?;
+        d.set_item("min_height", self.min_height)?;
+        Ok((model, config, d.unbind()))
+    }
+}
+
 /// Runs the closed loop CPG → IK → servos → dynamics (see the `.pyi` stub).
 #[pyfunction]
 #[pyo3(signature = (gait="trot", *, step_height=None, step_size=None, step_frequency=None,
     duration=20.0, virtual_aid=false, switch_to=None, switch_time=None, changes=None, seed=0,
     reset_noise=0.005, hold_until_locked=true, duty_factor=None, stance_height=None,
     foot_spread=None, coupling=None, amplitude_gain=None, record_interval=0.01, dt=1e-3,
-    max_tilt=0.5, min_height=0.25))]
+    max_tilt=0.5, min_height=0.25, switch_duration=0.0, switch_shape="linear",
+    switch_phase=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -237,99 +482,86 @@ fn simulate(
     dt: f64,
     max_tilt: f64,
     min_height: f64,
+    switch_duration: f64,
+    switch_shape: &str,
+    switch_phase: Option<f64>,
 ) -> PyResult<Rollout> {
-    let initial = parse_gait("gait", gait)?;
-    let seed = u64::try_from(seed).map_err(|_| {
-        PyValueError::new_err(format!(
-            "seed = {seed} is invalid: expected an integer in [0, 2**64)"
-        ))
-    })?;
-    let switch = match (switch_to, switch_time) {
-        (None, None) => None,
-        (Some(to), time) => Some((parse_gait("switch_to", to)?, time.unwrap_or(4.0))),
-        (None, Some(t)) => {
-            return Err(PyValueError::new_err(format!(
-                "switch_time = {t} is invalid: it needs switch_to (the gait to switch to)"
-            )))
-        }
-    };
-    let mut params = thesis_params(initial);
-    let given = [
-        step_height,
-        step_size,
-        step_frequency,
-        duty_factor,
-        stance_height,
-        foot_spread,
-        coupling,
-        amplitude_gain,
-    ];
-    for (name, value) in CPG_FIELDS.iter().zip(given) {
-        if let (Some(slot), Some(v)) = (field(&mut params, name), value) {
-            *slot = v;
-        }
-    }
-    let changes = match changes {
-        Some(obj) => parse_changes(obj, params)?,
-        None => Vec::new(),
-    };
-    let config = WalkConfig {
-        gait: initial,
-        params,
+    let scenario = Scenario {
+        gait: gait.into(),
+        cpg: [
+            step_height,
+            step_size,
+            step_frequency,
+            duty_factor,
+            stance_height,
+            foot_spread,
+            coupling,
+            amplitude_gain,
+        ],
         duration,
-        aid: virtual_aid,
-        switch,
-        changes,
-        hold_until_locked,
+        virtual_aid,
+        switch_to: switch_to.map(Into::into),
+        switch_time,
+        switch_duration,
+        switch_shape: switch_shape.into(),
+        switch_phase,
         seed,
         reset_noise,
+        hold_until_locked,
         record_interval,
-        fall: FallCriterion {
-            max_tilt,
-            min_height,
-        },
+        dt,
+        max_tilt,
+        min_height,
     };
-    let changes: Vec<(f64, Py<PyDict>)> = config
-        .changes
-        .iter()
-        .map(|c| {
-            let d = PyDict::new(py);
-            for name in CPG_FIELDS {
-                let mut p = c.params;
-                d.set_item(name, *field(&mut p, name).expect("a CPG field"))?;
-            }
-            Ok((c.time, d.unbind()))
-        })
-        .collect::<PyResult<_>>()?;
-    let mut model_params = ModelParams::default();
-    model_params.integrator.dt = dt;
-    let model = Model::new(model_params).map_err(to_py_err)?;
-    config.validate(dt).map_err(to_py_err)?;
+    let (model, config, params) = scenario.prepare(py, changes)?;
     let rollout = py.detach(|| run(&model, &config)).map_err(to_py_err)?;
+    Rollout::new(py, &rollout, params)
+}
 
-    let d = PyDict::new(py);
-    d.set_item("gait", initial.name())?;
-    d.set_item("switch_to", switch.map(|(g, _)| g.name()))?;
-    d.set_item("switch_time", switch.map(|(_, t)| t))?;
-    for name in CPG_FIELDS {
-        d.set_item(name, *field(&mut params, name).expect("a CPG field"))?;
+/// Runs many `simulate` scenarios as one parallel batch (see the `.pyi` stub).
+#[pyfunction]
+#[pyo3(signature = (scenarios, *, num_threads=0))]
+fn simulate_batch(
+    py: Python<'_>,
+    scenarios: &Bound<'_, PyAny>,
+    num_threads: usize,
+) -> PyResult<Vec<Rollout>> {
+    if num_threads > 256 {
+        return Err(PyValueError::new_err(format!(
+            "num_threads = {num_threads} is invalid: expected an integer in [0, 256]"
+        )));
     }
-    d.set_item("changes", changes)?;
-    d.set_item("duration", duration)?;
-    d.set_item("virtual_aid", virtual_aid)?;
-    d.set_item("seed", seed)?;
-    d.set_item("reset_noise", reset_noise)?;
-    d.set_item("hold_until_locked", hold_until_locked)?;
-    d.set_item("record_interval", record_interval)?;
-    d.set_item("dt", dt)?;
-    d.set_item("max_tilt", max_tilt)?;
-    d.set_item("min_height", min_height)?;
-    Rollout::new(py, &rollout, d.unbind())
+    let mut jobs = Vec::new();
+    let mut params = Vec::new();
+    for (i, item) in scenarios.try_iter()?.enumerate() {
+        let item = item?;
+        let d = item.cast::<PyDict>().map_err(|_| {
+            PyValueError::new_err(format!(
+                "scenarios[{i}] is invalid: expected a dict of simulate() keywords"
+            ))
+        })?;
+        let scenario = Scenario::from_dict(d, i)?;
+        let changes = d.get_item("changes")?.filter(|c| !c.is_none());
+        let (model, config, p) = scenario
+            .prepare(py, changes.as_ref())
+            .map_err(|e| PyValueError::new_err(format!("scenarios[{i}]: {}", e.value(py))))?;
+        jobs.push((model, config));
+        params.push(p);
+    }
+    let results = py
+        .detach(|| run_batch(&jobs, num_threads))
+        .map_err(to_py_err)?;
+    results
+        .into_iter()
+        .zip(params)
+        .map(|(r, p)| Rollout::new(py, &r.map_err(to_py_err)?, p))
+        .collect()
 }
 
 /// Adds `simulate` and `Rollout` to the native module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Rollout>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     Ok(())
 }
