@@ -232,7 +232,9 @@ class GaitProblem(Problem):
         """Episode summaries of the rows of ``x`` (checked), one batch call."""
         x = self.check(x)
         n = len(x)
-        seeds = [self.seed] * n if self.seed_mode == "common" else list(range(self.seed, self.seed + n))
+        seeds = (
+            [self.seed] * n if self.seed_mode == "common" else list(range(self.seed, self.seed + n))
+        )
         if self.batch is None:
             _, infos = evaluate(x, seed=seeds, num_threads=self.num_threads, **self.env_kwargs)
         else:
@@ -256,7 +258,9 @@ class GaitProblem(Problem):
                 cols.append(np.abs(v_bar - self.velocity) / self.velocity - self.speed_tolerance)
             else:
                 cols.append(
-                    np.array([1.0 if (info["fell"] or info["diverged"]) else -1.0 for info in infos])
+                    np.array(
+                        [1.0 if (info["fell"] or info["diverged"]) else -1.0 for info in infos]
+                    )
                 )
         return np.stack(cols, axis=1) if cols else np.zeros((len(x), 0))
 
