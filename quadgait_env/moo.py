@@ -34,7 +34,13 @@ from typing import Any
 import numpy as np
 from pymoo.core.problem import Problem
 
-from quadgait_env.envs.quadtrot import ACTION_BOUNDS, ACTION_DIMS, make_config, to_action
+from quadgait_env.envs.quadtrot import (
+    ACTION_BOUNDS,
+    ACTION_DIMS,
+    ACTION_UNITS,
+    make_config,
+    to_action,
+)
 from quadgait_env.evaluation import evaluate
 from quadgait_env.tuning import STEP_SIZE_RANGE
 
@@ -279,8 +285,6 @@ class GaitProblem(Problem):
 
 
 def _unit(action_params: Sequence[str], j: int) -> str:
-    from quadgait_env.envs.quadtrot import ACTION_UNITS
-
     k = 0
     for p in action_params:
         k += ACTION_DIMS[p]

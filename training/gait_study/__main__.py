@@ -37,7 +37,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
         "pareto": {"pop": 20, "gens": 10, "samples": 48, "seed": 1},
         "ga": {"population": 20, "generations": 20},
         "episode": {"episode_duration": 7.5},
-        "energetics_speeds": [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8],
+        "energetics_speeds": [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
         "energetics": {"popsize": 8, "gens": 8},
         "energetics_seeds": [0, 1, 2],
         "ramp": {"v0": 0.05, "v1": 0.6, "hold0": 3.0, "ramp": 10.0, "hold1": 3.0},
@@ -64,6 +64,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
 def _validate_final(r: dict[str, Any]) -> None:
     for m in r["runs"]:
         require_finite([m["energy_per_metre"], m["tilt"], m["distance"]], "transition measures")
+        if "window_tilt" not in m or not isinstance(m["feasible"], bool):
+            raise ValueError("transition measures incomplete")
+    require_finite(r["trace"]["time"], "transition trace")
 
 
 def run_study(
@@ -85,7 +88,7 @@ def run_study(
         + len(en.GAITS) * len(s["energetics_speeds"]) * len(s["energetics_seeds"])
         + 2
         + len(s["transition_seeds"])
-        + 1
+        + 2
     )
     bar = tqdm(total=n_tasks, desc="gait study", disable=not progress, file=sys.stderr)
     timing: dict[str, float] = {}
@@ -168,7 +171,7 @@ def run_study(
 
     def run_finals(name: str, z: dict[str, Any]) -> dict[str, Any]:
         sums = backend.simulate([ramp.scenario(z, seed, 0.02) for seed in s["final_episode_seeds"]])
-        runs = [tr.measures(x, ramp) for x in sums]
+        runs = [tr.measures(x, ramp, z["switch_duration"]) for x in sums]
         return {"name": name, "variables": z, "runs": runs, "trace": _trace(sums[0], ramp)}
 
     finals = {}
@@ -197,6 +200,16 @@ def run_study(
         "transition_evolved",
         {**ramp_key, "variables": best["best"]["variables"], "seeds": s["final_episode_seeds"]},
         lambda: run_finals("evolved", best["best"]["variables"]),
+        _validate_final,
+    )
+    bar.update()
+    # Ablation: the evolved switch with both cadence scales reset to 1, to separate the effect
+    # of the switch itself from that of the retuned cadences.
+    switch_only = dict(best["best"]["variables"], cadence_walk=1.0, cadence_trot=1.0)
+    finals["evolved_switch_only"] = parts.get(
+        "transition_evolved_switch_only",
+        {**ramp_key, "variables": switch_only, "seeds": s["final_episode_seeds"]},
+        lambda: run_finals("evolved_switch_only", switch_only),
         _validate_final,
     )
     bar.update()

@@ -193,6 +193,8 @@ def analyse(fronts: dict[tuple[str, float], dict[str, Any]]) -> list[dict[str, A
                     "extent_fE": extent[1],
                     "regret_fE_of_balance_optimum": regret_e,
                     "regret_fB_of_energy_optimum": regret_b,
+                    "excess_fE_of_balance_optimum": (b_star[1] - e_star[1]) / e_star[1],
+                    "excess_fB_of_energy_optimum": (e_star[0] - b_star[0]) / b_star[0],
                     "spearman_front": spearman(front[:, 0], front[:, 1]),
                     "spearman_random": spearman(fr[:, 0], fr[:, 1]),
                     "random_feasible": len(fr),

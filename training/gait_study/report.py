@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from training.gait_study import energetics as en  # noqa: E402
+from training.gait_study import transition as tr  # noqa: E402
 from training.gait_study.common import write_atomic, write_csv  # noqa: E402
 
 #: §8 claim criterion: at a velocity, balanced and energy-efficient locomotion are "similar"
@@ -115,6 +116,7 @@ def _csvs(out: Path, r: dict[str, Any]) -> None:
                     z["cadence_trot"],
                     m["energy_per_metre"],
                     m["tilt"],
+                    m["window_tilt"],
                     m["peak_tilt"],
                     m["distance_error"],
                     m["fell"],
@@ -136,6 +138,7 @@ def _csvs(out: Path, r: dict[str, Any]) -> None:
             "cadence_trot",
             "energy_per_metre",
             "rms_tilt",
+            "window_rms_tilt",
             "peak_tilt",
             "distance_error",
             "fell",
@@ -208,7 +211,7 @@ def _fig_cot(path: Path, r: dict[str, Any]) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("commanded speed, m/s (achieved within 10 %)")
     ax.set_ylabel("cost of transport P / (m g v)")
-    ax.set_title("Best CMA-ES gait per CPG pattern (aid off; median, min–max over seeds)")
+    ax.set_title("Best CMA-ES gait per CPG pattern (aid off; median, min–max)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -222,22 +225,26 @@ def _fig_transition(path: Path, r: dict[str, Any]) -> None:
         "abrupt_4s": "abrupt at 4 s (thesis)",
         "abrupt_crossover": "abrupt at crossover",
         "evolved": "evolved",
+        "evolved_switch_only": "evolved switch, cadence 1",
     }
     first = True
     for name, fin in r["finals"].items():
-        tr = fin["trace"]
-        t = np.array(tr["time"])
+        trace = fin["trace"]
+        t = np.array(trace["time"])
         if first:
-            a1.plot(t, tr["commanded"], "k--", lw=1, label="commanded")
+            a1.plot(t, trace["commanded"], "k--", lw=1, label="commanded")
             first = False
-        (line,) = a1.plot(t, tr["velocity_x"], lw=0.8, label=labels[name])
-        tilt = np.hypot(tr["roll"], tr["pitch"])
+        # Mean over 0.5 s (about one trot cycle) so that the curves can be told apart.
+        k = max(1, int(round(0.5 / (t[1] - t[0])))) if len(t) > 1 else 1
+        vx = np.convolve(trace["velocity_x"], np.ones(k) / k, mode="same")
+        (line,) = a1.plot(t, vx, lw=1.0, label=labels[name])
+        tilt = np.hypot(trace["roll"], trace["pitch"])
         a2.plot(t, tilt, lw=0.8, color=line.get_color())
         ts = fin["runs"][0]["switch_start"]
         if ts is not None:
             for ax in (a1, a2):
                 ax.axvline(ts, color=line.get_color(), lw=0.6, ls=":")
-    a1.set_ylabel("trunk x velocity, m/s")
+    a1.set_ylabel("x velocity (0.5 s mean), m/s")
     a2.set_ylabel("|(roll, pitch)|, rad")
     a2.set_xlabel("time, s")
     a1.legend(fontsize=8)
@@ -272,12 +279,15 @@ def findings(r: dict[str, Any]) -> str:
         "7 of 9 velocities (or all, in `--quick`). (ρ over a 2-objective front is −1 by "
         "construction — a front is monotone — and is reported only as a check.) Hypervolume: "
         "objectives normalised per velocity to [0, 1] by the ideal and nadir of every feasible "
-        "point of both spaces, reference point (1.1, 1.1); maximum 1.21.",
+        "point of both spaces, reference point (1.1, 1.1); maximum 1.21. The last column "
+        "(context, not part of the criterion) gives the same cross-costs relative to the "
+        "optimum itself: the regrets' denominators (random ranges) are wider in the richer "
+        "space, which has more bad gaits.",
         "",
         "| space | v m/s | front pts | HV | f_B range of front / random | f_E range of front / "
         "random | regret f_E of f_B-opt | regret f_B of f_E-opt | ρ random | ρ front | "
-        "verdict |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "verdict | f_E excess of f_B-opt / f_E-opt excess of f_B |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     holds: dict[str, int] = {}
     n_v: dict[str, int] = {}
@@ -294,7 +304,9 @@ def findings(r: dict[str, Any]) -> str:
             f"{row['hypervolume']:.3f} | {row['extent_fB']:.0%} | {row['extent_fE']:.0%} | "
             f"{row['regret_fE_of_balance_optimum']:.0%} | "
             f"{row['regret_fB_of_energy_optimum']:.0%} | {_f(row['spearman_random'], 2)} | "
-            f"{_f(row['spearman_front'], 2)} | {'similar' if ok else 'not similar'} |"
+            f"{_f(row['spearman_front'], 2)} | {'similar' if ok else 'not similar'} | "
+            f"{row['excess_fE_of_balance_optimum']:+.0%} / "
+            f"{row['excess_fB_of_energy_optimum']:+.0%} |"
         )
     lines.append("")
     for space in holds:
@@ -413,12 +425,19 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
         "**Criterion (stated before the numbers)**: the evolved transition *beats* a baseline "
         "when, on the mean over the episode seeds, it is at least as good in energy per metre "
         "**and** in RMS trunk tilt, better in at least one by ≥ 2 %, with no fall on any seed; "
-        "*trades off* when better in one and worse in the other.",
+        "*trades off* when better in one and worse in the other. **Switch-effect "
+        "criterion**: the evolved switch itself (`evolved_switch_only`: its switch variables, "
+        "both cadence scales reset to 1) helps when, with no fall, its RMS tilt in the window "
+        f"[t_switch − {tr.WINDOW[0]:g} s, t_switch + d + {tr.WINDOW[1]:g} s] is ≥ 10 % below "
+        "each abrupt baseline's (in its own window). J = ½ (e / e_ref + θ / θ_ref) is the "
+        "evolved objective (ref: `abrupt_4s`, seed 0).",
         "",
-        "| run | switch at v (m/s) | duration s | shape | phase rad | falls | energy J/m | "
-        "RMS tilt rad | peak tilt rad | distance error |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| run | switch at v (m/s) | duration s | shape | phase rad | cadence crawl / trot | "
+        "falls | energy J/m | RMS tilt rad | window RMS tilt rad | peak tilt rad | distance "
+        "error | J |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    ref = r["reference"]
     means = {}
     for name, f in fin.items():
         z = f["variables"]
@@ -426,16 +445,20 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
         e = float(np.mean([m["energy_per_metre"] for m in runs]))
         t = float(np.mean([m["tilt"] for m in runs]))
         falls = sum(m["fell"] for m in runs)
-        means[name] = (e, t, falls)
+        w = float(np.mean([m["window_tilt"] for m in runs]))
+        means[name] = (e, t, falls, w)
+        j = np.mean([tr.objective(m, ref) for m in runs])
         lines.append(
             f"| {name} | {z['switch_speed']:.3f} | {z['switch_duration']:.2f} | {z['shape']} | "
-            f"{_f(z['switch_phase'])} | {falls}/{len(runs)} | {e:.0f} | {t:.4f} | "
+            f"{_f(z['switch_phase'])} | {z['cadence_walk']:.3f} / {z['cadence_trot']:.3f} | "
+            f"{falls}/{len(runs)} | {e:.0f} | {t:.4f} | {w:.4f} | "
             f"{np.mean([m['peak_tilt'] for m in runs]):.3f} | "
-            f"{np.mean([m['distance_error'] for m in runs]):.1%} |"
+            f"{np.mean([m['distance_error'] for m in runs]):.1%} | {j:.3f} |"
         )
     lines.append("")
     ev = means["evolved"]
-    for name in [n for n in means if n != "evolved"]:
+    so = means.get("evolved_switch_only")
+    for name in [n for n in means if n.startswith("abrupt")]:
         b = means[name]
         de, dt = (ev[0] - b[0]) / b[0], (ev[1] - b[1]) / b[1]
         if ev[2] == 0 and de <= 0 and dt <= 0 and min(de, dt) <= -0.02:
@@ -448,4 +471,13 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
             f"- The evolved transition **{verdict}** `{name}`: energy per metre "
             f"{de:+.1%}, RMS tilt {dt:+.1%} (falls: evolved {ev[2]}, {name} {b[2]})."
         )
+        if so is not None:
+            dw = (so[3] - b[3]) / b[3]
+            helps = so[2] == 0 and dw <= -0.10
+            lines.append(
+                f"- The evolved switch alone (cadence 1) **{'helps' if helps else 'does not help'}"
+                f"** against `{name}` in the transition window: window RMS tilt {dw:+.1%}, "
+                f"energy per metre {(so[0] - b[0]) / b[0]:+.1%}, whole-run RMS tilt "
+                f"{(so[1] - b[1]) / b[1]:+.1%}."
+            )
     return lines

@@ -157,9 +157,22 @@ class Ramp:
         }
 
 
-def measures(s: dict[str, Any], ramp: Ramp) -> dict[str, Any]:
-    """Energy per metre, tilt, peak tilt, distance error and feasibility of one summary."""
+#: The transition window around a switch starting at t_s of duration d: [t_s − 1, t_s + d + 3] s.
+WINDOW = (1.0, 3.0)
+
+
+def measures(s: dict[str, Any], ramp: Ramp, switch_duration: float) -> dict[str, Any]:
+    """Energy per metre, RMS tilt over the run and over the transition window (from the
+    samples), peak tilt, distance error and feasibility of one summary."""
     tilt = math.hypot(s["rms_roll"], s["rms_pitch"])
+    t = np.asarray(s["time"])
+    window_tilt = math.nan
+    if s["switch_start"] is not None and len(t):
+        t0, t1 = s["switch_start"] - WINDOW[0], s["switch_start"] + switch_duration + WINDOW[1]
+        k = (t >= t0) & (t <= t1)
+        if np.any(k):
+            sq = np.square(s["roll"])[k] + np.square(s["pitch"])[k]
+            window_tilt = float(np.sqrt(np.mean(sq)))
     peak = max(
         (max(abs(r), abs(p)) for r, p in zip(s["roll"], s["pitch"], strict=True)), default=0.0
     )
@@ -169,6 +182,7 @@ def measures(s: dict[str, Any], ramp: Ramp) -> dict[str, Any]:
     return {
         "energy_per_metre": s["energy_per_metre"],
         "tilt": tilt,
+        "window_tilt": window_tilt,
         "peak_tilt": peak,
         "distance": s["distance"],
         "distance_error": dist_err,
@@ -196,7 +210,7 @@ def evolve(
         a = es.ask()
         zs = [ramp.decode(x) for x in a]
         sums = backend.simulate([ramp.scenario(z, 0, 0.1) for z in zs])
-        ms = [measures(s, ramp) for s in sums]
+        ms = [measures(s, ramp, z["switch_duration"]) for s, z in zip(sums, zs, strict=True)]
         j = np.array([objective(m, ref) for m in ms])
         es.tell(j)
         history.append(float(j.min()))
