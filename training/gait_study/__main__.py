@@ -258,7 +258,9 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--out", required=True, help="output directory (created if missing)")
-    parser.add_argument("--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)")
+    parser.add_argument(
+        "--quick", action="store_true", help="small sizes (under 2 minutes on 2 cores)"
+    )
     parser.add_argument("--fresh", action="store_true", help="ignore stored parts")
     parser.add_argument(
         "--backend",
