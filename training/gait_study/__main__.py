@@ -98,7 +98,14 @@ def run_study(
     fronts: dict[tuple[str, float], dict[str, Any]] = {}
     for v in s["pareto_velocities"]:
         for space in pa.SPACES:
-            key = {"part": "pareto", "space": space, "v": v, **s["pareto"], "episode": episode}
+            key = {
+                "part": "pareto",
+                "space": space,
+                "variables": pa.SPACES[space],
+                "v": v,
+                **s["pareto"],
+                "episode": episode,
+            }
             fronts[(space, v)] = parts.get(
                 f"pareto_{space}_{v:g}",
                 key,
@@ -137,6 +144,11 @@ def run_study(
                     "seed": seed,
                     **s["energetics"],
                     "episode": s["episode"],
+                    # The definitions a stored cell depends on.
+                    "variables": en.PARAMS,
+                    "speed_tolerance": en.SPEED_TOLERANCE,
+                    "penalty": en.PENALTY,
+                    "coast": en.COAST,
                 }
                 cells.append(
                     parts.get(
@@ -167,7 +179,14 @@ def run_study(
     baselines = {"abrupt_4s": ramp.abrupt(4.0)}
     if v_cross is not None:
         baselines["abrupt_crossover"] = ramp.abrupt(ramp.time_at(v_cross))
-    ramp_key = {"part": "transition", "ramp": s["ramp"], "schedules": schedules}
+    ramp_key = {
+        "part": "transition",
+        "ramp": s["ramp"],
+        "schedules": schedules,
+        "variables": tr.VARIABLES,
+        "window": tr.WINDOW,
+        "change_interval": tr.CHANGE_INTERVAL,
+    }
 
     def run_finals(name: str, z: dict[str, Any]) -> dict[str, Any]:
         sums = backend.simulate([ramp.scenario(z, seed, 0.02) for seed in s["final_episode_seeds"]])
