@@ -64,7 +64,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
 def _validate_final(r: dict[str, Any]) -> None:
     for m in r["runs"]:
         require_finite([m["energy_per_metre"], m["tilt"], m["distance"]], "transition measures")
-        if "window_tilt" not in m or not isinstance(m["feasible"], bool):
+        if "final_speed_error" not in m or not isinstance(m["feasible"], bool):
             raise ValueError("transition measures incomplete")
     require_finite(r["trace"]["time"], "transition trace")
 
@@ -186,6 +186,7 @@ def run_study(
         "variables": tr.VARIABLES,
         "window": tr.WINDOW,
         "change_interval": tr.CHANGE_INTERVAL,
+        "speed_tolerance": tr.SPEED_TOLERANCE,
     }
 
     def run_finals(name: str, z: dict[str, Any]) -> dict[str, Any]:

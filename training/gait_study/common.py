@@ -25,7 +25,7 @@ def ramp_summary(r: Any) -> dict[str, Any]:
     """The numbers the transition study needs from a :class:`quadgait_env._core.Rollout`
     (picklable, so that Ray workers return it): distance along world x (m), energy (J),
     energy per metre (J/m), RMS roll and pitch (rad), fell/diverged, switch start (s), and the
-    recorded time, x velocity, roll and pitch samples."""
+    recorded time, x position, x velocity, roll and pitch samples and the final x (m)."""
     t = float(r.simulated_time)
     x0 = float(r.base_position[0, 0]) if len(r) else 0.0
     distance = float(r.final_base_position[0]) - x0
@@ -42,6 +42,8 @@ def ramp_summary(r: Any) -> dict[str, Any]:
         "fall_time": r.fall_time,
         "switch_start": r.switch_start,
         "time": np.asarray(r.time).tolist(),
+        "x": np.asarray(r.base_position)[:, 0].tolist(),
+        "final_x": float(r.final_base_position[0]),
         "velocity_x": np.asarray(r.base_velocity)[:, 0].tolist(),
         "roll": np.asarray(r.roll_pitch_yaw)[:, 0].tolist(),
         "pitch": np.asarray(r.roll_pitch_yaw)[:, 1].tolist(),

@@ -119,6 +119,7 @@ def _csvs(out: Path, r: dict[str, Any]) -> None:
                     m["window_tilt"],
                     m["peak_tilt"],
                     m["distance_error"],
+                    m["final_speed"],
                     m["fell"],
                     m["feasible"],
                     m["switch_start"],
@@ -141,6 +142,7 @@ def _csvs(out: Path, r: dict[str, Any]) -> None:
             "window_rms_tilt",
             "peak_tilt",
             "distance_error",
+            "final_hold_speed",
             "fell",
             "feasible",
             "switch_start",
@@ -419,7 +421,9 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
         "optima. Compared: the thesis's abrupt switch at t = 4 s; an abrupt switch at the "
         f"crossover speed ({_f(r['crossover_speed_used'])} m/s, clipped into the ramp); the "
         f"best of {len(r['evolved_runs'])} CMA-ES runs over switch speed, duration, shape, "
-        "phase and per-gait cadence. Each is re-run on episode seeds "
+        "phase and per-gait cadence, feasible only without a fall, with the run's distance "
+        "within 10 % of ∫ v dt and the final hold's mean speed within 10 % of "
+        f"{ramp.v1:g} m/s. Each is re-run on episode seeds "
         f"{r['settings']['final_episode_seeds']}.",
         "",
         "**Criterion (stated before the numbers)**: the evolved transition *beats* a baseline "
@@ -434,8 +438,8 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
         "",
         "| run | switch at v (m/s) | duration s | shape | phase rad | cadence crawl / trot | "
         "falls | energy J/m | RMS tilt rad | window RMS tilt rad | peak tilt rad | distance "
-        "error | J |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "error | final-hold speed m/s | J |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     ref = r["reference"]
     means = {}
@@ -453,7 +457,8 @@ def _transition_section(r: dict[str, Any]) -> list[str]:
             f"{_f(z['switch_phase'])} | {z['cadence_walk']:.3f} / {z['cadence_trot']:.3f} | "
             f"{falls}/{len(runs)} | {e:.0f} | {t:.4f} | {w:.4f} | "
             f"{np.mean([m['peak_tilt'] for m in runs]):.3f} | "
-            f"{np.mean([m['distance_error'] for m in runs]):.1%} | {j:.3f} |"
+            f"{np.mean([m['distance_error'] for m in runs]):.1%} | "
+            f"{np.mean([m['final_speed'] for m in runs]):.3f} | {j:.3f} |"
         )
     lines.append("")
     ev = means["evolved"]

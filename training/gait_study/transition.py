@@ -16,8 +16,8 @@ d ∈ [0, 3] s, shape (linear/smoothstep), switch phase ∈ [0, 2π), and a cade
 gait s_g ∈ [0.8, 1.25] (frequency × s_g, step size / s_g: same kinematic speed).
 Objective J = ½ (e / e_ref + θ / θ_ref): e the actuator energy per metre over the run (J/m),
 θ = sqrt(RMS roll² + RMS pitch²) (rad), refs from the thesis-style abrupt switch at 4 s
-(seed 0). Infeasible (fell, diverged, or distance off the commanded ∫v dt by > 10 %):
-J = 10 + violation.
+(seed 0). Infeasible (fell, diverged, distance off the commanded ∫v dt by > 10 %, or mean
+speed of the final hold off v1 by > 10 %): J = 10 + violation.
 """
 
 from __future__ import annotations
@@ -33,6 +33,9 @@ from training.gait_study.common import Backend
 from training.gait_study.energetics import PARAMS
 
 CHANGE_INTERVAL = 0.05
+#: Relative tolerance on the run's distance (against ∫ v dt) and on the mean speed of the final
+#: hold (against v1): the ramp's counterpart of part 2's 10 % speed criterion.
+SPEED_TOLERANCE = 0.1
 #: Decision variables: name, low, high (CMA-ES works in [-1, 1] mapped linearly to these).
 VARIABLES = (
     ("switch_speed", 0.0, 1.0),  # fraction of (v0, v1); mapped to m/s in Ramp.decode
@@ -178,6 +181,14 @@ def measures(s: dict[str, Any], ramp: Ramp, switch_duration: float) -> dict[str,
     )
     target = ramp.commanded_distance()
     dist_err = abs(s["distance"] - target) / target
+    # Mean speed over the final hold, from the sample at its start to the final position.
+    hold_start = ramp.hold0 + ramp.ramp
+    k = int(np.searchsorted(t, hold_start - 1e-9)) if len(t) else 0
+    if k < len(t) and s["simulated_time"] > t[k]:
+        v_end = (s["final_x"] - s["x"][k]) / (s["simulated_time"] - t[k])
+    else:
+        v_end = math.nan
+    end_err = abs(v_end - ramp.v1) / ramp.v1 if math.isfinite(v_end) else math.inf
     fell = bool(s["fell"] or s["diverged"])
     return {
         "energy_per_metre": s["energy_per_metre"],
@@ -186,8 +197,10 @@ def measures(s: dict[str, Any], ramp: Ramp, switch_duration: float) -> dict[str,
         "peak_tilt": peak,
         "distance": s["distance"],
         "distance_error": dist_err,
+        "final_speed": v_end,
+        "final_speed_error": end_err,
         "fell": fell,
-        "feasible": (not fell) and dist_err <= 0.1,
+        "feasible": (not fell) and dist_err <= SPEED_TOLERANCE and end_err <= SPEED_TOLERANCE,
         "switch_start": s["switch_start"],
     }
 
@@ -195,7 +208,9 @@ def measures(s: dict[str, Any], ramp: Ramp, switch_duration: float) -> dict[str,
 def objective(m: dict[str, Any], ref: dict[str, Any]) -> float:
     """J of one run's measures against the reference run's."""
     if not m["feasible"]:
-        return 10.0 + max(0.0, m["distance_error"] - 0.1) + (1.0 if m["fell"] else 0.0)
+        excess = max(0.0, m["distance_error"] - SPEED_TOLERANCE)
+        excess += min(10.0, max(0.0, m["final_speed_error"] - SPEED_TOLERANCE))
+        return 10.0 + excess + (1.0 if m["fell"] else 0.0)
     return 0.5 * (m["energy_per_metre"] / ref["energy_per_metre"] + m["tilt"] / ref["tilt"])
 
 
