@@ -34,15 +34,17 @@ from typing import Any
 import numpy as np
 from pymoo.core.problem import Problem
 
-from quadgait_env.envs.quadtrot import (
+from quadgait_env import spec
+from quadgait_env.envs.quadtrot import make_config
+from quadgait_env.evaluation import evaluate
+from quadgait_env.spec import (
     ACTION_BOUNDS,
     ACTION_DIMS,
     ACTION_UNITS,
-    make_config,
+    GAIT_DEFAULTS,
+    STEP_SIZE_RANGE,
     to_action,
 )
-from quadgait_env.evaluation import evaluate
-from quadgait_env.tuning import STEP_SIZE_RANGE
 
 #: Objective names accepted by :class:`GaitProblem` (keys of ``evaluate``'s episode
 #: summaries) and their units.
@@ -223,9 +225,10 @@ class GaitProblem(Problem):
         if "step_size" in cols:
             return x[:, cols["step_size"]]
         if "step_frequency" in cols:
-            return self.velocity / x[:, cols["step_frequency"]]
-        f = make_config(**self.env_kwargs)["cpg"][1]
-        return np.full(len(x), self.velocity / f)
+            f = x[:, cols["step_frequency"]]
+        else:
+            f = np.full(len(x), GAIT_DEFAULTS[self.env_kwargs.get("gait", "trot")][1])
+        return np.array([spec.step_size(self.velocity, fi) for fi in f])
 
     def _columns(self) -> dict[str, int]:
         cols, j = {}, 0

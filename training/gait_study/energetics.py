@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from quadgait_env.cmaes import CMAES
-from quadgait_env.envs.quadtrot import to_action, to_params
+from quadgait_env.spec import to_action, to_params
 from training.gait_study.common import Backend
 
 GAITS = ("walk", "trot", "pace", "bound")

@@ -22,10 +22,11 @@ import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
-from quadgait_env.envs.quadtrot import ACTION_BOUNDS, to_action
+from quadgait_env import spec
+from quadgait_env.spec import ACTION_BOUNDS, to_action
 from quadgait_env.ga import GAConfig
 from quadgait_env.moo import GaitProblem, hypervolume, non_dominated
-from quadgait_env.tuning import STEP_SIZE_RANGE, tune
+from quadgait_env.tuning import tune
 from training.gait_study.common import Backend, require_finite, spearman
 from training.reproduce_thesis import THESIS_TABLES
 
@@ -37,18 +38,12 @@ EPISODE = {"gait": "trot", "virtual_aid": True, "fitness": "weighted", "episode_
 FITNESSES = ("balance", "energy", "weighted")
 
 
-def frequency_interval(v: float) -> tuple[float, float]:
-    """Eq. 5.2's step-frequency interval for eq. 5.1's step size v / f in [0.01, 0.25] m, Hz."""
-    f_lo, f_hi = ACTION_BOUNDS["step_frequency"]
-    return max(f_lo, v / STEP_SIZE_RANGE[1]), min(f_hi, v / STEP_SIZE_RANGE[0])
-
-
 def problem(v: float, space: str, backend: Backend, episode: dict[str, Any]) -> GaitProblem:
     """The study's :class:`GaitProblem` for velocity ``v`` and decision ``space``."""
     names = SPACES[space]
     lo = [ACTION_BOUNDS[n][0] for n in names]
     hi = [ACTION_BOUNDS[n][1] for n in names]
-    lo[1], hi[1] = frequency_interval(v)
+    lo[1], hi[1] = spec.feasible_frequencies(v, strict=True)  # eq. 5.2 through eq. 5.1
     return GaitProblem(
         v,
         action_params=names,
