@@ -23,9 +23,9 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
 from quadgait_env import spec
-from quadgait_env.spec import ACTION_BOUNDS, to_action
 from quadgait_env.ga import GAConfig
 from quadgait_env.moo import GaitProblem, hypervolume, non_dominated
+from quadgait_env.spec import ACTION_BOUNDS, to_action
 from quadgait_env.tuning import tune
 from training.gait_study.common import Backend, require_finite, spearman
 from training.reproduce_thesis import THESIS_TABLES
