@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
 from training.gait_study import energetics as en
 from training.gait_study import pareto as pa
@@ -119,12 +120,19 @@ def run_study(
     config = GAConfig(**s["ga"])
     for v in s["pareto_velocities"]:
         for fit in pa.FITNESSES:
-            key = {"part": "ga", "v": v, "fitness": fit, **s["ga"]}
+            key = {
+                "part": "ga",
+                "v": v,
+                "fitness": fit,
+                **s["ga"],
+                "episode": episode,
+                "options": repr(ExperimentOptions(episode_seed=0)),
+            }
             ga.append(
                 parts.get(
                     f"ga_{fit}_{v:g}",
                     key,
-                    lambda v=v, fit=fit: pa.run_ga(v, fit, backend, config),
+                    lambda v=v, fit=fit: pa.run_ga(v, fit, backend, config, episode),
                     pa.validate_ga,
                 )
             )

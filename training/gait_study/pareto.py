@@ -23,12 +23,13 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
 from quadgait_env import spec
+from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
 from quadgait_env.moo import GaitProblem, hypervolume, non_dominated
 from quadgait_env.spec import ACTION_BOUNDS, to_action
 from quadgait_env.tuning import tune
 from training.gait_study.common import Backend, require_finite, spearman
-from training.reproduce_thesis import THESIS_TABLES
+from training.thesis_reference import THESIS_TABLES
 
 SPACES = {
     "thesis2d": ("step_height", "step_frequency"),
@@ -117,16 +118,29 @@ def validate_front(r: dict[str, Any]) -> None:
         require_finite(r["front_f"], "front")
 
 
-def run_ga(v: float, fitness: str, backend: Backend, config: GAConfig) -> dict[str, Any]:
-    """Our thesis GA (``quadgait_env.tuning.tune``: trot, aid on, seed 0) for one cell, and
-    its optimum's (f_B, f_E)."""
-    r = tune(v, fitness, config=config, seed=0, episode_seed=0, batch=backend.evaluate)
-    info = r.best_info
+def run_ga(
+    v: float, fitness: str, backend: Backend, config: GAConfig, episode: dict[str, Any]
+) -> dict[str, Any]:
+    """Our thesis GA (``quadgait_env.tuning.tune`` with the project's default
+    :class:`quadgait_env.experiment.ExperimentOptions`, episode seed 0, GA seed 0) for one
+    cell; its optimum (h, f) is then evaluated in the fronts' own episode (``episode``, seed
+    0), so that it is comparable with them in (f_B, f_E)."""
+    r = tune(
+        v,
+        fitness,
+        config=config,
+        options=ExperimentOptions(episode_seed=0),
+        seed=0,
+        batch=backend.evaluate,
+    )
+    x = np.array([[r.step_height, r.step_frequency]])
+    kwargs = dict(episode, target_velocity=v, action_params=list(SPACES["thesis2d"]))
+    _, infos = backend.evaluate(to_action(x, SPACES["thesis2d"]), [0], **kwargs)
     return {
         "velocity": v,
         "fitness": fitness,
-        "x": [r.step_height, r.step_frequency],
-        "f": [info["fitness_balance"], info["fitness_energy"]],
+        "x": x[0].tolist(),
+        "f": [infos[0]["fitness_balance"], infos[0]["fitness_energy"]],
         "episodes_simulated": r.episodes_simulated,
     }
 
