@@ -25,6 +25,7 @@ from quadgait_env._core import (
     mass_matrix,
     robot_urdf,
     simulate,
+    simulate_batch,
 )
 from quadgait_env.envs.quadtrot import QuadTrotEnv
 from quadgait_env.envs.vector import QuadTrotVectorEnv
@@ -57,5 +58,6 @@ __all__ = [
     "mass_matrix",
     "robot_urdf",
     "simulate",
+    "simulate_batch",
     "spec",
 ]

@@ -6,8 +6,9 @@
 //! time. Also the two parts of the reference generation on their own.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadgait::gait::closed_loop::{initial_state, thesis_params, walk_step, Walker};
+use quadgait::gait::closed_loop::{thesis_params, walk_step, Walker};
 use quadgait::gait::cpg::Gait;
+use quadgait::gait::scenario::initial_state;
 use quadgait::physics::model::{Model, N_JOINTS};
 use quadgait::{step, Controls, Data};
 use std::hint::black_box;

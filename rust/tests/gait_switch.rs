@@ -1,8 +1,8 @@
 //! Interpolated and phase-triggered gait switches, the running integrals of a rollout and the
-//! parallel batch of `simulate` runs (`gait::closed_loop`).
+//! parallel batch of `simulate` runs (`gait::scenario`).
 
-use quadgait::gait::closed_loop::{simulate, simulate_batch, Rollout, SwitchShape, WalkConfig};
 use quadgait::gait::cpg::{connection_matrix, Gait};
+use quadgait::gait::scenario::{simulate, simulate_batch, Rollout, SwitchShape, WalkConfig};
 use quadgait::physics::model::Model;
 use std::f64::consts::{PI, TAU};
 

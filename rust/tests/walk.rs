@@ -8,12 +8,12 @@
 //! bound; run with `--nocapture` to see the current ones.
 
 use quadgait::gait::closed_loop::{
-    initial_state, simulate, thesis_params, toe_positions_hip, toe_positions_world, walk_step,
-    ParamChange, Rollout, WalkConfig, Walker,
+    thesis_params, toe_positions_hip, toe_positions_world, walk_step, Walker,
 };
 use quadgait::gait::cpg::{connection_matrix, CpgParams, Gait};
 use quadgait::gait::ik::{leg_fk, leg_ik};
 use quadgait::gait::pose::{leg_geometry, stance_joint_angles};
+use quadgait::gait::scenario::{initial_state, simulate, ParamChange, Rollout, WalkConfig};
 use quadgait::math::wrap_pi;
 use quadgait::physics::dynamics::forward_kinematics;
 use quadgait::physics::model::{Model, ModelParams, N_JOINTS};

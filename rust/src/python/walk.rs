@@ -7,12 +7,13 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::gait::closed_loop::{
-    simulate as run, simulate_batch as run_batch, thesis_params, FallCriterion, ParamChange,
-    Rollout as RustRollout, SwitchShape, WalkConfig,
-};
+use crate::gait::closed_loop::{thesis_params, FallCriterion};
 use crate::gait::cpg::CpgParams;
 use crate::gait::cpg::Gait;
+use crate::gait::scenario::{
+    simulate as run, simulate_batch as run_batch, ParamChange, Rollout as RustRollout, SwitchShape,
+    WalkConfig,
+};
 use crate::physics::model::{Model, ModelParams};
 use crate::python::convert::to_py_err;
 
