@@ -76,6 +76,7 @@ fn drop_rest_pose(dt: f64) -> State {
         joint_reference: s.joint_positions,
         servos: false,
         aid: false,
+        push_force: quadgait::physics::spatial::Vec3::zeros(),
     };
     run(&model, &mut s, &controls, 3.0, |_| {});
     s

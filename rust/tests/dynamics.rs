@@ -112,6 +112,7 @@ fn free_floating_conserves_energy_and_momentum() {
             joint_reference: [0.0; N_JOINTS],
             servos: false,
             aid: false,
+            push_force: quadgait::physics::spatial::Vec3::zeros(),
         };
         let mut data = Data::default();
         forward_kinematics(&model, &s, &mut data);

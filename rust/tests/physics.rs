@@ -91,6 +91,7 @@ fn drop_start(model: &Model, lift: f64) -> (State, Controls) {
         joint_reference: s.joint_positions,
         servos: false,
         aid: false,
+        push_force: quadgait::physics::spatial::Vec3::zeros(),
     };
     (s, controls)
 }

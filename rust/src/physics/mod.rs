@@ -1,6 +1,6 @@
 //! The physics layer (thesis Chapter 3): the robot [`model`] (Table 3.1), 6-D [`spatial`]
 //! algebra, [`state`] and scratch data, rigid-body [`dynamics`] (ABA, RNEA, eq. 3.16),
-//! penalty ground [`contact`] (eqs. 3.17–3.19), PD [`servo`]s, the walking [`aid`]
+//! penalty ground [`contact`] (eqs. 3.17–3.19) on a [`terrain`], PD [`servo`]s, the walking [`aid`]
 //! (eq. 5.3), one integrator [`step`] and the [`stability`] bounds on its time step, and the [`urdf`] export.
 
 pub mod aid;
@@ -12,4 +12,5 @@ pub mod spatial;
 pub mod stability;
 pub mod state;
 pub mod step;
+pub mod terrain;
 pub mod urdf;

@@ -33,6 +33,7 @@
 use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::physics::spatial::{Mat3, OffsetKind, SpatialInertia, Vec3};
 use crate::physics::stability::check_integrable;
+use crate::physics::terrain::Terrain;
 
 /// Number of legs.
 pub const N_LEGS: usize = 4;
@@ -144,6 +145,13 @@ pub struct ContactParams {
     pub friction_epsilon: f64,
     /// K_xy, horizontal anti-slip spring to the touchdown point, N/m per point (eq. 3.19).
     pub slip_stiffness: f64,
+    /// Whether the tangential force of eq. 3.19 is capped at Coulomb's cone `B_xy f_z`, the
+    /// anchor being dragged along so that the spring never holds more (stick–slip). Off (the
+    /// thesis's eq. 3.19): the anchor spring holds any tangential load, so nothing ever slides
+    /// farther than `f_xy / K_xy`, even on a slope steeper than the friction angle. On: a
+    /// body on a slope steeper than `atan B_xy` slides at `g (sin θ − B_xy cos θ)`
+    /// (`rust/tests/terrain.rs`).
+    pub friction_cone: bool,
 }
 
 impl Default for ContactParams {
@@ -154,6 +162,7 @@ impl Default for ContactParams {
             friction: 0.8,
             friction_epsilon: 0.1,
             slip_stiffness: 5.0e4,
+            friction_cone: false,
         }
     }
 }
@@ -281,6 +290,9 @@ pub struct Model {
     pub contact_point: [Vec3; N_CONTACTS],
     /// Total mass, kg.
     pub total_mass: f64,
+    /// The ground the contacts act on (default: the thesis's plane z = 0). Set with
+    /// [`Model::with_terrain`]; a height field is shared (`Arc`) by every clone.
+    pub terrain: Terrain,
 }
 
 /// Sign of the hip x offset (+1 front, −1 hind) and y offset (+1 left, −1 right) of leg `l`.
@@ -481,6 +493,7 @@ impl Model {
             contact_body,
             contact_point,
             total_mass,
+            terrain: Terrain::Plane,
         };
         check_integrable(&model)?;
         Ok(model)
@@ -489,6 +502,12 @@ impl Model {
     /// The thesis robot with every default parameter.
     pub fn thesis() -> Model {
         Model::new(ModelParams::default()).expect("the default parameters are valid")
+    }
+
+    /// The same model on `terrain` instead of its current ground.
+    pub fn with_terrain(mut self, terrain: Terrain) -> Model {
+        self.terrain = terrain;
+        self
     }
 
     /// Joint kind index (0 hip1, 1 hip2, 2 knee, 3 ankle) of joint `j`.

@@ -16,6 +16,10 @@ pub struct ContactMemory {
     pub active: [bool; N_CONTACTS],
     /// Touchdown point (x̂, ŷ) of each point, world frame, m; meaningful while `active`.
     pub anchor: [[f64; 2]; N_CONTACTS],
+    /// Ground height ẑ = h(x̂, ŷ) under each anchor, m (0 on the plane): the anchor is
+    /// latched on the surface. A cache of the terrain at `anchor`, recomputed when a state is
+    /// set from outside ([`crate::physics::contact::latch_anchor_heights`]).
+    pub anchor_height: [f64; N_CONTACTS],
 }
 
 impl Default for ContactMemory {
@@ -23,6 +27,7 @@ impl Default for ContactMemory {
         ContactMemory {
             active: [false; N_CONTACTS],
             anchor: [[0.0; 2]; N_CONTACTS],
+            anchor_height: [0.0; N_CONTACTS],
         }
     }
 }

@@ -1,4 +1,4 @@
-//! One physics step: contacts (eqs. 3.17–3.19), walking aid (eq. 5.3), servos, articulated-body
+//! One physics step: contacts (eqs. 3.17–3.19), pushes, walking aid (eq. 5.3), servos, articulated-body
 //! dynamics (eq. 3.16) and semi-implicit Euler integration.
 
 use nalgebra::UnitQuaternion;
@@ -9,6 +9,7 @@ use crate::physics::contact::apply_contacts;
 use crate::physics::dynamics::{aba_from_kinematics, forward_kinematics};
 use crate::physics::model::{Model, N_JOINTS};
 use crate::physics::servo::joint_torques;
+use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
 
 /// What drives the robot during a step.
@@ -20,6 +21,9 @@ pub struct Controls {
     pub servos: bool,
     /// Whether the virtual walking aid of §5.4.1 acts on the trunk.
     pub aid: bool,
+    /// External push on the trunk at its centre of mass (the base origin), world frame, N:
+    /// a perturbation, not part of the thesis model (zero by default, and then not applied).
+    pub push_force: Vec3,
 }
 
 impl Controls {
@@ -29,6 +33,7 @@ impl Controls {
             joint_reference: reference,
             servos: true,
             aid,
+            push_force: Vec3::zeros(),
         }
     }
 }
@@ -84,6 +89,10 @@ pub fn step(
 ) -> Result<(), Error> {
     forward_kinematics(model, state, data);
     apply_contacts(model, state, data);
+    if controls.push_force != Vec3::zeros() {
+        // At the trunk's centre of mass, so no moment; body coordinates like every wrench.
+        data.external_force[0].lin += data.world_placement[0].rot.tr_mul(&controls.push_force);
+    }
     if controls.aid {
         apply_aid(model, state, data);
     } else {
