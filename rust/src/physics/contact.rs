@@ -39,7 +39,7 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
         data.contact_position[i] = p;
         let touching = match field {
             None => p.z <= 0.0,
-            Some(f) => p.z <= f.max_height(),
+            Some(f) => p.z <= f.local_max_height(p.x, p.y),
         };
         let surface = match field {
             Some(f) if touching => f.surface(p.x, p.y),

@@ -1,0 +1,84 @@
+//! The physics step on a height field vs the plane (issue 11: rough terrain ≤ 1.25× the flat
+//! step). Each iteration runs 1000 steps of diagonal-pair gait-like servo references (contacts
+//! make and break) from the same settled state, on: the plane z = 0 (the fast path), rough
+//! ground (RMS 3 cm, correlation 0.3 m, default 40 m × 20 m grid at 5 cm) and a 10° slope.
+//! Results are recorded in BENCHMARKS.md.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::model::Model;
+use quadgait::physics::state::State;
+use quadgait::physics::terrain::{GridExtent, TerrainSpec};
+use quadgait::{step, Controls, Data};
+use std::hint::black_box;
+
+/// Sets the gait-like references of step `k` (as in `benches/step.rs`).
+fn references(standing: &State, controls: &mut Controls, t: f64) {
+    for l in 0..4 {
+        let phase = 2.0 * std::f64::consts::PI * 1.6 * t
+            + if l == 0 || l == 3 {
+                0.0
+            } else {
+                std::f64::consts::PI
+            };
+        let lift = phase.sin().max(0.0);
+        let j = 4 * l;
+        controls.joint_reference[j + 1] =
+            standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
+        controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
+        controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
+    }
+}
+
+fn run(model: &Model, standing: &State, state: &mut State, data: &mut Data, k0: u64, n: u64) {
+    let mut controls = Controls::holding(standing.joint_positions, true);
+    for k in k0..k0 + n {
+        references(standing, &mut controls, k as f64 * model.dt());
+        step(model, state, data, &controls).unwrap();
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let plane = Model::thesis();
+    let extent = GridExtent::default();
+    let cases = [
+        ("plane", TerrainSpec::Flat),
+        (
+            "rough_3cm",
+            TerrainSpec::Rough {
+                rms: 0.03,
+                correlation: 0.3,
+                seed: 1,
+            },
+        ),
+        (
+            "slope_10deg",
+            TerrainSpec::Slope {
+                angle: 10f64.to_radians(),
+                start: -5.0,
+            },
+        ),
+    ];
+    let mut group = c.benchmark_group("step_1000_gait_like");
+    group.sample_size(20);
+    for (name, spec) in cases {
+        let model = plane.clone().with_terrain(spec.build(&extent).unwrap());
+        let standing = standing_state(&model, 0.5, 0.0).unwrap();
+        // Drop from above the local ground and settle for 1 s.
+        let mut settled = standing;
+        settled.base_position.z += model.terrain.height(0.0, 0.0) + 0.1;
+        let mut data = Data::default();
+        run(&model, &standing, &mut settled, &mut data, 0, 1000);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = settled;
+                run(&model, &standing, &mut s, &mut data, 1000, 1000);
+                black_box(s.base_position)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

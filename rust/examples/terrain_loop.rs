@@ -1,0 +1,54 @@
+//! Runs the gait-like stepping of `benches/terrain.rs` on one terrain for a given number of
+//! steps; with `valgrind --tool=callgrind` it counts instructions per step on the plane vs a
+//! height field independently of machine noise. Usage: `terrain_loop {plane|rough|slope} N`.
+
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::model::Model;
+use quadgait::physics::terrain::{GridExtent, TerrainSpec};
+use quadgait::{step, Controls, Data};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let spec = match args.get(1).map(String::as_str) {
+        Some("rough") => TerrainSpec::Rough {
+            rms: 0.03,
+            correlation: 0.3,
+            seed: 1,
+        },
+        Some("slope") => TerrainSpec::Slope {
+            angle: 10f64.to_radians(),
+            start: -5.0,
+        },
+        _ => TerrainSpec::Flat,
+    };
+    let steps: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    let terrain = spec.build(&GridExtent::default()).expect("valid terrain");
+    let model = Model::thesis().with_terrain(terrain);
+    let standing = standing_state(&model, 0.5, 0.0).expect("valid stance");
+    let mut state = standing;
+    state.base_position.z += model.terrain.height(0.0, 0.0) + 0.1;
+    let mut data = Data::default();
+    let mut controls = Controls::holding(standing.joint_positions, true);
+    for k in 0..steps {
+        let t = k as f64 * model.dt();
+        for l in 0..4 {
+            let phase = 2.0 * std::f64::consts::PI * 1.6 * t
+                + if l == 0 || l == 3 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+            let lift = phase.sin().max(0.0);
+            let j = 4 * l;
+            controls.joint_reference[j + 1] =
+                standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
+            controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
+            controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
+        }
+        step(&model, &mut state, &mut data, &controls).expect("no divergence");
+    }
+    println!(
+        "x = {:.4} m, z = {:.4} m after {steps} steps",
+        state.base_position.x, state.base_position.z
+    );
+}
