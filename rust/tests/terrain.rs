@@ -239,3 +239,31 @@ fn robot_on_a_slope_above_the_friction_angle_slides_at_coulomb_acceleration() {
     run(&model, &mut s, &mut data, 0.7);
     assert!((s.base_position - c0).norm() < 0.01);
 }
+
+/// A push is a force at the trunk's centre of mass: in free flight (no gravity, no ground
+/// within reach) the whole robot's momentum changes by `F T`. Exact in continuous time; the
+/// measured COM velocity uses the configuration at the end of each step, while semi-implicit
+/// Euler updates the velocities with the one at its start, so the difference is O(dt) times
+/// the legs' relative motion as the servos react to the acceleration `F/M` ≈ 1.3 m/s²:
+/// allowed 0.1 % of `F T / M` (the measured is ~1e-4).
+#[test]
+fn push_changes_momentum_by_force_times_duration() {
+    let mut p = ModelParams::default();
+    p.integrator.gravity = 0.0;
+    let model = Model::new(p).unwrap();
+    let mut s = standing_state(&model, 0.5, 0.0).unwrap();
+    s.base_position.z += 1.0;
+    let mut data = Data::default();
+    let mut controls = Controls::holding(s.joint_positions, false);
+    controls.push_force = Vector3::new(120.0, -50.0, 0.0);
+    let v0 = com_velocity(&model, &s);
+    for _ in 0..100 {
+        step(&model, &mut s, &mut data, &controls).unwrap();
+    }
+    let dv = com_velocity(&model, &s) - v0;
+    let expected = controls.push_force * 0.1 / model.total_mass;
+    assert!(
+        (dv - expected).norm() < 1e-3 * expected.norm(),
+        "Δv {dv:?} vs {expected:?}"
+    );
+}

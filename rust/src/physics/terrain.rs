@@ -22,6 +22,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{check_range, Error};
+use crate::physics::perturb::standard_normal;
 
 /// Height, m, and gradient `(∂h/∂x, ∂h/∂y)` of the ground at one point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -360,13 +361,6 @@ pub enum TerrainSpec {
     },
 }
 
-/// One standard normal deviate per call (Box–Muller, using one of the pair).
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]: ln is finite
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 /// Separable Gaussian smoothing of unit white noise: kernel `g_k ∝ exp(−(kΔ)²/(2 s²))` with
 /// `s = ℓ/2` (the autocorrelation of the result is then `exp(−r²/(4 s²)) = exp(−r²/ℓ²)`),
 /// normalised to `Σ g_k² = 1` so the result has unit variance per axis.
@@ -383,7 +377,7 @@ fn rough_samples(nx: usize, ny: usize, spacing: f64, correlation: f64, seed: u64
     kernel.iter_mut().for_each(|g| *g /= norm);
     let (wx, wy) = (nx + 2 * r, ny + 2 * r);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let noise: Vec<f64> = (0..wx * wy).map(|_| normal(&mut rng)).collect();
+    let noise: Vec<f64> = (0..wx * wy).map(|_| standard_normal(&mut rng)).collect();
     // Along x: wy rows of nx outputs.
     let mut rows = vec![0.0; nx * wy];
     for j in 0..wy {
