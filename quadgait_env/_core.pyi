@@ -181,6 +181,24 @@ class Simulator:
         virtual_aid: whether the walking aid of §5.4.1 acts from the start.
         stance_height: height of the hips above the ground in the initial standing pose, m,
             in [0.3, 0.56].
+        terrain: the ground (not part of the thesis model; default ``None``: the plane
+            z = 0, bit-identical to the thesis model). A kind name or a dict
+            ``{"kind": ..., ...}``, SI units, angles in rad: ``"flat"``; ``"rough"`` (smooth
+            random bumps: ``rms`` height, m, in [0, 0.2], default 0.02; ``correlation``
+            length ℓ, m, in [4 spacing, 5], default 0.3, autocorrelation
+            rms² exp(-r²/ℓ²); ``seed``, int >= 0, default 0); ``"slope"`` (``angle``, rad, in
+            [-π/4, π/4], default 0.1, rising along +x from x = ``start``, m, default 1);
+            ``"steps"`` (riser ``height``, m, in [-0.3, 0.3], default 0.05; tread ``run``, m,
+            in [4 spacing, 10], default 0.4; first riser at ``start``, default 1). Any kind
+            takes the grid ``x`` = (min, max), default (-5, 35), ``y``, default (-10, 10), m,
+            and ``spacing``, m, default 0.05 (at most 4e6 samples); outside it the ground
+            continues level. Heights are a C¹ quadratic B-spline of the samples; eqs.
+            3.17-3.19 act along the local surface normal. The standing pose is raised so that
+            no contact point starts below the ground.
+        friction_cone: cap the tangential contact force at ``friction`` × normal force,
+            dragging the anti-slip anchor along (stick-slip; default off: the thesis's eq.
+            3.19, whose anchor spring holds any load, so nothing slides even on a slope
+            steeper than the friction angle).
 
     Raises:
         ValueError: a parameter out of range, naming it and the allowed range.
@@ -205,6 +223,8 @@ class Simulator:
         trunk_mass: float = 50.0,
         virtual_aid: bool = False,
         stance_height: float = 0.5,
+        terrain: str | dict[str, object] | None = None,
+        friction_cone: bool = False,
     ) -> Simulator: ...
     def reset(
         self,
@@ -243,6 +263,34 @@ class Simulator:
                 the failing step, and the earlier steps of this call are kept.
         """
 
+    def ground_height(self, x: float, y: float) -> float:
+        """Ground height at world ``(x, y)``, m (0 on the plane).
+
+        Raises:
+            ValueError: NaN/inf coordinates.
+        """
+
+    @property
+    def terrain(self) -> dict[str, object]:
+        """The terrain as a dict (``kind``, its parameters, ``x``, ``y``, ``spacing``); pass
+        it back as ``terrain=`` to rebuild the same ground bit for bit."""
+
+    @property
+    def friction_cone(self) -> bool:
+        """Whether the Coulomb cap of the tangential contact force is on."""
+
+    @property
+    def push_force(self) -> NDArray[np.float64]:
+        """External force on the trunk at its centre of mass, world frame, N, shape (3,),
+        applied at every step until changed (default zeros: none). A perturbation, not part
+        of the thesis model.
+
+        Raises (setter):
+            ValueError: wrong shape, NaN/inf or a component beyond 1e5 N.
+        """
+
+    @push_force.setter
+    def push_force(self, force: ArrayLike) -> None: ...
     @property
     def servos_enabled(self) -> bool:
         """Whether the PD servos act (settable). Off: joints are passive apart from friction

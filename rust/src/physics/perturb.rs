@@ -266,7 +266,7 @@ mod tests {
             last_on = is_on;
         }
         // Each push covers 100 steps of 1 ms; gaps within [0.5, 1.0] s up to one step.
-        assert!(pushes >= 18 && pushes <= 34, "{pushes} pushes in 20 s");
+        assert!((18..=34).contains(&pushes), "{pushes} pushes in 20 s");
         assert!(
             on >= 100 * (pushes - 1) && on <= 100 * pushes + 1,
             "{on} steps on"

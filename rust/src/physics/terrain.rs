@@ -18,7 +18,7 @@
 
 use std::sync::Arc;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{check_range, Error};
@@ -459,6 +459,7 @@ impl TerrainSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::Rng;
 
     fn field(spec: TerrainSpec, extent: &GridExtent) -> Arc<HeightField> {
         match spec.build(extent).unwrap() {

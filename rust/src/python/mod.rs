@@ -12,6 +12,7 @@ use crate::physics::model::{BODY_NAMES, JOINT_NAMES, LEG_NAMES, N_CONTACTS};
 pub mod convert;
 pub mod env;
 pub mod physics;
+pub mod terrain;
 pub mod walk;
 
 /// The native module.

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use crate::error::Error;
 use crate::gait::pose::standing_state;
-use crate::physics::contact::contact_potential_energy;
+use crate::physics::contact::{contact_potential_energy, place_on_ground};
 use crate::physics::dynamics::{
     bias_vector, forward_dynamics as fd, forward_kinematics, kinetic_energy, mass_matrix as mm,
     potential_energy,
@@ -18,6 +18,7 @@ use crate::physics::state::{Data, State};
 use crate::physics::step::{check_state_bounds, Simulator as RustSimulator};
 use crate::physics::urdf::robot_urdf as urdf;
 use crate::python::convert::{finite_vector_arg, run_interruptible, to_py_err, vector_arg};
+use crate::python::terrain::TerrainConfig;
 
 /// The default model, built once.
 fn thesis_model() -> &'static Model {
@@ -173,6 +174,7 @@ fn robot_urdf() -> String {
 struct Simulator {
     inner: RustSimulator,
     stance_height: f64,
+    terrain: TerrainConfig,
 }
 
 impl Simulator {
@@ -192,7 +194,8 @@ impl Simulator {
     #[pyo3(signature = (*, dt=1e-3, gravity=9.81, contact_stiffness=1e5, contact_damping=500.0,
         friction=0.8, friction_epsilon=0.1, slip_stiffness=5e4, kp=None, kd=None,
         torque_limit=None, joint_damping=1.0, aid_stiffness=250.0, aid_damping=1500.0,
-        trunk_mass=50.0, virtual_aid=false, stance_height=0.5))]
+        trunk_mass=50.0, virtual_aid=false, stance_height=0.5, terrain=None,
+        friction_cone=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         dt: f64,
@@ -211,8 +214,11 @@ impl Simulator {
         trunk_mass: f64,
         virtual_aid: bool,
         stance_height: f64,
+        terrain: Option<&Bound<'_, PyAny>>,
+        friction_cone: bool,
     ) -> PyResult<Self> {
-        let p = model_params(
+        let terrain = TerrainConfig::from_py(terrain)?;
+        let mut p = model_params(
             dt,
             gravity,
             contact_stiffness,
@@ -228,13 +234,18 @@ impl Simulator {
             aid_damping,
             trunk_mass,
         )?;
-        let model = Model::new(p).map_err(to_py_err)?;
-        let state = standing_state(&model, stance_height, 0.0).map_err(to_py_err)?;
+        p.contact.friction_cone = friction_cone;
+        let model = Model::new(p)
+            .map_err(to_py_err)?
+            .with_terrain(terrain.build()?);
+        let mut state = standing_state(&model, stance_height, 0.0).map_err(to_py_err)?;
+        place_on_ground(&model, &mut state);
         let mut inner = RustSimulator::new(model, state);
         inner.controls.aid = virtual_aid;
         Ok(Simulator {
             inner,
             stance_height,
+            terrain,
         })
     }
 
@@ -250,7 +261,8 @@ impl Simulator {
         let state = match (q, v) {
             (None, None) => {
                 let h = stance_height.unwrap_or(self.stance_height);
-                let s = standing_state(&self.inner.model, h, 0.0).map_err(to_py_err)?;
+                let mut s = standing_state(&self.inner.model, h, 0.0).map_err(to_py_err)?;
+                place_on_ground(&self.inner.model, &mut s);
                 self.stance_height = h;
                 s
             }
@@ -287,6 +299,36 @@ impl Simulator {
         run_interruptible(py, n, 1000, |k| inner.step_n(k).map_err(to_py_err))
     }
 
+    /// Ground height at world `(x, y)`, m (0 on the flat plane).
+    fn ground_height(&self, x: f64, y: f64) -> PyResult<f64> {
+        crate::error::check_finite("(x, y)", &[x, y]).map_err(to_py_err)?;
+        Ok(self.inner.model.terrain.height(x, y))
+    }
+    #[getter]
+    fn terrain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.terrain.to_py(py)
+    }
+    #[getter]
+    fn friction_cone(&self) -> bool {
+        self.inner.model.params.contact.friction_cone
+    }
+    #[getter]
+    fn push_force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &v3(&self.inner.controls.push_force))
+    }
+    #[setter]
+    fn set_push_force(&mut self, force: &Bound<'_, PyAny>) -> PyResult<()> {
+        let f = finite_vector_arg(force, "push_force", 3)?;
+        if let Some(i) = (0..3).find(|&i| f[i].abs() > 1e5) {
+            return Err(to_py_err(Error::invalid(
+                &format!("push_force[{i}]"),
+                f[i],
+                "|push_force[i]| <= 1e5 N",
+            )));
+        }
+        self.inner.controls.push_force = Vec3::new(f[0], f[1], f[2]);
+        Ok(())
+    }
     #[getter]
     fn servos_enabled(&self) -> bool {
         self.inner.controls.servos
@@ -445,8 +487,12 @@ impl Simulator {
                 .copied()
                 .collect::<Vec<f64>>(),
         )?;
+        d.set_item("contact_anchor_height", s.contact.anchor_height.to_vec())?;
         let c = &self.inner.controls;
         d.set_item("controls", (c.joint_reference.to_vec(), c.servos, c.aid))?;
+        d.set_item("push_force", v3(&c.push_force).to_vec())?;
+        d.set_item("terrain", self.terrain.to_py(py)?)?;
+        d.set_item("friction_cone", p.contact.friction_cone)?;
         d.set_item("stance_height", self.stance_height)?;
         Ok(d)
     }
@@ -475,7 +521,11 @@ impl Simulator {
         let a: (f64, f64) = get("aid")?.extract()?;
         (p.aid.stiffness, p.aid.damping) = a;
         p.robot.trunk_mass = get("trunk_mass")?.extract()?;
-        let model = Model::new(p).map_err(to_py_err)?;
+        p.contact.friction_cone = get("friction_cone")?.extract()?;
+        let terrain = TerrainConfig::from_py(Some(&get("terrain")?))?;
+        let model = Model::new(p)
+            .map_err(to_py_err)?
+            .with_terrain(terrain.build()?);
         let q: Vec<f64> = get("q")?.extract()?;
         let v: Vec<f64> = get("v")?.extract()?;
         let mut state = State::from_qv(&q, &v).map_err(to_py_err)?;
@@ -496,6 +546,15 @@ impl Simulator {
         for i in 0..N_CONTACTS {
             state.contact.anchor[i] = [anchor[2 * i], anchor[2 * i + 1]];
         }
+        let anchor_height: Vec<f64> = get("contact_anchor_height")?.extract()?;
+        if anchor_height.len() != N_CONTACTS {
+            return Err(PyValueError::new_err("contact memory has the wrong size"));
+        }
+        crate::error::check_finite("state contact_anchor_height", &anchor_height)
+            .map_err(to_py_err)?;
+        state.contact.anchor_height.copy_from_slice(&anchor_height);
+        let push: [f64; 3] = get("push_force")?.extract()?;
+        crate::error::check_finite("state push_force", &push).map_err(to_py_err)?;
         let (reference, servos, aid): ([f64; N_JOINTS], bool, bool) = get("controls")?.extract()?;
         crate::error::check_finite("state time", &[state.time]).map_err(to_py_err)?;
         crate::error::check_finite("state contact_anchor", &anchor).map_err(to_py_err)?;
@@ -506,8 +565,10 @@ impl Simulator {
         inner.controls.joint_reference = reference;
         inner.controls.servos = servos;
         inner.controls.aid = aid;
+        inner.controls.push_force = Vec3::from(push);
         self.inner = inner;
         self.stance_height = stance_height;
+        self.terrain = terrain;
         Ok(())
     }
 }
