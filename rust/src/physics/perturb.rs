@@ -37,7 +37,7 @@ impl PushSchedule {
     pub const OFF: PushSchedule = PushSchedule {
         force: 0.0,
         duration: 0.1,
-        interval: [1.0, 3.0],
+        interval: [2.0, 2.0],
     };
 
     /// Checks the ranges in the field docs.
@@ -127,7 +127,8 @@ pub struct Randomization {
     pub trunk_mass: Option<[f64; 2]>,
     /// Ground friction coefficient B_xy range (eq. 3.18), dimensionless.
     pub friction: Option<[f64; 2]>,
-    /// Factor on every servo gain kp and kd, dimensionless.
+    /// Factor on every servo gain: kp × s, kd × √s (same damping ratio, as the env's
+    /// `servo_gain_scale`), dimensionless.
     pub gain_scale: Option<[f64; 2]>,
     /// Contact stiffness K_z range, N/m per point (eq. 3.17).
     pub contact_stiffness: Option<[f64; 2]>,
@@ -149,6 +150,9 @@ impl Randomization {
     /// checking the 16 corners of the box covers its interior. The error names the range and
     /// the corner's failing parameter with its allowed bound.
     pub fn validate(&self, base: &ModelParams) -> Result<(), Error> {
+        if !self.is_on() {
+            return Ok(());
+        }
         let ranges = [
             ("randomize_trunk_mass", self.trunk_mass),
             ("randomize_friction", self.friction),
@@ -201,7 +205,7 @@ impl Randomization {
         }
         if let Some(s) = gain_scale {
             p.servo.kp = base.servo.kp.map(|k| k * s);
-            p.servo.kd = base.servo.kd.map(|k| k * s);
+            p.servo.kd = base.servo.kd.map(|k| k * s.sqrt());
         }
         if let Some(k) = contact_stiffness {
             p.contact.stiffness = k;

@@ -15,7 +15,6 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error::Error;
-use crate::physics::model::Model;
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{robot_boxes, Camera, Renderer};
 use crate::task::action::Units;
@@ -136,7 +135,7 @@ impl EnvCoreHandle {
     #[new]
     fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
         let c = config_from_dict(config)?;
-        let model = Model::new(c.model).map_err(to_py_err)?;
+        let model = c.build_model().map_err(to_py_err)?;
         let inner = EnvCore::new(Arc::new(c), Arc::new(model)).map_err(to_py_err)?;
         Ok(EnvCoreHandle {
             inner,

@@ -9,7 +9,6 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::physics::model::Model;
 use crate::task::action::Units;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
@@ -51,7 +50,7 @@ impl Batch {
         if n == 0 {
             return Err(Error::invalid("num_envs", 0, "at least 1"));
         }
-        let model = Arc::new(Model::new(config.model)?);
+        let model = Arc::new(config.build_model()?);
         let config = Arc::new(config);
         let env = EnvCore::new(config, model)?;
         let summary = env.summary();
@@ -200,7 +199,7 @@ pub fn evaluate(
         ));
     }
     crate::error::check_finite("params", actions)?;
-    let model = Arc::new(Model::new(config.model)?);
+    let model = Arc::new(config.build_model()?);
     let template = EnvCore::new(Arc::new(config), model)?;
     let pool = thread_pool(threads)?;
     pool.install(|| {

@@ -25,8 +25,13 @@ use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
 use crate::gait::cpg::{CpgParams, Gait};
 use crate::gait::pose::standing_state;
+use crate::physics::contact::place_on_ground;
 use crate::physics::model::{Model, ModelParams};
+use crate::physics::perturb::{standard_normal, PushSchedule, Pusher, Randomization};
+use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
+use crate::physics::step::{step, Controls};
+use crate::physics::terrain::{GridExtent, TerrainSpec};
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 pub use crate::task::outcome::{EpisodeSummary, StepResult};
@@ -65,6 +70,16 @@ pub struct EnvConfig {
     pub fall_height: f64,
     /// Added to the episode fitness when the robot falls.
     pub fall_penalty: f64,
+    /// The ground (default flat: the thesis's plane), on the default grid.
+    pub terrain: TerrainSpec,
+    /// Pushes on the trunk (default off).
+    pub push: PushSchedule,
+    /// Per-reset randomisation of model parameters (default off).
+    pub randomization: Randomization,
+    /// Standard deviation of the Gaussian noise added to the sensed observation components
+    /// 1–42 (trunk angles, rates, velocities, height, joint angles and rates; their units),
+    /// drawn per decision; 0 (default): none.
+    pub observation_noise: f64,
 }
 
 impl Default for EnvConfig {
@@ -85,6 +100,10 @@ impl Default for EnvConfig {
             fall_tilt: 0.5,
             fall_height: 0.25,
             fall_penalty: 100.0,
+            terrain: TerrainSpec::Flat,
+            push: PushSchedule::OFF,
+            randomization: Randomization::default(),
+            observation_noise: 0.0,
         }
     }
 }
@@ -146,7 +165,16 @@ impl EnvConfig {
         }
         check_non_negative("fall_penalty", self.fall_penalty)?;
         check_positive("dt", self.model.integrator.dt)?;
+        self.terrain.validate(&GridExtent::default())?;
+        self.push.validate()?;
+        self.randomization.validate(&self.model)?;
+        check_range("observation_noise", self.observation_noise, 0.0, 1.0)?;
         Ok(())
+    }
+
+    /// The model of `model` on the configured terrain.
+    pub fn build_model(&self) -> Result<Model, Error> {
+        Ok(Model::new(self.model)?.with_terrain(self.terrain.build(&GridExtent::default())?))
     }
 
     /// Episode duration T, s.
@@ -192,9 +220,45 @@ pub struct EnvCore {
     done: bool,
     fell: bool,
     diverged: bool,
+    /// The model built from `config.model` (the current one differs when randomised).
+    base_model: std::sync::Arc<Model>,
+    pusher: Pusher,
+    obs_noise: [f64; crate::task::observation::OBS_DIM],
+}
+
+/// [`walk_step`] with a push force on the trunk (world frame, N) during the step.
+fn pushed_walk_step(
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    walker: &mut Walker,
+    aid: bool,
+    push: Vec3,
+) -> Result<(), Error> {
+    let mut controls = Controls::holding(walker.joint_reference(), aid);
+    controls.push_force = push;
+    step(model, state, data, &controls)?;
+    walker.cpg.step(model.dt());
+    walker.update_references(model);
+    Ok(())
 }
 
 impl EnvCore {
+    /// Draws the observation noise of the next observation (nothing when it is off).
+    fn draw_observation_noise(&mut self) {
+        let sigma = self.config.observation_noise;
+        if sigma > 0.0 {
+            for x in &mut self.obs_noise[1..43] {
+                *x = sigma * standard_normal(&mut self.rng);
+            }
+        }
+    }
+
+    /// The noise added to the current observation, if observation noise is on.
+    pub fn observation_noise(&self) -> Option<&[f64; crate::task::observation::OBS_DIM]> {
+        (self.config.observation_noise > 0.0).then_some(&self.obs_noise)
+    }
+
     /// Builds an environment from a validated configuration; call [`EnvCore::reset`] before
     /// stepping.
     pub fn new(
@@ -220,7 +284,7 @@ impl EnvCore {
             fall,
             acc: FitnessAccumulator::new(&state),
             config,
-            model,
+            model: model.clone(),
             state,
             data: Data::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -234,6 +298,9 @@ impl EnvCore {
             done: true,
             fell: false,
             diverged: false,
+            base_model: model.clone(),
+            pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            obs_noise: [0.0; crate::task::observation::OBS_DIM],
         };
         env.reset(0);
         Ok(env)
@@ -301,7 +368,16 @@ impl EnvCore {
         } else {
             lo
         };
+        if c.randomization.is_on() {
+            let p = c.randomization.sample(&c.model, &mut self.rng);
+            let model = Model::new(p).expect("validated randomisation ranges");
+            self.model = std::sync::Arc::new(model.with_terrain(self.base_model.terrain.clone()));
+        }
+        place_on_ground(&self.model, &mut state);
+        self.pusher = Pusher::new(c.push, state.time, &mut self.rng);
         self.state = state;
+        self.draw_observation_noise();
+        let c = &self.config;
         self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.acc = FitnessAccumulator::new(&state);
         self.decisions = 0;
@@ -412,14 +488,27 @@ impl EnvCore {
             step_size: params.step_size,
             ..StepResult::zero()
         };
+        let pushes = self.config.push.is_on();
         for _ in 0..self.config.decision_steps {
-            let stepped = walk_step(
-                &self.model,
-                &mut self.state,
-                &mut self.data,
-                &mut self.walker,
-                aid,
-            );
+            let stepped = if pushes {
+                let push = self.pusher.force_at(self.state.time, &mut self.rng);
+                pushed_walk_step(
+                    &self.model,
+                    &mut self.state,
+                    &mut self.data,
+                    &mut self.walker,
+                    aid,
+                    push,
+                )
+            } else {
+                walk_step(
+                    &self.model,
+                    &mut self.state,
+                    &mut self.data,
+                    &mut self.walker,
+                    aid,
+                )
+            };
             if stepped.is_err() {
                 self.diverged = true;
                 break;
@@ -431,6 +520,7 @@ impl EnvCore {
             }
         }
         self.decisions += 1;
+        self.draw_observation_noise();
         let c = &self.config;
         result.terminated = self.fell || self.diverged;
         result.diverged = self.diverged;

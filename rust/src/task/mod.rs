@@ -1,6 +1,7 @@
 //! The task layer (thesis Chapters 5–7): the [`fitness`] functions (eqs. 5.4, 6.1, 7.1), the
 //! `QuadTrot-v0` keyword [`spec`] and its [`stability`] bounds, the [`action`] (eqs. 5.1,
-//! 5.2), the episode ([`mod@env`]), its [`observation`] and [`outcome`], and the rayon [`batch`].
+//! 5.2), the episode ([`mod@env`]), its [`observation`] and [`outcome`], the terrain and
+//! perturbation keywords ([`perturbation_spec`]) and the rayon [`batch`].
 
 pub mod action;
 pub mod batch;
@@ -8,5 +9,6 @@ pub mod env;
 pub mod fitness;
 pub mod observation;
 pub mod outcome;
+pub mod perturbation_spec;
 pub mod spec;
 pub mod stability;

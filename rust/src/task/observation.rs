@@ -112,6 +112,13 @@ impl EnvCore {
         for x in &mut out[OBS_UNBOUNDED] {
             *x = x.clamp(-OBS_LIMIT, OBS_LIMIT);
         }
+        if let Some(noise) = self.observation_noise() {
+            // Sensor noise on the sensed components 1–42, kept inside the declared bounds.
+            let (low, high) = observation_bounds();
+            for i in 1..43 {
+                out[i] = (out[i] + noise[i]).clamp(low[i], high[i]);
+            }
+        }
     }
 }
 

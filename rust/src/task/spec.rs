@@ -13,6 +13,7 @@ use crate::gait::cpg::{CpgParams, Gait};
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
+use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
 use crate::task::stability::{below, stability_limits};
 
 /// The type of a keyword's value.
@@ -86,8 +87,33 @@ pub const FITNESSES: &[&str] = &["balance", "energy", "weighted"];
 /// Names accepted by `gait`.
 pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
 
-/// Every keyword, in documentation order. Defaults are the thesis's where it states one.
-pub const KEYWORDS: [Keyword; 21] = [
+/// Every keyword, in documentation order: the thesis task's, then the terrain, perturbation
+/// and randomisation ones ([`PERTURBATION_KEYWORDS`]). Defaults are the thesis's where it
+/// states one.
+pub const KEYWORDS: [Keyword; 38] = concat(THESIS_KEYWORDS, PERTURBATION_KEYWORDS);
+
+/// `a` followed by `b`.
+const fn concat<const A: usize, const B: usize, const N: usize>(
+    a: [Keyword; A],
+    b: [Keyword; B],
+) -> [Keyword; N] {
+    assert!(A + B == N);
+    let mut out = [a[0]; N];
+    let mut i = 0;
+    while i < B {
+        out[A + i] = b[i];
+        i += 1;
+    }
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    out
+}
+
+/// The keywords of the thesis task.
+const THESIS_KEYWORDS: [Keyword; 21] = [
     Keyword {
         name: "target_velocity",
         kind: Kind::Range,
@@ -471,6 +497,8 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
         m.servo.kp[k] *= scale;
         m.servo.kd[k] *= scale.sqrt();
     }
+    let given = |name: &str| get(name).cloned();
+    crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
     Ok(c)
 }
@@ -505,7 +533,7 @@ mod tests {
     fn stability_bounds_refuse_and_name_the_keyword() {
         let one = |name: &str, x: f64| build_config(&[(name.to_string(), Value::Float(x))]);
         let limits = stability_limits(&ModelParams::default(), 1e-3);
-        assert!(one("contact_stiffness", 0.99 * limits.contact_stiffness).is_ok());
+        one("contact_stiffness", 0.99 * limits.contact_stiffness).unwrap();
         let err = one("contact_stiffness", limits.contact_stiffness).unwrap_err();
         assert!(err.to_string().starts_with("contact_stiffness = "), "{err}");
         let err = one("dt", 5e-3).unwrap_err();
