@@ -5,16 +5,18 @@
 //! turns them into an [`EnvConfig`].
 //!
 //! Besides its own range, a keyword is cross-checked against the others where the explicit
-//! integration needs it ([`crate::task::stability`]): every value [`build_config`] accepts
-//! runs.
+//! integration needs it, by the one derivation of [`crate::physics::stability`] (the bounds
+//! of [`crate::physics::model::ModelParams::validate`], which every model passes;
+//! [`crate::task::refusal`] names the keyword): every value [`build_config`] accepts runs.
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::{CpgParams, Gait};
+use crate::physics::stability::scaled_servo;
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
 use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
-use crate::task::stability::{below, stability_limits};
+use crate::task::refusal::check_stability;
 
 /// The type of a keyword's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,9 +55,9 @@ pub struct Keyword {
     pub kind: Kind,
     /// Default value.
     pub default: Default,
-    /// Lowest allowed value (numbers only; further bounded by [`crate::task::stability`]).
+    /// Lowest allowed value (numbers only; further bounded by [`crate::physics::stability`]).
     pub low: f64,
-    /// Highest allowed value (numbers only; further bounded by [`crate::task::stability`]).
+    /// Highest allowed value (numbers only; further bounded by [`crate::physics::stability`]).
     pub high: f64,
     /// Unit ("-" if dimensionless or not a number).
     pub unit: &'static str,
@@ -90,7 +92,7 @@ pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
 /// Every keyword, in documentation order: the thesis task's, then the terrain, perturbation
 /// and randomisation ones ([`PERTURBATION_KEYWORDS`]). Defaults are the thesis's where it
 /// states one.
-pub const KEYWORDS: [Keyword; 38] = concat(THESIS_KEYWORDS, PERTURBATION_KEYWORDS);
+pub const KEYWORDS: [Keyword; 39] = concat(THESIS_KEYWORDS, PERTURBATION_KEYWORDS);
 
 /// `a` followed by `b`.
 const fn concat<const A: usize, const B: usize, const N: usize>(
@@ -113,7 +115,7 @@ const fn concat<const A: usize, const B: usize, const N: usize>(
 }
 
 /// The keywords of the thesis task.
-const THESIS_KEYWORDS: [Keyword; 21] = [
+const THESIS_KEYWORDS: [Keyword; 22] = [
     Keyword {
         name: "target_velocity",
         kind: Kind::Range,
@@ -207,7 +209,15 @@ const THESIS_KEYWORDS: [Keyword; 21] = [
         0.0,
         1e9,
         "-",
-        "added to the full-window fitness of an episode that falls",
+        "a fall at t scores fitness_ceiling + fall_penalty · (1 − t/T)",
+    ),
+    float(
+        "fitness_ceiling",
+        FITNESS_CEILING,
+        1.0,
+        1e12,
+        "-",
+        "C: a complete episode scores min(f, C), in the fitness's units; a fall scores above it",
     ),
     float(
         "dt",
@@ -274,6 +284,17 @@ const THESIS_KEYWORDS: [Keyword; 21] = [
 /// below the start leaves the first step alone; whether the gait then sags below it is a
 /// genuine fall.
 pub const FALL_HEIGHT_MAX: f64 = 0.49;
+
+/// Default `fitness_ceiling` `C`, in the fitness's units (N·m for balance, J/m for energy):
+/// a complete episode scores `min(f, C)` and a fall `C + fall_penalty (1 − t_fall / T)`
+/// ([`crate::task::env`]). It never binds in the thesis's box: over an 8 × 8 grid of the
+/// default action box (step height 0.03–0.1 m × step frequency 0.8–2.5 Hz, trot, aid on,
+/// 7.5 s) at the thesis's 0.1, 0.3 and 0.6 m/s every episode completes, and the largest
+/// fitnesses are f_B = 357 N·m, f_E = 2460 J/m and f_B + f_E = 2817 (all at 0.6 m/s), three
+/// orders of magnitude below it. f_E is unbounded above (eq. 6.1 divides by
+/// `max(V̄, 0.005 m/s)`: ~1.3e5 J/m for a gait that stands still), so the ceiling sits above
+/// that too; a user with larger weights can raise it up to 1e12.
+pub const FITNESS_CEILING: f64 = 1e6;
 
 /// Looks a keyword up by name.
 pub fn keyword(name: &str) -> Option<&'static Keyword> {
@@ -441,6 +462,7 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.fall_tilt = num("fall_tilt")?;
     c.fall_height = num("fall_height")?;
     c.fall_penalty = num("fall_penalty")?;
+    c.fitness_ceiling = num("fitness_ceiling")?;
     let m = &mut c.model;
     m.integrator.dt = dt;
     m.contact.stiffness = num("contact_stiffness")?;
@@ -449,54 +471,8 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     m.contact.slip_stiffness = num("slip_stiffness")?;
     m.contact.friction_epsilon = num("friction_epsilon")?;
     let scale = num("servo_gain_scale")?;
-    let limits = stability_limits(m, dt);
-    let why = |what: &str| format!("{what} at dt = {dt} s: semi-implicit Euler stability");
-    let dt_only = |name: &str| get("dt").is_some() && get(name).is_none();
-    let checks = [
-        (
-            "contact_stiffness",
-            m.contact.stiffness,
-            limits.contact_stiffness,
-            "4 m_foot / (8 dt²)",
-        ),
-        (
-            "contact_damping",
-            m.contact.damping,
-            limits.contact_damping,
-            "2 m_foot / (8 dt)",
-        ),
-        (
-            "slip_stiffness",
-            m.contact.slip_stiffness,
-            limits.slip_stiffness,
-            "4 m_foot / (8 dt²)",
-        ),
-        (
-            "servo_gain_scale",
-            scale,
-            limits.servo_gain_scale,
-            "min(4 I / (kp dt²), (2 I / (kd dt))²)",
-        ),
-    ];
-    for (name, value, limit, formula) in checks {
-        let power = if name == "contact_damping" { 1 } else { 2 };
-        below(name, value, limit, &why(formula), dt, power, dt_only(name))?;
-    }
-    let eps_min = limits.friction_epsilon_per_friction * m.contact.friction;
-    if m.contact.friction_epsilon < eps_min {
-        return Err(Error::invalid(
-            "friction_epsilon",
-            m.contact.friction_epsilon,
-            &format!(
-                "at least {eps_min:.4e} m/s = 0.1 m/s · (friction / 0.8) · (dt / 1 ms), \
-                 the viscous friction gain of the default"
-            ),
-        ));
-    }
-    for k in 0..4 {
-        m.servo.kp[k] *= scale;
-        m.servo.kd[k] *= scale.sqrt();
-    }
+    *m = scaled_servo(m, scale);
+    check_stability(m, scale, &|name| get(name).is_some())?;
     let given = |name: &str| get(name).cloned();
     crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
@@ -517,6 +493,7 @@ pub fn gait_defaults(gait: Gait) -> CpgParams {
 mod tests {
     use super::*;
     use crate::physics::model::ModelParams;
+    use crate::physics::stability::stable_limits;
 
     #[test]
     fn the_defaults_are_the_default_config_and_every_keyword_is_listed_once() {
@@ -530,26 +507,44 @@ mod tests {
     }
 
     #[test]
-    fn stability_bounds_refuse_and_name_the_keyword() {
+    fn stability_bounds_are_the_physics_bounds_and_name_the_keyword() {
         let one = |name: &str, x: f64| build_config(&[(name.to_string(), Value::Float(x))]);
-        let limits = stability_limits(&ModelParams::default(), 1e-3);
-        one("contact_stiffness", 0.99 * limits.contact_stiffness).unwrap();
-        let err = one("contact_stiffness", limits.contact_stiffness).unwrap_err();
-        assert!(err.to_string().starts_with("contact_stiffness = "), "{err}");
-        let err = one("dt", 5e-3).unwrap_err();
+        let lim = stable_limits(&ModelParams::default()).unwrap();
+        let cases = [
+            ("contact_stiffness", lim.contact_stiffness),
+            ("contact_damping", lim.contact_damping),
+            ("slip_stiffness", lim.slip_stiffness),
+            ("servo_gain_scale", lim.servo_scale),
+        ];
+        for (name, bound) in cases {
+            // Accepted just inside, by the physics check too; refused just outside, by name.
+            let config = one(name, bound * (1.0 - 1e-9)).unwrap();
+            assert!(config.model.validate().is_ok(), "{name}");
+            let err = one(name, bound * (1.0 + 1e-9)).unwrap_err().to_string();
+            assert!(
+                err.starts_with(&format!("{name} = "))
+                    && err.contains(&format!("at most {bound:.4e}")),
+                "{err}"
+            );
+        }
+        // Only dt given: dt is named, with the largest dt the defaults allow.
+        let err = one("dt", 5e-3).unwrap_err().to_string();
         assert!(
-            err.to_string().starts_with("dt = 0.005 is invalid"),
+            err.starts_with("dt = 0.005 is invalid")
+                && err.contains(&format!("at most {:.4e} s", lim.dt)),
             "{err}"
         );
-        let scaled = one("servo_gain_scale", 4.0).unwrap();
-        assert_eq!(
-            scaled.model.servo.kp[0],
-            4.0 * ModelParams::default().servo.kp[0]
+        // The friction-ε bound at a longer step: 0.1 m/s · (0.8/0.8) · 1.25.
+        let err = build_config(&[("dt".to_string(), Value::Float(1.25e-3))]).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("friction_epsilon = 0.1 is invalid: expected at least 1.2500e-1"),
+            "{err}"
         );
-        assert_eq!(
-            scaled.model.servo.kd[0],
-            2.0 * ModelParams::default().servo.kd[0]
-        );
+        let scaled = one("servo_gain_scale", 1.5).unwrap();
+        let base = ModelParams::default().servo;
+        assert_eq!(scaled.model.servo.kp[0], 1.5 * base.kp[0]);
+        assert_eq!(scaled.model.servo.kd[0], 1.5f64.sqrt() * base.kd[0]);
     }
 
     #[test]
