@@ -89,3 +89,122 @@ def test_bad_push_is_refused_and_leaves_the_force_unchanged():
     assert sim.push_force.tolist() == [0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match=r"\(x, y\)"):
         sim.ground_height(math.nan, 0.0)
+
+
+# --- QuadTrot-v0 keywords -----------------------------------------------------------------
+
+import hashlib  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+
+import quadgait_env  # noqa: E402, F401
+
+#: sha256 of `_episode_hash()` with the native module built from main at 7615e11 (before the
+#: terrain and perturbation keywords), recorded with the same function.
+MAIN_HASH = "54eb2a45d9c34993ec4d640e85bfb9e132b4d578c1dd4c63d53b0b30fb3b9140"
+
+NEW_DEFAULTS = {
+    "terrain": "flat",
+    "terrain_rms": 0.02,
+    "terrain_correlation": 0.3,
+    "terrain_seed": 0,
+    "terrain_angle": 0.1,
+    "terrain_step_height": 0.05,
+    "terrain_step_run": 0.4,
+    "terrain_start": 1.0,
+    "friction_cone": False,
+    "push_force": 0.0,
+    "push_duration": 0.1,
+    "push_interval": 2.0,
+    "randomize_trunk_mass": 1.0,
+    "randomize_friction": 1.0,
+    "randomize_servo_gain": 1.0,
+    "randomize_contact_stiffness": 1.0,
+    "observation_noise": 0.0,
+}
+
+
+def _episode_hash(**extra):
+    h = hashlib.sha256()
+    for kw in ({}, {"target_velocity": (0.1, 0.5), "fitness": "weighted"}):
+        env = gym.make("QuadTrot-v0", **kw, **extra)
+        obs, info = env.reset(seed=3)
+        h.update(np.asarray(obs, dtype=np.float64).tobytes())
+        for k in range(12):
+            a = np.array([np.sin(k), np.cos(0.7 * k)]) * 0.9
+            obs, r, term, trunc, info = env.step(a)
+            h.update(np.asarray(obs, dtype=np.float64).tobytes())
+            h.update(np.float64(r).tobytes())
+            for key in sorted(info):
+                if key.startswith("reward_"):
+                    h.update(np.float64(info[key]).tobytes())
+            if term or trunc:
+                obs, info = env.reset()
+                h.update(np.asarray(obs, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def test_new_keywords_at_their_defaults_leave_quadtrot_bit_identical_to_main():
+    assert set(NEW_DEFAULTS) <= set(quadgait_env.spec.KEYWORDS)
+    for name, value in NEW_DEFAULTS.items():
+        assert quadgait_env.spec.DEFAULTS[name] == value, name
+    assert _episode_hash() == MAIN_HASH
+    assert _episode_hash(**NEW_DEFAULTS) == MAIN_HASH
+
+
+PERTURBED = {
+    "terrain": "rough",
+    "terrain_rms": 0.02,
+    "terrain_seed": 2,
+    "friction_cone": True,
+    "push_force": 150.0,
+    "push_interval": (0.2, 0.5),
+    "randomize_trunk_mass": (0.9, 1.1),
+    "randomize_friction": (0.8, 1.2),
+    "randomize_servo_gain": (0.9, 1.1),
+    "randomize_contact_stiffness": (0.8, 1.2),
+    "observation_noise": 0.01,
+}
+
+
+def _rollout(env, seed, steps=4):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(steps):
+        obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape))
+        assert env.observation_space.contains(obs)
+        assert sum(v for k, v in info.items() if k.startswith("reward_")) == r
+        out.append(obs)
+        if term or trunc:
+            break
+    return np.array(out)
+
+
+def test_perturbed_episodes_run_are_seeded_and_differ_from_the_plain_one():
+    kw = {"decision_interval": 0.1, "episode_duration": 1.0}
+    a = _rollout(gym.make("QuadTrot-v0", **kw, **PERTURBED), seed=5)
+    b = _rollout(gym.make("QuadTrot-v0", **kw, **PERTURBED), seed=5)
+    c = _rollout(gym.make("QuadTrot-v0", **kw, **PERTURBED), seed=6)
+    plain = _rollout(gym.make("QuadTrot-v0", **kw), seed=5)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()
+    assert a.shape == plain.shape and not np.array_equal(a, plain)
+    assert np.all(np.isfinite(a))
+
+
+@pytest.mark.parametrize(
+    ("keyword", "value", "needle"),
+    [
+        ("terrain", "hills", "terrain"),
+        ("terrain_rms", 0.5, "terrain_rms"),
+        ("terrain_seed", 1.5, "terrain_seed"),
+        ("push_force", -1.0, "push_force"),
+        ("push_interval", (3.0, 1.0), "push_interval"),
+        ("randomize_contact_stiffness", (1.0, 50.0), "randomize_"),
+        ("randomize_trunk_mass", (0.05, 1.0), "randomize_trunk_mass"),
+        ("observation_noise", 2.0, "observation_noise"),
+    ],
+)
+def test_bad_perturbation_keywords_are_refused_with_the_bound(keyword, value, needle):
+    with pytest.raises(ValueError, match=needle):
+        gym.make("QuadTrot-v0", **{keyword: value})

@@ -34,9 +34,7 @@ use crate::gait::pose::standing_state;
 use crate::physics::contact::place_on_ground;
 use crate::physics::model::{Model, ModelParams};
 use crate::physics::perturb::{standard_normal, PushSchedule, Pusher, Randomization};
-use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
-use crate::physics::step::{step, Controls};
 use crate::physics::terrain::{GridExtent, TerrainSpec};
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
@@ -237,23 +235,6 @@ pub struct EnvCore {
     base_model: std::sync::Arc<Model>,
     pusher: Pusher,
     obs_noise: [f64; crate::task::observation::OBS_DIM],
-}
-
-/// [`walk_step`] with a push force on the trunk (world frame, N) during the step.
-fn pushed_walk_step(
-    model: &Model,
-    state: &mut State,
-    data: &mut Data,
-    walker: &mut Walker,
-    aid: bool,
-    push: Vec3,
-) -> Result<(), Error> {
-    let mut controls = Controls::holding(walker.joint_reference(), aid);
-    controls.push_force = push;
-    step(model, state, data, &controls)?;
-    walker.cpg.step(model.dt());
-    walker.update_references(model);
-    Ok(())
 }
 
 impl EnvCore {
@@ -505,7 +486,7 @@ impl EnvCore {
         for _ in 0..self.config.decision_steps {
             let stepped = if pushes {
                 let push = self.pusher.force_at(self.state.time, &mut self.rng);
-                pushed_walk_step(
+                crate::task::perturbation_spec::pushed_walk_step(
                     &self.model,
                     &mut self.state,
                     &mut self.data,

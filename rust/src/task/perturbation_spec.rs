@@ -1,11 +1,16 @@
 //! The terrain, perturbation and randomisation keywords of the env spec (issue 11, item 2):
 //! their table ([`PERTURBATION_KEYWORDS`], appended to [`crate::task::spec::KEYWORDS`]) and
-//! their parsing into an [`EnvConfig`]. Every default is off (flat plane, no cone, no pushes,
+//! their parsing into an [`EnvConfig`]; and the pushed walking step the episode uses. Every default is off (flat plane, no cone, no pushes,
 //! no randomisation, no noise), and off draws nothing from the episode generator, so
 //! `QuadTrot-v0`'s outputs at the defaults are those of the thesis model bit for bit.
 
 use crate::error::{check_range, Error};
+use crate::gait::closed_loop::Walker;
+use crate::physics::model::Model;
 use crate::physics::perturb::{PushSchedule, Randomization};
+use crate::physics::spatial::Vec3;
+use crate::physics::state::{Data, State};
+use crate::physics::step::{step, Controls};
 use crate::physics::terrain::TerrainSpec;
 use crate::task::env::EnvConfig;
 use crate::task::spec::{Default, Keyword, Kind, Value};
@@ -178,6 +183,14 @@ pub fn apply(
     get: &dyn Fn(&str) -> Option<Value>,
     num: &dyn Fn(&str) -> Result<f64, Error>,
 ) -> Result<(), Error> {
+    // Every given number is checked against its range, also those the chosen terrain does
+    // not read.
+    for k in PERTURBATION_KEYWORDS
+        .iter()
+        .filter(|k| k.kind == Kind::Float)
+    {
+        num(k.name)?;
+    }
     let kind = match get("terrain") {
         None => "flat".to_string(),
         Some(Value::Text(s)) if TERRAINS.contains(&s.as_str()) => s,
@@ -255,5 +268,22 @@ pub fn apply(
         contact_stiffness: scaled("randomize_contact_stiffness", c.model.contact.stiffness)?,
     };
     c.observation_noise = num("observation_noise")?;
+    Ok(())
+}
+
+/// [`crate::gait::closed_loop::walk_step`] with a push force on the trunk (world frame, N) during the step.
+pub fn pushed_walk_step(
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    walker: &mut Walker,
+    aid: bool,
+    push: Vec3,
+) -> Result<(), Error> {
+    let mut controls = Controls::holding(walker.joint_reference(), aid);
+    controls.push_force = push;
+    step(model, state, data, &controls)?;
+    walker.cpg.step(model.dt());
+    walker.update_references(model);
     Ok(())
 }
