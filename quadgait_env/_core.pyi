@@ -264,8 +264,8 @@ class Simulator:
             takes the grid ``x`` = (min, max), default (-5, 35), ``y``, default (-10, 10), m,
             and ``spacing``, m, default 0.05 (at most 4e6 samples); outside it the ground
             continues level. Heights are a C¹ quadratic B-spline of the samples; eqs.
-            3.17-3.19 act along the local surface normal. The standing pose is raised so that
-            no contact point starts below the ground.
+            3.17-3.19 act along the local surface normal. The standing pose is moved up or down so
+            that its lowest contact point just touches the ground.
         friction_cone: cap the tangential contact force at ``friction`` × normal force,
             dragging the anti-slip anchor along (stick-slip; default off: the thesis's eq.
             3.19, whose anchor spring holds any load, so nothing slides even on a slope

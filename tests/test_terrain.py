@@ -208,3 +208,13 @@ def test_perturbed_episodes_run_are_seeded_and_differ_from_the_plain_one():
 def test_bad_perturbation_keywords_are_refused_with_the_bound(keyword, value, needle):
     with pytest.raises(ValueError, match=needle):
         gym.make("QuadTrot-v0", **{keyword: value})
+
+
+def test_fall_height_counts_above_the_ground_under_the_trunk():
+    # Descending steps from x = -5 m: the ground under the robot is 0.65 m below z = 0, so
+    # a trunk at 0.5 m above it is at z < 0.25 m, which must not count as a fall.
+    env = gym.make("QuadTrot-v0", terrain="steps", terrain_step_height=-0.05, terrain_start=-5.0)
+    obs, _ = env.reset(seed=0)
+    assert obs[10] < 0.0  # trunk centre height, world z
+    _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
+    assert not terminated, info

@@ -219,10 +219,10 @@ pub fn contact_potential_energy(model: &Model, state: &State, data: &Data) -> f6
     e
 }
 
-/// Raises the base of `state` so that no contact point starts below a height-field ground:
-/// by the largest `h(x, y) − z` over the contact points, if positive (points above the
-/// ground stay above; the robot then drops onto the highest obstacle under it). On the plane
-/// the state is left as it is (bit for bit).
+/// Moves the base of `state` vertically so that its lowest contact point, relative to a
+/// height-field ground, just touches it: by the largest `h(x, y) − z` over the contact points
+/// (up or down; the other points are then above the ground, and the robot settles onto the
+/// highest obstacle under it). On the plane the state is left as it is (bit for bit).
 pub fn place_on_ground(model: &Model, state: &mut State) {
     let Terrain::Field(f) = &model.terrain else {
         return;
@@ -234,6 +234,6 @@ pub fn place_on_ground(model: &Model, state: &mut State) {
             let p = data.world_placement[model.contact_body[i]].point(&model.contact_point[i]);
             f.height(p.x, p.y) - p.z
         })
-        .fold(0.0, f64::max);
+        .fold(f64::NEG_INFINITY, f64::max);
     state.base_position.z += lift;
 }

@@ -35,7 +35,7 @@ use crate::physics::contact::place_on_ground;
 use crate::physics::model::{Model, ModelParams};
 use crate::physics::perturb::{standard_normal, PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
-use crate::physics::terrain::{GridExtent, TerrainSpec};
+use crate::physics::terrain::{GridExtent, Terrain, TerrainSpec};
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 pub use crate::task::outcome::{EpisodeSummary, StepResult};
@@ -70,7 +70,8 @@ pub struct EnvConfig {
     pub reset_noise: f64,
     /// The robot has fallen when |roll| or |pitch| exceeds this, rad.
     pub fall_tilt: f64,
-    /// The robot has fallen when the trunk centre is lower than this, m.
+    /// The robot has fallen when the trunk centre is lower than this above the ground under
+    /// it (above z = 0 on the plane), m.
     pub fall_height: f64,
     /// An episode that falls at `t_fall` scores `fitness_ceiling + fall_penalty (1 − t_fall/T)`
     /// (module docs), in the fitness's units.
@@ -508,7 +509,16 @@ impl EnvCore {
                 break;
             }
             self.acc.add_step(dt, &self.data, &self.state);
-            if self.fall.has_fallen(&self.state) {
+            let fallen = match &self.model.terrain {
+                Terrain::Plane => self.fall.has_fallen(&self.state),
+                Terrain::Field(f) => {
+                    // The trunk height counts above the ground under its centre.
+                    let mut s = self.state;
+                    s.base_position.z -= f.height(s.base_position.x, s.base_position.y);
+                    self.fall.has_fallen(&s)
+                }
+            };
+            if fallen {
                 self.fell = true;
                 break;
             }
