@@ -218,3 +218,16 @@ def test_fall_height_counts_above_the_ground_under_the_trunk():
     assert obs[10] < 0.0  # trunk centre height, world z
     _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape))
     assert not terminated, info
+
+
+def test_native_batch_with_perturbations_matches_the_sync_vector_env():
+    kw = {"decision_interval": 0.1, "episode_duration": 0.5, **PERTURBED}
+    native = gym.make_vec("QuadTrot-v0", num_envs=2, **kw)
+    sync = gym.make_vec("QuadTrot-v0", num_envs=2, vectorization_mode="sync", **kw)
+    np.testing.assert_array_equal(native.reset(seed=4)[0], sync.reset(seed=4)[0])
+    rng = np.random.default_rng(0)
+    for _ in range(6):
+        a = rng.uniform(-1.0, 1.0, size=(2, 2))
+        x, y = native.step(a), sync.step(a)
+        for u, v in zip(x[:4], y[:4], strict=True):
+            np.testing.assert_array_equal(u, v)
