@@ -12,7 +12,8 @@ use crate::physics::spatial::{Force, JointPlacement, Motion, Placement, SpatialI
 /// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactMemory {
-    /// Whether each point was in contact (z ≤ 0) after the previous step.
+    /// Whether each point was in contact (z ≤ 0, or z ≤ h(x, y) on a height field) after the
+    /// previous step.
     pub active: [bool; N_CONTACTS],
     /// Touchdown point (x̂, ŷ) of each point, world frame, m; meaningful while `active`.
     pub anchor: [[f64; 2]; N_CONTACTS],
