@@ -160,7 +160,7 @@ PERTURBED = {
     "push_force": 150.0,
     "push_interval": (0.2, 0.5),
     "randomize_trunk_mass": (0.9, 1.1),
-    "randomize_friction": (0.8, 1.2),
+    "randomize_friction": (0.6, 1.0),  # above 1.0 needs a larger friction_epsilon
     "randomize_servo_gain": (0.9, 1.1),
     "randomize_contact_stiffness": (0.8, 1.2),
     "observation_noise": 0.01,
@@ -202,6 +202,7 @@ def test_perturbed_episodes_run_are_seeded_and_differ_from_the_plain_one():
         ("push_interval", (3.0, 1.0), "push_interval"),
         ("randomize_contact_stiffness", (1.0, 50.0), "randomize_"),
         ("randomize_trunk_mass", (0.05, 1.0), "randomize_trunk_mass"),
+        ("randomize_friction", (1.0, 3.0), "randomize_friction"),
         ("observation_noise", 2.0, "observation_noise"),
     ],
 )

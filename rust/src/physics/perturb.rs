@@ -147,8 +147,10 @@ impl Randomization {
     /// `base` is valid: each parameter's own range and the integrator's stability bounds
     /// ([`crate::physics::stability`]). The bounds are monotone in each randomised parameter
     /// (they grow with K_z and the gains, and with `1/m`: more trunk mass lowers `H⁻¹`), so
-    /// checking the 16 corners of the box covers its interior. The error names the range and
-    /// the corner's failing parameter with its allowed bound.
+    /// checking the 16 corners of the box covers its interior. Each corner's friction must
+    /// also satisfy the environment's `friction_epsilon` bound
+    /// ([`crate::physics::stability::min_friction_epsilon`], increasing in friction). The
+    /// error names the range and the corner's failing parameter with its allowed bound.
     pub fn validate(&self, base: &ModelParams) -> Result<(), Error> {
         if !self.is_on() {
             return Ok(());
@@ -177,6 +179,24 @@ impl Randomization {
                 pick(2, self.gain_scale),
                 pick(3, self.contact_stiffness),
             );
+            let eps_min = crate::physics::stability::min_friction_epsilon(
+                p.contact.friction,
+                p.integrator.dt,
+            );
+            if p.contact.friction_epsilon < eps_min {
+                return Err(Error::invalid(
+                    "randomize_friction",
+                    format!("a corner at friction {}", p.contact.friction),
+                    &format!(
+                        "friction at most {} with friction_epsilon = {} m/s at dt = {} s (the \
+                         environment's bound friction_epsilon >= 0.1 m/s · (friction / 0.8) · \
+                         (dt / 1 ms))",
+                        0.8 * p.contact.friction_epsilon / 0.1 * (1e-3 / p.integrator.dt),
+                        p.contact.friction_epsilon,
+                        p.integrator.dt
+                    ),
+                ));
+            }
             p.validate().map_err(|e| {
                 Error::invalid(
                     "randomize_* ranges",
@@ -294,7 +314,7 @@ mod tests {
         let base = ModelParams::default();
         let r = Randomization {
             trunk_mass: Some([40.0, 60.0]),
-            friction: Some([0.5, 1.0]),
+            friction: Some([0.5, 0.8]),
             gain_scale: Some([0.8, 1.2]),
             contact_stiffness: Some([5e4, 1.5e5]),
         };
@@ -312,6 +332,15 @@ mod tests {
         let e = unstable.validate(&base).unwrap_err().to_string();
         assert!(
             e.contains("randomize_*") && e.contains("contact_stiffness"),
+            "{e}"
+        );
+        let slippery_eps = Randomization {
+            friction: Some([0.8, 1.0]),
+            ..Randomization::default()
+        };
+        let e = slippery_eps.validate(&base).unwrap_err().to_string();
+        assert!(
+            e.starts_with("randomize_friction") && e.contains("friction_epsilon"),
             "{e}"
         );
         let inverted = Randomization {
