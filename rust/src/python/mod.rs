@@ -13,6 +13,7 @@ pub mod convert;
 pub mod env;
 pub mod physics;
 pub mod spec;
+pub mod terrain;
 pub mod walk;
 
 /// The native module.

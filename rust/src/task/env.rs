@@ -31,8 +31,11 @@ use crate::error::{check_non_negative, check_positive, check_range, Error};
 use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
 use crate::gait::cpg::{CpgParams, Gait};
 use crate::gait::pose::standing_state;
+use crate::physics::contact::place_on_ground;
 use crate::physics::model::{Model, ModelParams};
+use crate::physics::perturb::{standard_normal, PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
+use crate::physics::terrain::{GridExtent, Terrain, TerrainSpec};
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 pub use crate::task::outcome::{EpisodeSummary, StepResult};
@@ -67,7 +70,8 @@ pub struct EnvConfig {
     pub reset_noise: f64,
     /// The robot has fallen when |roll| or |pitch| exceeds this, rad.
     pub fall_tilt: f64,
-    /// The robot has fallen when the trunk centre is lower than this, m.
+    /// The robot has fallen when the trunk centre is lower than this above the ground under
+    /// it (above z = 0 on the plane), m.
     pub fall_height: f64,
     /// An episode that falls at `t_fall` scores `fitness_ceiling + fall_penalty (1 − t_fall/T)`
     /// (module docs), in the fitness's units.
@@ -75,6 +79,16 @@ pub struct EnvConfig {
     /// The ceiling `C` of a complete episode's fitness, `min(f(T), C)`, and the base score of
     /// a fall (module docs), in the fitness's units (N·m, J/m or their weighted sum).
     pub fitness_ceiling: f64,
+    /// The ground (default flat: the thesis's plane), on the default grid.
+    pub terrain: TerrainSpec,
+    /// Pushes on the trunk (default off).
+    pub push: PushSchedule,
+    /// Per-reset randomisation of model parameters (default off).
+    pub randomization: Randomization,
+    /// Standard deviation of the Gaussian noise added to the sensed observation components
+    /// 1–42 (trunk angles, rates, velocities, height, joint angles and rates; their units),
+    /// drawn per decision; 0 (default): none.
+    pub observation_noise: f64,
 }
 
 impl Default for EnvConfig {
@@ -96,6 +110,10 @@ impl Default for EnvConfig {
             fall_height: 0.25,
             fall_penalty: 100.0,
             fitness_ceiling: crate::task::spec::FITNESS_CEILING,
+            terrain: TerrainSpec::Flat,
+            push: PushSchedule::OFF,
+            randomization: Randomization::default(),
+            observation_noise: 0.0,
         }
     }
 }
@@ -159,7 +177,16 @@ impl EnvConfig {
         let k = crate::task::spec::keyword("fitness_ceiling").expect("a listed keyword");
         check_range("fitness_ceiling", self.fitness_ceiling, k.low, k.high)?;
         check_positive("dt", self.model.integrator.dt)?;
+        self.terrain.validate(&GridExtent::default())?;
+        self.push.validate()?;
+        self.randomization.validate(&self.model)?;
+        check_range("observation_noise", self.observation_noise, 0.0, 1.0)?;
         Ok(())
+    }
+
+    /// The model of `model` on the configured terrain.
+    pub fn build_model(&self) -> Result<Model, Error> {
+        Ok(Model::new(self.model)?.with_terrain(self.terrain.build(&GridExtent::default())?))
     }
 
     /// Episode duration T, s.
@@ -205,9 +232,28 @@ pub struct EnvCore {
     done: bool,
     fell: bool,
     diverged: bool,
+    /// The model built from `config.model` (the current one differs when randomised).
+    base_model: std::sync::Arc<Model>,
+    pusher: Pusher,
+    obs_noise: [f64; crate::task::observation::OBS_DIM],
 }
 
 impl EnvCore {
+    /// Draws the observation noise of the next observation (nothing when it is off).
+    fn draw_observation_noise(&mut self) {
+        let sigma = self.config.observation_noise;
+        if sigma > 0.0 {
+            for x in &mut self.obs_noise[1..43] {
+                *x = sigma * standard_normal(&mut self.rng);
+            }
+        }
+    }
+
+    /// The noise added to the current observation, if observation noise is on.
+    pub fn observation_noise(&self) -> Option<&[f64; crate::task::observation::OBS_DIM]> {
+        (self.config.observation_noise > 0.0).then_some(&self.obs_noise)
+    }
+
     /// Builds an environment from a validated configuration; call [`EnvCore::reset`] before
     /// stepping.
     pub fn new(
@@ -233,7 +279,7 @@ impl EnvCore {
             fall,
             acc: FitnessAccumulator::new(&state),
             config,
-            model,
+            model: model.clone(),
             state,
             data: Data::default(),
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -247,6 +293,9 @@ impl EnvCore {
             done: true,
             fell: false,
             diverged: false,
+            base_model: model.clone(),
+            pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            obs_noise: [0.0; crate::task::observation::OBS_DIM],
         };
         env.reset(0);
         Ok(env)
@@ -314,7 +363,16 @@ impl EnvCore {
         } else {
             lo
         };
+        if c.randomization.is_on() {
+            let p = c.randomization.sample(&c.model, &mut self.rng);
+            let model = Model::new(p).expect("validated randomisation ranges");
+            self.model = std::sync::Arc::new(model.with_terrain(self.base_model.terrain.clone()));
+        }
+        place_on_ground(&self.model, &mut state);
+        self.pusher = Pusher::new(c.push, state.time, &mut self.rng);
         self.state = state;
+        self.draw_observation_noise();
+        let c = &self.config;
         self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.acc = FitnessAccumulator::new(&state);
         self.decisions = 0;
@@ -425,25 +483,48 @@ impl EnvCore {
             step_size: params.step_size,
             ..StepResult::zero()
         };
+        let pushes = self.config.push.is_on();
         for _ in 0..self.config.decision_steps {
-            let stepped = walk_step(
-                &self.model,
-                &mut self.state,
-                &mut self.data,
-                &mut self.walker,
-                aid,
-            );
+            let stepped = if pushes {
+                let push = self.pusher.force_at(self.state.time, &mut self.rng);
+                crate::task::perturbation_spec::pushed_walk_step(
+                    &self.model,
+                    &mut self.state,
+                    &mut self.data,
+                    &mut self.walker,
+                    aid,
+                    push,
+                )
+            } else {
+                walk_step(
+                    &self.model,
+                    &mut self.state,
+                    &mut self.data,
+                    &mut self.walker,
+                    aid,
+                )
+            };
             if stepped.is_err() {
                 self.diverged = true;
                 break;
             }
             self.acc.add_step(dt, &self.data, &self.state);
-            if self.fall.has_fallen(&self.state) {
+            let fallen = match &self.model.terrain {
+                Terrain::Plane => self.fall.has_fallen(&self.state),
+                Terrain::Field(f) => {
+                    // The trunk height counts above the ground under its centre.
+                    let mut s = self.state;
+                    s.base_position.z -= f.height(s.base_position.x, s.base_position.y);
+                    self.fall.has_fallen(&s)
+                }
+            };
+            if fallen {
                 self.fell = true;
                 break;
             }
         }
         self.decisions += 1;
+        self.draw_observation_noise();
         let c = &self.config;
         result.terminated = self.fell || self.diverged;
         result.diverged = self.diverged;

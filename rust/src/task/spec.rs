@@ -15,6 +15,7 @@ use crate::physics::stability::scaled_servo;
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
+use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
 use crate::task::refusal::check_stability;
 
 /// The type of a keyword's value.
@@ -88,8 +89,33 @@ pub const FITNESSES: &[&str] = &["balance", "energy", "weighted"];
 /// Names accepted by `gait`.
 pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
 
-/// Every keyword, in documentation order. Defaults are the thesis's where it states one.
-pub const KEYWORDS: [Keyword; 22] = [
+/// Every keyword, in documentation order: the thesis task's, then the terrain, perturbation
+/// and randomisation ones ([`PERTURBATION_KEYWORDS`]). Defaults are the thesis's where it
+/// states one.
+pub const KEYWORDS: [Keyword; 39] = concat(THESIS_KEYWORDS, PERTURBATION_KEYWORDS);
+
+/// `a` followed by `b`.
+const fn concat<const A: usize, const B: usize, const N: usize>(
+    a: [Keyword; A],
+    b: [Keyword; B],
+) -> [Keyword; N] {
+    assert!(A + B == N);
+    let mut out = [a[0]; N];
+    let mut i = 0;
+    while i < B {
+        out[A + i] = b[i];
+        i += 1;
+    }
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    out
+}
+
+/// The keywords of the thesis task.
+const THESIS_KEYWORDS: [Keyword; 22] = [
     Keyword {
         name: "target_velocity",
         kind: Kind::Range,
@@ -447,6 +473,8 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     let scale = num("servo_gain_scale")?;
     *m = scaled_servo(m, scale);
     check_stability(m, scale, &|name| get(name).is_some())?;
+    let given = |name: &str| get(name).cloned();
+    crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
     Ok(c)
 }
