@@ -3,10 +3,11 @@ a reproduction could read two ways, as one typed, documented set of options.
 
 :class:`ExperimentOptions` is consumed by :func:`quadgait_env.tuning.tune`,
 ``training.reproduce_thesis`` and ``training.sensitivity``. Each field's doc quotes the
-thesis line it reads (the thesis: Adak, *CPG based gait generation and GA tuning of a
-quadruped robot*, §5.2–§5.4). Its defaults follow the text wherever it speaks
-(:meth:`ExperimentOptions.thesis_text`); :meth:`ExperimentOptions.legacy` is what quadgait did
-before these options existed (eq. 5.2 on every offspring, a fixed 7.5 s window).
+thesis line it reads (the thesis: Adak, *Quadruped Locomotion Reference Synthesis with Central
+Pattern Generators Tuned by Evolutionary Algorithms*, §5.2–§5.4). Its defaults follow the text
+wherever it speaks (:meth:`ExperimentOptions.thesis_text`); :meth:`ExperimentOptions.legacy`
+is what quadgait did before these options existed (eq. 5.2 on every offspring, a fixed 7.5 s
+window).
 
 Gene encodings (§5.2, "each of the genes … represented by a 5-bit binary number") map a
 chromosome's second gene onto the step frequency ``f`` (Hz) the env takes:

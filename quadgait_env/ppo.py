@@ -46,6 +46,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the rl e
 
 from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config  # noqa: E402 (after the rl-extra check)
 from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402 (after the rl-extra check)
+from quadgait_env.results import HelpFormatter  # noqa: E402 (after the rl-extra check)
 from quadgait_env.spec import FITNESSES, denormalize, feasible_action_box  # noqa: E402 (after the rl-extra check)
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
@@ -343,7 +344,7 @@ def main(argv: list[str] | None = None) -> int:
             "score the deterministic policy by the episode fitness. Needs the 'rl' extra: "
             "pip install 'quadgait-env[rl]'."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument(
         "--velocity",

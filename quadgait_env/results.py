@@ -131,7 +131,9 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if (
             "default" in text.lower()
             or action.required
-            or action.default in (None, False, argparse.SUPPRESS)
+            or action.default is None
+            or action.default is False
+            or action.default is argparse.SUPPRESS
         ):
             return text
         return super()._get_help_string(action)

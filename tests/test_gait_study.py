@@ -10,9 +10,11 @@ import pytest
 pytest.importorskip("pymoo")
 
 from quadgait_env import _core  # noqa: E402
+from quadgait_env.spec import ACTION_BOUNDS  # noqa: E402
 from training.gait_study import transition as tr  # noqa: E402
 from training.gait_study.__main__ import SETTINGS, run_study  # noqa: E402
 from training.gait_study.common import Backend, ramp_summary  # noqa: E402
+from training.gait_study.pareto import SPACES  # noqa: E402
 
 # --quick's pieces, smaller still: one velocity, short episodes, tiny populations. The
 # energetics budget (6 x 2 at 0.4 m/s) is one at which --quick finds feasible crawls and trots.
@@ -52,7 +54,16 @@ def test_tiny_study_writes_every_output_and_resumes(tmp_path):
     assert "**Feasible** (criterion)" in text.split("## 2.")[1].split("|")[0]
     # The front is non-dominated and every point is within the thesis2d search box.
     front = r["fronts"][("thesis2d", 0.3)]
-    assert front["front_f"]
+    f = np.asarray(front["front_f"])
+    assert len(f) > 0
+    # Brute force, independent of pymoo's sorting: no point weakly dominates another strictly.
+    for i in range(len(f)):
+        others = np.delete(f, i, axis=0)
+        assert not np.any(np.all(others <= f[i], axis=1) & np.any(others < f[i], axis=1))
+    x = np.asarray(front["front_x"])
+    bounds = [ACTION_BOUNDS[n] for n in SPACES["thesis2d"]]
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    assert np.all((x >= lo) & (x <= hi))
     csv = (tmp_path / "transition.csv").read_bytes()
     # Resume: every part reused, same outputs.
     again = run_study(tmp_path, TINY, Backend(), progress=False)

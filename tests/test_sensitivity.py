@@ -26,7 +26,8 @@ def test_quick_study_writes_csv_and_md_and_resumes(tmp_path):
     assert md.index("Criteria") < md.index("| default |")
     for name in ("sensitivity.csv", "sensitivity.md"):
         assert stat.S_IMODE(os.stat(tmp_path / name).st_mode) == 0o644
-    # The speed-tolerance variant scores every cell whose tuned gait misses 10 % as infeasible.
+    # The speed-tolerance variant ran with its option (the scoring itself is tested in
+    # tests/test_experiment.py).
     tol = next(r for r in rows if r["variant"] == "speed_tol=0.1")
     assert "0.1" in tol["options"]
     # Resume: every cell is loaded, none re-run.

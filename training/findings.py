@@ -162,7 +162,7 @@ def check_c3(cells: dict) -> Finding:
         "the GA's mean fitness converges",
         "per cell, last generation's mean below the first's and the last five means within "
         "5 % of their mean; holds if both in ≥ 7/9 of the cells",
-        f"fell in {dec} of {n} cells, settled in {settled} of {n}",
+        f"mean decreased in {dec} of {n} cells, settled in {settled} of {n}",
         share_verdict(min(dec, settled), n),
     )
 

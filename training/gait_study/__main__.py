@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
+from quadgait_env.results import HelpFormatter
 from training.gait_study import energetics as en
 from training.gait_study import pareto as pa
 from training.gait_study import report
@@ -282,8 +283,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m training.gait_study",
         description="Pareto fronts (f_B vs f_E), cost of transport per gait and speed, and an "
-        "evolved crawl-to-trot transition along a speed ramp (issue 12).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "evolved crawl-to-trot transition along a speed ramp (issue 12). Needs the 'moo' "
+        "extra (pymoo) and the 'rl' extra (cma): pip install 'quadgait-env[moo,rl]'; "
+        "'ray' too for --backend ray.",
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", required=True, help="output directory (created if missing)")
     parser.add_argument(
