@@ -15,7 +15,9 @@ use crate::gait::scenario::{
     WalkConfig,
 };
 use crate::physics::model::{Model, ModelParams};
+use crate::physics::stability::scaled_servo;
 use crate::python::convert::to_py_err;
+use crate::task::refusal::check_stability;
 
 /// CPG parameters settable by name (keyword arguments and `changes` entries).
 const CPG_FIELDS: [&str; 8] = [
@@ -244,6 +246,8 @@ struct Scenario {
     dt: f64,
     max_tilt: f64,
     min_height: f64,
+    servo_gain_scale: f64,
+    friction_epsilon: f64,
 }
 
 impl Default for Scenario {
@@ -265,12 +269,14 @@ impl Default for Scenario {
             dt: 1e-3,
             max_tilt: 0.5,
             min_height: 0.25,
+            servo_gain_scale: 1.0,
+            friction_epsilon: ModelParams::default().contact.friction_epsilon,
         }
     }
 }
 
 /// Every key a `simulate_batch` scenario dict may hold (the `simulate` keywords).
-const SCENARIO_KEYS: [&str; 16] = [
+const SCENARIO_KEYS: [&str; 18] = [
     "gait",
     "duration",
     "virtual_aid",
@@ -287,6 +293,8 @@ const SCENARIO_KEYS: [&str; 16] = [
     "dt",
     "max_tilt",
     "min_height",
+    "servo_gain_scale",
+    "friction_epsilon",
 ];
 
 /// Extracts `d[key]` as `T` if present, naming the scenario and key on a type error.
@@ -307,6 +315,40 @@ fn item<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(
 }
 
 impl Scenario {
+    /// The model parameters: the defaults at `dt`, the servo gains scaled by
+    /// `servo_gain_scale` (kp × s, kd × √s, which keeps the servos' damping ratio) and the
+    /// friction slip speed ε of eq. 3.18 set to `friction_epsilon`, m/s. Refuses a scale beyond
+    /// the semi-implicit Euler bound at `dt` and an ε below
+    /// [`crate::physics::stability::min_friction_epsilon`], each error naming its keyword
+    /// and bound (as the environment does, [`check_stability`]).
+    fn model_params(&self) -> PyResult<ModelParams> {
+        for (name, value) in [
+            ("servo_gain_scale", self.servo_gain_scale),
+            ("friction_epsilon", self.friction_epsilon),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "{name} = {value} is invalid: expected a finite number > 0"
+                )));
+            }
+        }
+        let mut p = ModelParams::default();
+        p.integrator.dt = self.dt;
+        p.contact.friction_epsilon = self.friction_epsilon;
+        // A servo beyond its bound is blamed on the scale once the caller changed it from 1,
+        // otherwise on dt (the defaults are stable at the default dt).
+        let scaled = self.servo_gain_scale != 1.0;
+        let set = |name: &str| match name {
+            "servo_gain_scale" => scaled,
+            _ => name == "dt",
+        };
+        // The unscaled model first: it refuses a dt out of range before the bounds use it.
+        Model::new(p).map_err(to_py_err)?;
+        let p = scaled_servo(&p, self.servo_gain_scale);
+        check_stability(&p, self.servo_gain_scale, &set).map_err(to_py_err)?;
+        Ok(p)
+    }
+
     /// Reads a scenario dict (keys as the `simulate` keywords; unknown keys refused).
     fn from_dict(d: &Bound<'_, PyDict>, index: usize) -> PyResult<Scenario> {
         for key in d.keys() {
@@ -344,6 +386,8 @@ impl Scenario {
         read!(dt);
         read!(max_tilt);
         read!(min_height);
+        read!(servo_gain_scale);
+        read!(friction_epsilon);
         s.switch_to = item(d, "switch_to", index)?;
         s.switch_time = item(d, "switch_time", index)?;
         s.switch_phase = item(d, "switch_phase", index)?;
@@ -422,8 +466,7 @@ impl Scenario {
                 Ok((c.time, d.unbind()))
             })
             .collect::<PyResult<_>>()?;
-        let mut model_params = ModelParams::default();
-        model_params.integrator.dt = self.dt;
+        let model_params = self.model_params()?;
         let model = Model::new(model_params).map_err(to_py_err)?;
         config.validate(self.dt).map_err(to_py_err)?;
 
@@ -447,6 +490,8 @@ impl Scenario {
         d.set_item("dt", self.dt)?;
         d.set_item("max_tilt", self.max_tilt)?;
         d.set_item("min_height", self.min_height)?;
+        d.set_item("servo_gain_scale", self.servo_gain_scale)?;
+        d.set_item("friction_epsilon", self.friction_epsilon)?;
         Ok((model, config, d.unbind()))
     }
 }
@@ -458,7 +503,7 @@ impl Scenario {
     reset_noise=0.005, hold_until_locked=true, duty_factor=None, stance_height=None,
     foot_spread=None, coupling=None, amplitude_gain=None, record_interval=0.01, dt=1e-3,
     max_tilt=0.5, min_height=0.25, switch_duration=0.0, switch_shape="linear",
-    switch_phase=None))]
+    switch_phase=None, servo_gain_scale=1.0, friction_epsilon=0.1))]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -486,6 +531,8 @@ fn simulate(
     switch_duration: f64,
     switch_shape: &str,
     switch_phase: Option<f64>,
+    servo_gain_scale: f64,
+    friction_epsilon: f64,
 ) -> PyResult<Rollout> {
     let scenario = Scenario {
         gait: gait.into(),
@@ -513,6 +560,8 @@ fn simulate(
         dt,
         max_tilt,
         min_height,
+        servo_gain_scale,
+        friction_epsilon,
     };
     let (model, config, params) = scenario.prepare(py, changes)?;
     let rollout = py.detach(|| run(&model, &config)).map_err(to_py_err)?;
