@@ -654,6 +654,8 @@ def simulate(
     switch_duration: float = 0.0,
     switch_shape: str = "linear",
     switch_phase: float | None = None,
+    servo_gain_scale: float = 1.0,
+    friction_epsilon: float = 0.1,
 ) -> Rollout:
     """Walks the thesis robot with the closed loop of Chapter 4 (Fig. 4.8): at every physics
     step the Kuramoto CPG (eqs. 4.1-4.3) gives toe-tip targets in the hip frames, the leg IK
@@ -711,6 +713,12 @@ def simulate(
             ``"smooth"`` (3s² − 2s³).
         switch_phase: rad, [0, 2π): if given, the switch begins at the first step at or
             after ``switch_time`` at which FL's CPG phase passes this value.
+        servo_gain_scale: s > 0 multiplying every joint servo's gains (kp × s, kd × √s, which
+            keeps each servo's damping ratio; §3.3 servos); at most the semi-implicit Euler
+            bound at ``dt`` (≈ 1.91 at 1 ms; the error gives the bound). Default 1: the
+            thesis gains.
+        friction_epsilon: slip speed ε of the friction law (eq. 3.18), m/s: at least
+            ``0.1 · (friction / 0.8) · (dt / 1 ms)`` (0.1 at the defaults, the default).
 
     Raises:
         ValueError: an argument is out of range, NaN or inconsistent; the message starts with

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from quadgait_env import Rollout, simulate
+from quadgait_env import Rollout, simulate, simulate_batch
 
 #: Start of the steady-state window, s (the §4.5 hold releases at ≈ 2 s, the amplitudes
 #: settle 1.33 s later).
@@ -174,3 +174,54 @@ def test_invalid_arguments_raise_value_error_naming_them(kwargs, name):
     # The message starts with the parameter's name (and not a longer name it prefixes).
     with pytest.raises(ValueError, match=rf"^{re.escape(name)}(?![\w.\[])"):
         simulate(**kwargs)
+
+
+def test_servo_and_friction_keywords_at_their_defaults_change_nothing():
+    a = simulate("trot", duration=3.0)
+    b = simulate("trot", duration=3.0, servo_gain_scale=1.0, friction_epsilon=0.1)
+    assert a.params == b.params
+    assert a.params["servo_gain_scale"] == 1.0 and a.params["friction_epsilon"] == 0.1
+    for name in ("base_position", "joint_angle", "joint_torque", "toe_hip", "foot_force"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    # The batch reads the same keys: a stiffer run there is the stiffer run alone.
+    stiff = {"gait": "trot", "duration": 3.0, "servo_gain_scale": 1.8, "friction_epsilon": 0.2}
+    (c,) = simulate_batch([stiff])
+    d = simulate(**stiff)
+    assert c.params == d.params and c.params["friction_epsilon"] == 0.2
+    np.testing.assert_array_equal(c.joint_angle, d.joint_angle)
+    assert not np.array_equal(c.joint_angle, a.joint_angle)
+
+
+def test_servo_gain_scale_beyond_the_stability_bound_is_refused_with_the_bound():
+    # The 1 ms bound is ≈ 1.91 (rust/src/physics/stability.rs); the message gives it.
+    with pytest.raises(ValueError, match=r"^servo_gain_scale = 50 .*at most 1\.91\d*e0"):
+        simulate("trot", duration=0.1, servo_gain_scale=50)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"servo_gain_scale": 0.0}, "servo_gain_scale"),
+        ({"servo_gain_scale": math.nan}, "servo_gain_scale"),
+        ({"friction_epsilon": math.inf}, "friction_epsilon"),
+        # Below 0.1 m/s · (μ / 0.8) · (dt / 1 ms), the bound the environment applies.
+        ({"friction_epsilon": 0.05}, "friction_epsilon"),
+    ],
+)
+def test_servo_and_friction_keywords_out_of_range_are_refused(kwargs, name):
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        simulate("trot", duration=0.1, **kwargs)
+    with pytest.raises(ValueError, match=rf"^scenarios\[0\]: {name} = "):
+        simulate_batch([{"gait": "trot", "duration": 0.1, **kwargs}])
+
+
+def test_stiffer_servos_reduce_the_toe_tracking_error():
+    # A PD servo's tracking error under a load torque τ is τ / kp (plus a lag ∝ kd / kp), so
+    # kp × 1.8 (kd × √1.8) must track the CPG's toe targets closer on the §4.2 trot.
+    def error(scale: float) -> float:
+        r = simulate("trot", servo_gain_scale=scale)
+        k = r.time >= STEADY_FROM
+        assert not r.fell and r.params["servo_gain_scale"] == scale
+        return float(np.mean(np.linalg.norm(r.toe_target[k] - r.toe_hip[k], axis=-1)))
+
+    assert error(1.8) < error(1.0)
