@@ -26,3 +26,23 @@ def test_refuses_a_window_shorter_than_the_steady_state_start(tmp_path, capsys):
     with pytest.raises(SystemExit):
         servo_tracking.main(["--out", str(tmp_path), "--duration", "5"])
     assert "--duration" in capsys.readouterr().err
+
+
+def test_refuses_a_bad_out_before_any_run(tmp_path, capsys, monkeypatch):
+    def no_run(*args, **kwargs):
+        raise AssertionError("a run started although --out cannot be written")
+
+    monkeypatch.setattr(servo_tracking, "measure", no_run)
+    f = tmp_path / "file"
+    f.write_text("")
+    with pytest.raises(SystemExit) as exc:
+        servo_tracking.main(["--out", str(f)])
+    assert exc.value.code == 2
+    assert "--out" in capsys.readouterr().err
+
+
+def test_help_shows_the_defaults(capsys):
+    with pytest.raises(SystemExit):
+        servo_tracking.main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "extra" in text and "default: 20.0" in text
