@@ -107,65 +107,36 @@ fn nested<'py, const N: usize>(py: Python<'py>, rows: &[[[f64; 3]; N]]) -> PyRes
 }
 
 /// The record of one `simulate` run (see the `.pyi` stub for every field).
-#[pyclass(frozen, module = "quadgait_env._core")]
+#[pyclass(frozen, get_all, module = "quadgait_env._core")]
 struct Rollout {
-    #[pyo3(get)]
     time: Py<PyAny>,
-    #[pyo3(get)]
     base_position: Py<PyAny>,
-    #[pyo3(get)]
     roll_pitch_yaw: Py<PyAny>,
-    #[pyo3(get)]
     base_velocity: Py<PyAny>,
-    #[pyo3(get)]
     toe_target: Py<PyAny>,
-    #[pyo3(get)]
     toe_hip: Py<PyAny>,
-    #[pyo3(get)]
     toe_world: Py<PyAny>,
-    #[pyo3(get)]
     joint_angle: Py<PyAny>,
-    #[pyo3(get)]
     joint_reference: Py<PyAny>,
-    #[pyo3(get)]
     joint_torque: Py<PyAny>,
-    #[pyo3(get)]
     joint_power: Py<PyAny>,
-    #[pyo3(get)]
     foot_force: Py<PyAny>,
-    #[pyo3(get)]
     body_contact_force: Py<PyAny>,
-    #[pyo3(get)]
     aid_torque: Py<PyAny>,
-    #[pyo3(get)]
     phase: Py<PyAny>,
-    #[pyo3(get)]
     phase_error: Py<PyAny>,
-    #[pyo3(get)]
     in_swing: Py<PyAny>,
-    #[pyo3(get)]
     clamped: Py<PyAny>,
-    #[pyo3(get)]
     fell: bool,
-    #[pyo3(get)]
     fall_time: Option<f64>,
-    #[pyo3(get)]
     diverged: bool,
-    #[pyo3(get)]
     params: Py<PyDict>,
-    #[pyo3(get)]
     simulated_time: f64,
-    #[pyo3(get)]
     final_base_position: (f64, f64, f64),
-    #[pyo3(get)]
     energy: f64,
-    #[pyo3(get)]
     aid_impulse: (f64, f64, f64),
-    #[pyo3(get)]
     tilt_square_integral: (f64, f64),
-    #[pyo3(get)]
     switch_start: Option<f64>,
-    samples: usize,
 }
 
 impl Rollout {
@@ -199,15 +170,14 @@ impl Rollout {
             aid_impulse: r.aid_impulse.into(),
             tilt_square_integral: r.tilt_square_integral.into(),
             switch_start: r.switch_start,
-            samples: r.len(),
         })
     }
 }
 
 #[pymethods]
 impl Rollout {
-    fn __len__(&self) -> usize {
-        self.samples
+    fn __len__(&self, py: Python<'_>) -> PyResult<usize> {
+        self.time.bind(py).len()
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
@@ -221,7 +191,7 @@ impl Rollout {
             .map_or("None".to_string(), |t| format!("{t}"));
         Ok(format!(
             "Rollout(gait={gait:?}, samples={}, fell={}, fall_time={fall_time}, diverged={})",
-            self.samples,
+            self.__len__(py)?,
             python_bool(self.fell),
             python_bool(self.diverged)
         ))
