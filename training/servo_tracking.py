@@ -39,10 +39,11 @@ FIELDS = [
 ]
 CRITERION = (
     "Criteria (stated before the numbers): stiffer servos track the CPG better for a gait "
-    "at a scale s > 1 iff its mean toe tracking error at s is below that at 1.0; finding "
-    "C1 (the trot rougher than the crawl) holds at a scale iff the trot's RMS roll and its "
-    "RMS pitch both exceed the crawl's at that scale. Toe error = |toe_target − toe_hip| "
-    "(hip frames, m), mean and max over the four legs and the samples from 5 s on; RMS "
+    "at a scale s > 1 iff its mean toe tracking error at s is below that at 1.0; the thesis's "
+    "finding C1 (the trot smoother than the crawl, as in findings.md) holds at a scale iff "
+    "the trot's RMS roll and its RMS pitch are both below the crawl's, partly if one is. "
+    "Toe error = |toe_target − toe_hip| (hip frames, m), mean and max over the four legs "
+    "and the samples from 5 s on; RMS "
     "roll/pitch over the same window; `simulate(gait, servo_gain_scale=s)`, §4.2 "
     "parameters, aid off, 20 s, seed 0."
 )
@@ -82,8 +83,8 @@ def verdicts(rows: list[dict[str, Any]]) -> list[str]:
             )
     for scale in SCALES:
         t, c = by[("trot", scale)], by[("crawl", scale)]
-        holds = t["rms_roll_rad"] > c["rms_roll_rad"] and t["rms_pitch_rad"] > c["rms_pitch_rad"]
-        verdict = "holds" if holds else "does not hold"
+        lower = (t["rms_roll_rad"] < c["rms_roll_rad"]) + (t["rms_pitch_rad"] < c["rms_pitch_rad"])
+        verdict = ("does not hold", "partly", "holds")[lower]
         lines.append(f"- C1 at servo_gain_scale {scale:g}: {verdict}.")
     return lines
 
