@@ -82,7 +82,7 @@ pub struct WalkConfig {
     pub switch: Option<(Gait, f64)>,
     /// Duration of the switch, s, in [0, 10]: 0 replaces the connection matrix at once (§4.4);
     /// otherwise the phase offsets move from the old gait's to the new gait's over this time
-    /// along [`WalkConfig::switch_shape`] ([`Cpg::set_offsets`] at every step) and reach the
+    /// along [`WalkConfig::switch_shape`] ([`Cpg::set_offsets`](crate::gait::cpg::Cpg::set_offsets) at every step) and reach the
     /// new gait's exactly at its end.
     pub switch_duration: f64,
     /// Interpolation of the offsets during a switch of nonzero duration.
@@ -95,7 +95,7 @@ pub struct WalkConfig {
     /// time order within `[0, duration]`.
     pub changes: Vec<ParamChange>,
     /// The §4.5 start-up hold: toe references stay at the nominal stance until the
-    /// oscillators lock ([`Cpg::set_hold_until_locked`]).
+    /// oscillators lock ([`Cpg::set_hold_until_locked`](crate::gait::cpg::Cpg::set_hold_until_locked)).
     pub hold_until_locked: bool,
     /// Seed of the initial perturbation.
     pub seed: u64,
@@ -222,7 +222,7 @@ pub struct Rollout {
     pub aid_torque: Vec<[f64; 3]>,
     /// CPG phases θ_i of eq. 4.1, rad in [0, 2π).
     pub phase: Vec<[f64; N_LEGS]>,
-    /// CPG phase errors relative to FL and the current pattern ([`Cpg::phase_errors`]), rad.
+    /// CPG phase errors relative to FL and the current pattern ([`Cpg::phase_errors`](crate::gait::cpg::Cpg::phase_errors)), rad.
     pub phase_error: Vec<[f64; N_LEGS]>,
     /// Whether each leg's reference is in swing.
     pub in_swing: Vec<[bool; N_LEGS]>,

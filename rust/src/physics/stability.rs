@@ -18,7 +18,7 @@
 //! the contact spring, horizontal for the anti-slip spring), the 16 joint angles (servo PD
 //! and limit stops, with `K^½ H⁻¹ K^½` for per-kind gains) and the trunk angles (aid).
 //! `λ` is the largest over the zero pose (legs straight down, feet flat) and two crouched poses
-//! with flat feet ([`BENDS`]); the modes vary with the pose by up to 21 % (contact) across
+//! with flat feet (`BENDS`); the modes vary with the pose by up to 21 % (contact) across
 //! them. For the thesis model a foot's vertical contact mode has `λ ≈ 1.9 /kg`, an effective
 //! mass of ≈ 0.53 kg, much lighter than the 3.85 kg foot, because four corners press on it at
 //! once and it can pitch about the ankle.
@@ -116,7 +116,7 @@ fn scaled_block(inv: &DMatrix<f64>, start: usize, d: &[f64]) -> f64 {
 }
 
 /// The inverse effective masses of `model`'s penalty elements (see the module docs): the
-/// largest over the zero pose and the crouched poses of [`BENDS`].
+/// largest over the zero pose and the crouched poses of `BENDS`.
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] if the inertia matrix is not positive definite (impossible for

@@ -8,7 +8,7 @@
 //! image coordinates (`i + 0.5`, `j + 0.5`) px.
 
 //!
-//! Split by idea: [`camera`] (the pinhole camera, view transforms and
+//! Split by idea: `camera` (the pinhole camera, view transforms and
 //! clipping), `raster` (scan conversion and shading), [`scene`] (box
 //! geometry and the robot's boxes); the public items are re-exported here.
 

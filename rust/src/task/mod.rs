@@ -1,11 +1,12 @@
 //! The task layer (thesis Chapters 5–7): the [`fitness`] functions (eqs. 5.4, 6.1, 7.1), the
 //! `QuadTrot-v0` keyword [`spec`] (its stability bounds are those of
 //! [`crate::physics::stability`]), the [`action`] (eqs. 5.1, 5.2), the episode ([`mod@env`]),
-//! its [`observation`] and [`outcome`], the terrain and perturbation keywords
+//! its [`config`], [`observation`] and [`outcome`], the terrain and perturbation keywords
 //! ([`perturbation_spec`]) and the rayon [`batch`].
 
 pub mod action;
 pub mod batch;
+pub mod config;
 pub mod env;
 pub mod fitness;
 pub mod observation;

@@ -12,7 +12,7 @@ use std::f64::consts::{PI, TAU};
 ///
 /// * Phases follow eq. (4.1) with `omega_i = 2 pi step_frequency`,
 ///   `lambda_ij = coupling` for all `i != j` and `dphi` from
-///   [`connection_matrix`] of the current offsets.
+///   [`connection_matrix`](super::connection_matrix) of the current offsets.
 /// * Amplitudes: eq. (4.2) as printed has `r'` on both sides; it is read as
 ///   the critically damped second-order system of the CPG literature
 ///   (Ijspeert 2008, Neural Networks 21), `r'' = a (a/4 (R - r) - r')` with
@@ -118,9 +118,9 @@ impl Cpg {
 
     /// Enables or disables the start-up hold of §4.5: while it is on, the
     /// amplitude targets are zero, so the toe references settle at (or stay
-    /// at) [`nominal_stance`] and [`Cpg::in_swing`] is all false. It turns
+    /// at) [`nominal_stance`](super::nominal_stance) and [`Cpg::in_swing`] is all false. It turns
     /// itself off the first time every [`Cpg::phase_errors`] entry is below
-    /// [`LOCK_TOLERANCE`] and stays off (later phase errors, e.g. after a
+    /// [`LOCK_TOLERANCE`](super::LOCK_TOLERANCE) and stays off (later phase errors, e.g. after a
     /// gait switch, do not re-arm it); the amplitudes then rise smoothly.
     pub fn set_hold_until_locked(&mut self, hold: bool) {
         self.hold_until_locked = hold;

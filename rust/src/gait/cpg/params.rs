@@ -29,7 +29,7 @@ pub struct CpgParams {
     /// Coupling strength `lambda_ij` of eq. (4.1) for every pair i != j
     /// (rad/s), range (0, 50].
     pub coupling: f64,
-    /// Gain `a` of the amplitude dynamics (see [`Cpg`]) (1/s), range
+    /// Gain `a` of the amplitude dynamics (see [`Cpg`](super::Cpg)) (1/s), range
     /// (0, 100].
     pub amplitude_gain: f64,
 }

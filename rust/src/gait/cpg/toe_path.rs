@@ -7,7 +7,7 @@ use std::f64::consts::{PI, TAU};
 
 impl Cpg {
     /// Toe-tip targets (m) in each leg's hip frame, leg order FL, FR, HL, HR,
-    /// to be used with [`FOOT_PITCH_TARGET`].
+    /// to be used with [`FOOT_PITCH_TARGET`](super::FOOT_PITCH_TARGET).
     ///
     /// With phase `p = theta mod 2pi`, duty factor `beta` and nominal stance
     /// `(x0, y0, z0)` from [`nominal_stance`] (filtered stance height and
