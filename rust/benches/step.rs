@@ -9,6 +9,10 @@ use quadgait::physics::model::{Model, N_JOINTS};
 use quadgait::{step, Controls, Data};
 use std::hint::black_box;
 
+#[path = "support/gait_references.rs"]
+mod gait_references;
+use gait_references::set_gait_references;
+
 fn bench(c: &mut Criterion) {
     let model = Model::thesis();
     let standing = standing_state(&model, 0.5, 0.0).unwrap();
@@ -29,23 +33,9 @@ fn bench(c: &mut Criterion) {
         let dt = model.dt();
         let mut k = 0u64;
         b.iter(|| {
-            // Diagonal pairs alternately swing the hip forward and bend the knee, 1.6 Hz.
             let t = k as f64 * dt;
             k += 1;
-            for l in 0..4 {
-                let phase = 2.0 * std::f64::consts::PI * 1.6 * t
-                    + if l == 0 || l == 3 {
-                        0.0
-                    } else {
-                        std::f64::consts::PI
-                    };
-                let lift = phase.sin().max(0.0);
-                let j = 4 * l;
-                controls.joint_reference[j + 1] =
-                    standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
-                controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
-                controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
-            }
+            set_gait_references(&standing, &mut controls, t);
             step(&model, &mut state, &mut data, &controls).unwrap();
         })
     });

@@ -12,28 +12,14 @@ use quadgait::physics::terrain::{GridExtent, TerrainSpec};
 use quadgait::{step, Controls, Data};
 use std::hint::black_box;
 
-/// Sets the gait-like references of step `k` (as in `benches/step.rs`).
-fn references(standing: &State, controls: &mut Controls, t: f64) {
-    for l in 0..4 {
-        let phase = 2.0 * std::f64::consts::PI * 1.6 * t
-            + if l == 0 || l == 3 {
-                0.0
-            } else {
-                std::f64::consts::PI
-            };
-        let lift = phase.sin().max(0.0);
-        let j = 4 * l;
-        controls.joint_reference[j + 1] =
-            standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
-        controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
-        controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
-    }
-}
+#[path = "support/gait_references.rs"]
+mod gait_references;
+use gait_references::set_gait_references;
 
 fn run(model: &Model, standing: &State, state: &mut State, data: &mut Data, k0: u64, n: u64) {
     let mut controls = Controls::holding(standing.joint_positions, true);
     for k in k0..k0 + n {
-        references(standing, &mut controls, k as f64 * model.dt());
+        set_gait_references(standing, &mut controls, k as f64 * model.dt());
         step(model, state, data, &controls).unwrap();
     }
 }

@@ -7,6 +7,10 @@ use quadgait::physics::model::Model;
 use quadgait::physics::terrain::{GridExtent, TerrainSpec};
 use quadgait::{step, Controls, Data};
 
+#[path = "../benches/support/gait_references.rs"]
+mod gait_references;
+use gait_references::set_gait_references;
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let spec = match args.get(1).map(String::as_str) {
@@ -31,20 +35,7 @@ fn main() {
     let mut controls = Controls::holding(standing.joint_positions, true);
     for k in 0..steps {
         let t = k as f64 * model.dt();
-        for l in 0..4 {
-            let phase = 2.0 * std::f64::consts::PI * 1.6 * t
-                + if l == 0 || l == 3 {
-                    0.0
-                } else {
-                    std::f64::consts::PI
-                };
-            let lift = phase.sin().max(0.0);
-            let j = 4 * l;
-            controls.joint_reference[j + 1] =
-                standing.joint_positions[j + 1] - 0.2 * phase.cos() - 0.3 * lift;
-            controls.joint_reference[j + 2] = standing.joint_positions[j + 2] + 0.5 * lift;
-            controls.joint_reference[j + 3] = standing.joint_positions[j + 3] - 0.2 * lift;
-        }
+        set_gait_references(&standing, &mut controls, t);
         step(&model, &mut state, &mut data, &controls).expect("no divergence");
     }
     println!(
