@@ -1,7 +1,7 @@
 //! The terrain, perturbation and randomisation keywords of the env spec (issue 11, item 2):
 //! their table ([`PERTURBATION_KEYWORDS`], appended to [`crate::task::spec::KEYWORDS`]) and
-//! their parsing into an [`EnvConfig`]; and the pushed walking step the episode uses. Every default is off (flat plane, no cone, no pushes,
-//! no randomisation, no noise), and off draws nothing from the episode generator, so
+//! their parsing into an [`EnvConfig`]; and the pushed walking step the episode uses. Every
+//! default is off (flat plane, no cone, no pushes, no randomisation, no noise), and off draws nothing from the episode generator, so
 //! `QuadTrot-v0`'s outputs at the defaults are those of the thesis model bit for bit.
 
 use crate::error::{check_range, Error};
@@ -13,30 +13,10 @@ use crate::physics::state::{Data, State};
 use crate::physics::step::{step, Controls};
 use crate::physics::terrain::TerrainSpec;
 use crate::task::env::EnvConfig;
-use crate::task::spec::{Default, Keyword, Kind, Value};
+use crate::task::spec::{numeric as num, Default, Keyword, Kind, Value};
 
 /// Names accepted by `terrain`.
 pub const TERRAINS: &[&str] = &["flat", "rough", "slope", "steps"];
-
-const fn num(
-    name: &'static str,
-    kind: Kind,
-    default: f64,
-    low: f64,
-    high: f64,
-    unit: &'static str,
-    doc: &'static str,
-) -> Keyword {
-    Keyword {
-        name,
-        kind,
-        default: Default::Float(default),
-        low,
-        high,
-        unit,
-        doc,
-    }
-}
 
 const F: Kind = Kind::Float;
 const R: Kind = Kind::Range;

@@ -65,8 +65,11 @@ pub struct Keyword {
     pub doc: &'static str,
 }
 
-const fn float(
+/// A numeric keyword of `kind` (a float, or a float-or-range) with its default, bounds, unit
+/// and doc; used by this table and by [`crate::task::perturbation_spec`].
+pub(crate) const fn numeric(
     name: &'static str,
+    kind: Kind,
     default: f64,
     low: f64,
     high: f64,
@@ -75,13 +78,24 @@ const fn float(
 ) -> Keyword {
     Keyword {
         name,
-        kind: Kind::Float,
+        kind,
         default: Default::Float(default),
         low,
         high,
         unit,
         doc,
     }
+}
+
+const fn float(
+    name: &'static str,
+    default: f64,
+    low: f64,
+    high: f64,
+    unit: &'static str,
+    doc: &'static str,
+) -> Keyword {
+    numeric(name, Kind::Float, default, low, high, unit, doc)
 }
 
 /// Names accepted by `fitness`.
