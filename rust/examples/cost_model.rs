@@ -1,0 +1,197 @@
+//! Driver of the per-stage cost model (`scripts/cost_model.sh`, issue 13 item 1): runs a steady
+//! closed-loop trot of `QuadTrot-v0`'s Rust core ([`EnvCore::step_physical`], the very code
+//! the Python env, `make_vec` and `evaluate` run) or a standing robot on the bare physics step,
+//! with the measured steps inside one `#[inline(never)]` function (`measured_trot` /
+//! `measured_stand`) so that `valgrind --tool=callgrind --collect-atstart=no
+//! --toggle-collect='*measured_*'` counts exactly those steps and nothing of the start-up or
+//! warm-up. The stages are attributed afterwards from callgrind's per-instruction counts
+//! (`--dump-instr=yes`) and the DWARF inline chains of the instructions, so the production
+//! code is measured as compiled (fully inlined), not re-composed here.
+//!
+//! Usage: `cost_model {trot|stand} {plane|rough} STEPS` (STEPS a multiple of the 250-step
+//! decision for `trot`). Prints the active contact points per step (mean, min, max) of the
+//! measured steps, counted on a bit-identical replica run outside the measured function
+//! (checked against the env's final state).
+//!
+//! `cost_model time {plane|rough} REPEATS` (not under valgrind) times, natively, each stage
+//! that is a public function (on the trot's states after the warm-up) and the whole step,
+//! walk step and env step, as the minimum over REPEATS of the mean over a 2000-step window,
+//! and the core's clock from a chain of dependent integer additions (1 cycle each), so that
+//! the stages' times can be set against their cycle bounds. Wall-clock figures on a shared
+//! machine: quote the minimum, and the instruction counts for anything finer.
+
+#[path = "cost_model/timing.rs"]
+mod timing;
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use quadgait::gait::closed_loop::walk_step;
+use quadgait::gait::pose::standing_state;
+use quadgait::physics::model::N_CONTACTS;
+use quadgait::physics::terrain::TerrainSpec;
+use quadgait::task::action::Units;
+use quadgait::task::env::{EnvConfig, EnvCore};
+use quadgait::{step, Controls, Data, Model, State};
+
+/// Warm-up before the measured steps, in 250-step decisions (3 s: past the start-up hold and
+/// the amplitude transients, in the trot's limit cycle).
+pub(crate) const WARMUP_DECISIONS: usize = 12;
+/// The constant action, physical units: the thesis trot of §4.2 (step height 0.05 m, step
+/// frequency 1.6 Hz; the step size follows from eq. 5.1 and the commanded 0.2 m/s).
+pub(crate) const TROT_ACTION: [f64; 2] = [0.05, 1.6];
+
+#[inline(never)]
+fn measured_trot(env: &mut EnvCore, decisions: usize) -> f64 {
+    let mut reward = 0.0;
+    for _ in 0..decisions {
+        reward += env
+            .step_physical(black_box(&TROT_ACTION))
+            .expect("the thesis trot runs")
+            .reward;
+    }
+    reward
+}
+
+#[inline(never)]
+fn measured_stand(
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    controls: &Controls,
+    n: usize,
+) {
+    for _ in 0..n {
+        step(model, state, data, black_box(controls)).expect("standing does not diverge");
+    }
+}
+
+/// Mean, min and max number of active contact points over the steps of `run`.
+struct ContactCount {
+    sum: usize,
+    steps: usize,
+    min: usize,
+    max: usize,
+}
+
+impl ContactCount {
+    fn new() -> ContactCount {
+        ContactCount {
+            sum: 0,
+            steps: 0,
+            min: N_CONTACTS,
+            max: 0,
+        }
+    }
+
+    fn add(&mut self, state: &State) {
+        let n = state.contact.active.iter().filter(|&&a| a).count();
+        self.sum += n;
+        self.steps += 1;
+        self.min = self.min.min(n);
+        self.max = self.max.max(n);
+    }
+
+    fn report(&self) {
+        println!(
+            "active contact points per step: mean {:.2}, min {}, max {} of {N_CONTACTS} ({} steps)",
+            self.sum as f64 / self.steps as f64,
+            self.min,
+            self.max,
+            self.steps
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let usage = "usage: cost_model {trot|stand} {plane|rough} STEPS";
+    let mode = args.get(1).map(String::as_str).expect(usage);
+    let terrain = match args.get(2).map(String::as_str) {
+        Some("plane") => TerrainSpec::Flat,
+        // The rough ground of the terrain benchmark (BENCHMARKS.md, issue 11).
+        Some("rough") => TerrainSpec::Rough {
+            rms: 0.03,
+            correlation: 0.3,
+            seed: 1,
+        },
+        _ => panic!("{usage}"),
+    };
+    let steps: usize = args.get(3).and_then(|s| s.parse().ok()).expect(usage);
+    let config = EnvConfig {
+        terrain,
+        ..EnvConfig::default()
+    };
+    let model = Arc::new(config.build_model().expect("valid model"));
+    match mode {
+        "trot" => trot(config, model, steps),
+        "stand" => stand(&model, steps),
+        "time" => timing::run(config, model, steps),
+        _ => panic!("{usage}"),
+    }
+}
+
+fn trot(config: EnvConfig, model: Arc<Model>, steps: usize) {
+    let decision = config.decision_steps;
+    assert!(
+        steps.is_multiple_of(decision)
+            && WARMUP_DECISIONS + steps / decision <= config.episode_decisions,
+        "STEPS must be a multiple of {decision} within one episode"
+    );
+    let mut env = EnvCore::new(Arc::new(config), model).expect("valid env");
+    env.reset(0);
+    for _ in 0..WARMUP_DECISIONS {
+        env.step_physical(&TROT_ACTION).expect("warm-up runs");
+    }
+    // The replica: what `EnvCore::step_in` does per decision without pushes (set the CPG
+    // parameters, then `walk_step` per physics step), counting contacts after every step.
+    let (params, _) = env.action_to_cpg(&TROT_ACTION, Units::Physical);
+    let aid = env.config().virtual_aid;
+    let (mut state, mut walker, mut data) = (*env.state(), *env.walker(), env.data().clone());
+    let mut count = ContactCount::new();
+    for k in 0..steps {
+        if k % decision == 0 {
+            walker.set_params(params).expect("valid parameters");
+        }
+        walk_step(env.model(), &mut state, &mut data, &mut walker, aid).expect("trot runs");
+        count.add(&state);
+    }
+    let reward = measured_trot(&mut env, steps / decision);
+    assert!(
+        *env.state() == state,
+        "the replica must follow the measured trajectory bit for bit"
+    );
+    count.report();
+    println!(
+        "trot: {steps} measured steps after {WARMUP_DECISIONS} decisions, x = {:.4} m, reward {reward:.6}",
+        state.base_position.x
+    );
+}
+
+fn stand(model: &Model, steps: usize) {
+    let standing = standing_state(model, 0.5, 0.0).expect("valid stance");
+    let mut state = standing;
+    quadgait::physics::contact::place_on_ground(model, &mut state);
+    let mut data = Data::default();
+    let controls = Controls::holding(standing.joint_positions, true);
+    // Warm-up: 1 s of settling onto the ground.
+    for _ in 0..1000 {
+        step(model, &mut state, &mut data, &controls).expect("settles");
+    }
+    let mut replica = (state, data.clone());
+    let mut count = ContactCount::new();
+    for _ in 0..steps {
+        step(model, &mut replica.0, &mut replica.1, &controls).expect("stands");
+        count.add(&replica.0);
+    }
+    measured_stand(model, &mut state, &mut data, &controls, steps);
+    assert!(
+        state == replica.0,
+        "the replica must follow the measured trajectory"
+    );
+    count.report();
+    println!(
+        "stand: {steps} measured steps, z = {:.4} m",
+        state.base_position.z
+    );
+}
