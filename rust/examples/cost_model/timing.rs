@@ -27,8 +27,10 @@ use super::{TROT_ACTION, WARMUP_DECISIONS};
 
 /// Steps of the timed window (8 decisions of 250 steps).
 const WINDOW: usize = 2000;
-/// A timed loop over the window.
-type Timed<'a> = Box<dyn FnMut() + 'a>;
+/// Steps timed at once: one decision.
+const CHUNK: usize = 250;
+/// A timed loop over one chunk of the window (the argument: its index).
+type Timed<'a> = Box<dyn FnMut(usize) + 'a>;
 /// Extra repetitions of a stage per state when timing it on its own.
 const REPS: usize = 4;
 /// The physics stages in step order, each needing the ones before it.
@@ -73,30 +75,41 @@ pub fn run(config: EnvConfig, model: Arc<Model>, repeats: usize) {
     for _ in 0..WARMUP_DECISIONS {
         env.step_physical(&TROT_ACTION).expect("warm-up runs");
     }
-    let env0 = env.clone();
     let (params, _) = env.action_to_cpg(&TROT_ACTION, Units::Physical);
-    let decision = env.config().decision_steps;
-    let (state0, walker0) = (*env.state(), *env.walker());
+    assert_eq!(env.config().decision_steps, CHUNK, "one chunk per decision");
+    // The window: states, references and walkers before every step, the env before every
+    // decision (by the replica of `EnvCore::step_in`, checked bit for bit at the end).
     let mut states: Vec<State> = Vec::with_capacity(WINDOW);
     let mut references: Vec<[f64; N_JOINTS]> = Vec::with_capacity(WINDOW);
-    let (mut state, mut walker, mut data) = (state0, walker0, env.data().clone());
+    let mut walkers: Vec<Walker> = Vec::with_capacity(WINDOW);
+    let mut envs: Vec<EnvCore> = Vec::new();
+    let (mut state, mut walker, mut data) = (*env.state(), *env.walker(), env.data().clone());
     for k in 0..WINDOW {
-        if k % decision == 0 {
+        if k % CHUNK == 0 {
             walker.set_params(params).expect("valid parameters");
+            envs.push(env.clone());
+            env.step_physical(&TROT_ACTION).expect("trot runs");
         }
         states.push(state);
         references.push(walker.joint_reference());
+        walkers.push(walker);
         walk_step(&model, &mut state, &mut data, &mut walker, aid).expect("trot runs");
     }
+    assert!(
+        *env.state() == state,
+        "the replica must follow the env bit for bit"
+    );
     let m = &*model;
-    let (states, references) = (&states, &references);
+    let (states, references, walkers, envs) = (&states, &references, &walkers, &envs);
+    let steps = |c: usize| c * CHUNK..(c + 1) * CHUNK;
     // Stage `depth` (0 kinematics, 1 contacts, 2 aid, 3 servos, 4 ABA passes 2-3) run `reps`
-    // times on each state of the window after the stages before it ran once: the difference
-    // of reps = 1 + REPS and reps = 1, divided by REPS, is the stage's own time.
+    // times on each state after the stages before it ran once: the difference of
+    // reps = 1 + REPS and reps = 1, divided by REPS, is the stage's own time.
     let stage = |depth: usize, reps: usize| {
         let mut data = Data::default();
-        move || {
-            for (s, r) in states.iter().zip(references) {
+        move |c: usize| {
+            for k in steps(c) {
+                let (s, r) = (&states[k], &references[k]);
                 let mut tau = [0.0; N_JOINTS];
                 for d in 0..=depth {
                     for _ in 0..if d == depth { reps } else { 1 } {
@@ -114,9 +127,9 @@ pub fn run(config: EnvConfig, model: Arc<Model>, repeats: usize) {
         }
     };
     let ik = |reps: usize| {
-        move || {
-            let mut w: Walker = walker0;
-            for _ in 0..WINDOW {
+        move |c: usize| {
+            let mut w: Walker = walkers[c * CHUNK];
+            for _ in steps(c) {
                 w.cpg.step(black_box(m.dt()));
                 for _ in 0..reps {
                     w.update_references(black_box(m));
@@ -127,37 +140,34 @@ pub fn run(config: EnvConfig, model: Arc<Model>, repeats: usize) {
     };
     let mut bare_data = Data::default();
     let mut controls = Controls::holding([0.0; N_JOINTS], aid);
-    let bare = || {
-        let mut s = state0;
-        for r in references {
-            controls.joint_reference = *r;
+    let bare = move |c: usize| {
+        let mut s = states[c * CHUNK];
+        for k in steps(c) {
+            controls.joint_reference = references[k];
             step(m, &mut s, &mut bare_data, &controls).expect("replay runs");
         }
         black_box(s);
     };
     let mut walk_data = Data::default();
-    let walk = || {
-        let (mut s, mut w) = (state0, walker0);
-        for k in 0..WINDOW {
-            if k % decision == 0 {
-                w.set_params(params).expect("valid parameters");
-            }
+    let walk = move |c: usize| {
+        let (mut s, mut w) = (states[c * CHUNK], walkers[c * CHUNK]);
+        w.set_params(params).expect("valid parameters");
+        for _ in steps(c) {
             walk_step(m, &mut s, &mut walk_data, &mut w, aid).expect("trot runs");
         }
         black_box(s);
     };
-    let cpg = || {
-        let mut w: Walker = walker0;
-        for _ in 0..WINDOW {
+    let cpg = |c: usize| {
+        let mut w: Walker = walkers[c * CHUNK];
+        for _ in steps(c) {
             w.cpg.step(black_box(m.dt()));
         }
         black_box(w);
     };
-    let env_step = || {
-        let mut e = env0.clone();
-        for _ in 0..WINDOW / decision {
-            black_box(e.step_physical(&TROT_ACTION).expect("trot runs"));
-        }
+    // The clone (a few hundred ns) is timed with the 250 steps (~1 ms): < 0.1 %.
+    let env_step = |c: usize| {
+        let mut e = envs[c].clone();
+        black_box(e.step_physical(&TROT_ACTION).expect("trot runs"));
     };
     let mut runs: Vec<(&str, Timed<'_>)> = Vec::new();
     for (depth, name) in STAGES.iter().enumerate() {
@@ -171,26 +181,38 @@ pub fn run(config: EnvConfig, model: Arc<Model>, repeats: usize) {
     runs.push(("closed-loop walk_step", Box::new(walk)));
     runs.push(("env step (QuadTrot-v0 core)", Box::new(env_step)));
     // Rounds interleave the measurements, so that a slow minute of this shared machine
-    // does not fall on one of them only.
-    // Preemption only ever makes a chain look slower: the clock is the highest reading.
-    let mut ns = vec![f64::INFINITY; runs.len()];
+    // does not fall on one of them only; each decision-long chunk (~1 ms, shorter than a
+    // scheduler slice) keeps its minimum over the rounds, so a preempted chunk is discarded
+    // by itself. Preemption only ever makes a clock chain look slower: the clock is the
+    // highest reading.
+    let chunks = WINDOW / CHUNK;
+    let mut best = vec![vec![f64::INFINITY; chunks]; runs.len()];
     let mut ghz = [0.0f64; 2];
     for _ in 0..repeats {
-        for ((_, f), best) in runs.iter_mut().zip(ns.iter_mut()) {
-            let t = Instant::now();
-            f();
-            *best = best.min(t.elapsed().as_secs_f64() * 1e9 / WINDOW as f64);
+        for ((_, f), best) in runs.iter_mut().zip(best.iter_mut()) {
+            for (c, b) in best.iter_mut().enumerate() {
+                let t = Instant::now();
+                f(c);
+                *b = b.min(t.elapsed().as_secs_f64() * 1e9);
+            }
         }
         for _ in 0..20 {
             ghz[0] = ghz[0].max(clock_ghz(false));
             ghz[1] = ghz[1].max(clock_ghz(true));
         }
     }
+    let ns: Vec<f64> = best
+        .iter()
+        .map(|b| b.iter().sum::<f64>() / WINDOW as f64)
+        .collect();
     println!(
         "clock: {:.2} GHz (dependent add chain), {:.2} GHz (dependent imul chain)",
         ghz[0], ghz[1]
     );
-    println!("ns per step, minimum of {repeats} interleaved repeats of a {WINDOW}-step window:");
+    println!(
+        "ns per step, per {CHUNK}-step chunk the minimum of {repeats} interleaved repeats, \
+         mean over a {WINDOW}-step window:"
+    );
     let own = |k: usize| (ns[2 * k + 1] - ns[2 * k]) / REPS as f64;
     for (k, name) in STAGES.iter().enumerate() {
         println!("  stage {name:<28} {:8.1}", own(k));
