@@ -28,7 +28,7 @@ use std::sync::Arc;
 
 use quadgait::gait::closed_loop::walk_step;
 use quadgait::gait::pose::standing_state;
-use quadgait::physics::model::N_CONTACTS;
+use quadgait::physics::model::{KNEE_POINTS_START, N_CONTACTS, TRUNK_POINTS_START};
 use quadgait::physics::terrain::TerrainSpec;
 use quadgait::task::action::Units;
 use quadgait::task::env::{EnvConfig, EnvCore};
@@ -66,12 +66,14 @@ fn measured_stand(
     }
 }
 
-/// Mean, min and max number of active contact points over the steps of `run`.
+/// Mean, min and max number of active contact points over the steps of a run, and which
+/// points were ever active.
 struct ContactCount {
     sum: usize,
     steps: usize,
     min: usize,
     max: usize,
+    ever: [bool; N_CONTACTS],
 }
 
 impl ContactCount {
@@ -81,6 +83,7 @@ impl ContactCount {
             steps: 0,
             min: N_CONTACTS,
             max: 0,
+            ever: [false; N_CONTACTS],
         }
     }
 
@@ -90,6 +93,9 @@ impl ContactCount {
         self.steps += 1;
         self.min = self.min.min(n);
         self.max = self.max.max(n);
+        for (e, &a) in self.ever.iter_mut().zip(&state.contact.active) {
+            *e |= a;
+        }
     }
 
     fn report(&self) {
@@ -99,6 +105,13 @@ impl ContactCount {
             self.min,
             self.max,
             self.steps
+        );
+        let ever = |r: std::ops::Range<usize>| self.ever[r].iter().filter(|&&e| e).count();
+        println!(
+            "points ever active: {} of {KNEE_POINTS_START} foot, {} of 8 knee, {} of 8 trunk",
+            ever(0..KNEE_POINTS_START),
+            ever(KNEE_POINTS_START..TRUNK_POINTS_START),
+            ever(TRUNK_POINTS_START..N_CONTACTS)
         );
     }
 }
