@@ -22,7 +22,8 @@ instruction to a stage:
   lane), scalar or packed with its lane count, i.e. what ``fp_arith_inst_retired.*`` would
   count (this VM exposes no hardware counters).
 
-Writes ``DIR/<run>.txt`` (the per-stage table of one run) and ``DIR/summary.json``.
+Writes ``DIR/cost_model.md`` (the tables), ``DIR/summary.json`` (every number) and
+``DIR/<run>.callgrind_annotate.txt`` (callgrind's inclusive per-function summary, truncated).
 """
 
 from __future__ import annotations
@@ -480,8 +481,18 @@ def run(binary: Path, args: list[str], steps: int, workdir: Path):
     return out, proc.stdout
 
 
-def callgrind_run(binary: Path, name: str, steps: int, insns, a, tmp: Path) -> dict:
+def callgrind_run(binary: Path, name: str, steps: int, insns, a, tmp: Path, out: Path) -> dict:
     path, stdout = run(binary, RUNS[name], steps, tmp)
+    # The raw evidence, small: callgrind's own inclusive per-function summary of the run.
+    annotate = subprocess.run(
+        ["callgrind_annotate", "--inclusive=yes", "--threshold=99.5", str(path)],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    (out / f"{name}.callgrind_annotate.txt").write_text(
+        "\n".join(annotate.splitlines()[:80]) + "\n"
+    )
     selfc, calls, _ = parse_callgrind(path)
     obs = {k[0] for k in selfc} | {k[0] for k in calls}
     ob = next(o for o in obs if o and Path(o).resolve() == binary.resolve())
@@ -649,7 +660,9 @@ def main() -> None:
     summary: dict = {"analytic_aba_flops": analytic}
     with tempfile.TemporaryDirectory() as tmp:
         for name in opts.runs:
-            summary[name] = callgrind_run(opts.binary, name, opts.steps, insns, a, Path(tmp))
+            summary[name] = callgrind_run(
+                opts.binary, name, opts.steps, insns, a, Path(tmp), opts.out
+            )
             print(f"{name}: {summary[name]['instructions_per_step']:,.0f} instructions / step")
     timing = subprocess.run(
         [str(opts.binary), "time", "plane", str(opts.repeats)],
