@@ -8,7 +8,6 @@
 //! servo references on the same trajectory; the walk step and the env step run the
 //! trajectory itself.
 
-use std::arch::asm;
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Instant;
@@ -47,7 +46,9 @@ const STAGES: [&str; 5] = [
 /// ports): `add` (1 cycle) or `imul` (3 cycles) on Golden Cove. Register operands, because
 /// its renamer folds `add reg, imm` chains (they would run at > 1 per cycle). About 1 ms
 /// each, so that some samples fall between preemptions on a loaded machine.
+#[cfg(target_arch = "x86_64")]
 fn clock_ghz(imul: bool) -> f64 {
+    use std::arch::asm;
     let iter: u64 = if imul { 10_000 } else { 30_000 };
     let (mut x, one): (u64, u64) = (1, black_box(1));
     let t = Instant::now();
@@ -66,6 +67,12 @@ fn clock_ghz(imul: bool) -> f64 {
     black_box(x);
     let latency = if imul { 3.0 } else { 1.0 };
     (iter * 100) as f64 * latency / t.elapsed().as_secs_f64() / 1e9
+}
+
+/// No clock reading off x86-64 (the chains are x86 assembly).
+#[cfg(not(target_arch = "x86_64"))]
+fn clock_ghz(_imul: bool) -> f64 {
+    f64::NAN
 }
 
 pub fn run(config: EnvConfig, model: Arc<Model>, repeats: usize) {
