@@ -27,6 +27,8 @@ from quadgait_env._core import (
     simulate,
     simulate_batch,
 )
+from quadgait_env.envs.quadcpg import QuadCPGEnv
+from quadgait_env.envs.quadcpg_vector import QuadCPGVectorEnv
 from quadgait_env.envs.quadtrot import QuadTrotEnv
 from quadgait_env.envs.vector import QuadTrotVectorEnv
 from quadgait_env.evaluation import evaluate
@@ -43,11 +45,25 @@ if "QuadTrot-v0" not in gym.registry:
         ),
     )
 
+if "QuadCPG-v0" not in gym.registry:
+    gym.register(
+        id="QuadCPG-v0",
+        entry_point="quadgait_env.envs.quadcpg:QuadCPGEnv",
+        vector_entry_point="quadgait_env.envs.quadcpg_vector:QuadCPGVectorEnv",
+        # Control steps per episode at the defaults (20 s × 50 Hz = 1000); with another
+        # episode_duration or control_frequency pass max_episode_steps too.
+        max_episode_steps=round(
+            spec.QUADCPG_DEFAULTS["episode_duration"] * spec.QUADCPG_DEFAULTS["control_frequency"]
+        ),
+    )
+
 __all__ = [
     "BODY_NAMES",
     "JOINT_NAMES",
     "LEG_NAMES",
     "N_CONTACTS",
+    "QuadCPGEnv",
+    "QuadCPGVectorEnv",
     "QuadTrotEnv",
     "QuadTrotVectorEnv",
     "Rollout",

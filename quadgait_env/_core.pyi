@@ -62,6 +62,13 @@ __all__ = [
     "OBS_DIM",
     "OBS_HIGH",
     "OBS_LOW",
+    "QUADCPG_KEYWORDS",
+    "QUADCPG_STEP_INFO_KEYS",
+    "QUADCPG_SUMMARY_KEYS",
+    "QuadCpgBatchHandle",
+    "QuadCpgHandle",
+    "quadcpg_check_config",
+    "quadcpg_open_loop_action",
     "Rollout",
     "Simulator",
     "bias_forces",
@@ -118,6 +125,45 @@ fall or of a complete episode above ``fitness_ceiling``), ``x_position`` (m), ``
 
 SUMMARY_KEYS: Final[list[str]]
 """The episode-summary keys (:meth:`EnvCoreHandle.summary`)."""
+
+QUADCPG_KEYWORDS: Final[list[dict[str, Any]]]
+"""The ``QuadCPG-v0`` keywords in documentation order, each as in :data:`KEYWORDS`
+(``rust/src/task/quadcpg/spec.rs``; the shared entries are those of :data:`KEYWORDS`); a
+``range`` keyword may default to a ``(low, high)`` tuple."""
+
+QUADCPG_STEP_INFO_KEYS: Final[list[str]]
+"""The ``QuadCPG-v0`` per-step info keys besides ``diverged``, in the order of
+:meth:`QuadCpgBatchHandle.step`'s ``terms`` columns: ``reward_tracking``, ``reward_energy``,
+``reward_balance``, ``reward_alive``, ``reward_fall`` (weighted; they sum to the reward),
+``x_position`` (m), ``x_velocity`` (m/s), ``yaw_rate`` (rad/s), ``tracking_velocity`` (m/s),
+``tracking_yaw_rate`` (rad/s), ``command_velocity`` (m/s), ``command_yaw_rate`` (rad/s),
+``energy`` (J), ``fell``."""
+
+QUADCPG_SUMMARY_KEYS: Final[list[str]]
+"""The ``QuadCPG-v0`` episode-summary keys: ``episode_mean_velocity`` (m/s),
+``episode_velocity_error`` (m/s), ``episode_speed_error`` (m/s), ``episode_yaw_rate_error``
+(rad/s), ``episode_cost_of_transport``, ``episode_energy`` (J), ``episode_time`` (s)."""
+
+def quadcpg_check_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """Validates ``QuadCPG-v0`` keywords (types converted by ``quadgait_env.spec.forward``)
+    and returns the derived values: ``control_steps``, ``episode_steps``,
+    ``control_interval`` (s), ``action_dim``, ``observation_dim``, ``observation_layout``
+    (list of (name, size)), ``observation_low``, ``observation_high`` (lists) and the per-step
+    reward bounds ``r_min``, ``r_max``.
+
+    Raises:
+        ValueError: an invalid keyword, naming it and its range.
+    """
+
+def quadcpg_open_loop_action(
+    config: Mapping[str, Any], frequency: float, step_length: float, step_height: float
+) -> list[float]:
+    """The constant normalised action of an open-loop gait for the keywords ``config``: every
+    leg at ``frequency`` (Hz), ``step_length`` (m) and ``step_height`` (m), residual 0.
+
+    Raises:
+        ValueError: an invalid keyword, or a value outside its configured range.
+    """
 
 def step_size(velocity: float, frequency: float) -> float:
     """Eq. 5.1: the step size l_s = v / f, m, for velocity ``v`` (m/s) and frequency ``f``
@@ -879,6 +925,131 @@ class BatchHandle:
     def summary(self, i: int) -> dict[str, Any]:
         """The episode summary of sub-env ``i`` (keys of :meth:`EnvCoreHandle.summary`),
         valid right after its episode ended.
+
+        Raises:
+            ValueError: ``i`` out of range.
+        """
+
+@final
+class QuadCpgHandle:
+    """One ``QuadCPG-v0`` environment in Rust; :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`
+    wraps it and documents its semantics. A new handle is reset with seed 0.
+
+    Args:
+        config: ``QuadCPG-v0`` keywords, types converted by ``quadgait_env.spec.forward``.
+
+    Raises:
+        ValueError: an invalid keyword, naming it and its range.
+    """
+
+    def __new__(cls, config: Mapping[str, Any]) -> QuadCpgHandle: ...
+    def reset(self, seed: int | None = None) -> NDArray[np.float64]:
+        """Starts an episode and returns its first observation.
+
+        Args:
+            seed: seeds the episode's generator (joint noise, commands, randomisation,
+                pushes, observation noise), an integer in [0, 2**64); ``None`` continues it.
+        """
+
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float64], float, bool, bool, dict[str, Any]]:
+        """One control step with ``action`` (normalised to [-1, 1], clipped; shape (k,)).
+
+        Returns:
+            ``(obs, reward, terminated, truncated, info)``: ``info`` has the
+            :data:`QUADCPG_STEP_INFO_KEYS` and ``diverged``, plus the
+            :data:`QUADCPG_SUMMARY_KEYS` at the episode's end.
+
+        Raises:
+            ValueError: wrong shape or NaN/inf (the state is unchanged), or the episode has
+                ended (reset first).
+        """
+
+    def summary(self) -> dict[str, Any]:
+        """The episode summary so far: the :data:`QUADCPG_SUMMARY_KEYS` and ``fell``."""
+
+    @property
+    def done(self) -> bool:
+        """Whether the episode has ended."""
+
+    @property
+    def time(self) -> float:
+        """Simulated time of the robot state, s."""
+
+    def render(self, width: int, height: int) -> NDArray[np.uint8]:
+        """An RGB frame, shape (height, width, 3), from a camera following the trunk (the
+        headless software renderer).
+
+        Raises:
+            ValueError: a size the renderer refuses.
+        """
+
+    def qv(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The robot state ``(q, v)``, shapes (23,) and (22,) (module layout)."""
+
+    def copy(self) -> QuadCpgHandle:
+        """An independent copy, the episode in progress included."""
+
+@final
+class QuadCpgBatchHandle:
+    """``num_envs`` ``QuadCPG-v0`` environments stepped in parallel in Rust (rayon, GIL
+    released) with NEXT_STEP autoreset; wrapped by
+    :class:`quadgait_env.envs.quadcpg_vector.QuadCPGVectorEnv` and the SB3 adapter. Sub-env
+    ``i`` gives the same bits as a :class:`QuadCpgHandle` with the same seeds, on any number
+    of threads.
+
+    Args:
+        config: ``QuadCPG-v0`` keywords (as for :class:`QuadCpgHandle`).
+        num_envs: number of sub-environments, >= 1.
+        num_threads: worker threads (0 = one per core).
+
+    Raises:
+        ValueError: an invalid keyword, ``num_envs`` or ``num_threads``.
+    """
+
+    def __new__(
+        cls, config: Mapping[str, Any], num_envs: int, num_threads: int
+    ) -> QuadCpgBatchHandle: ...
+    def reset(self, seeds: Sequence[int] | None = None) -> NDArray[np.float64]:
+        """Resets every sub-env (sub-env ``i`` with ``seeds[i]``, or continuing its
+        generator) and returns the observations, shape (num_envs, observation_dim).
+
+        Raises:
+            ValueError: ``seeds`` does not have ``num_envs`` entries.
+        """
+
+    def step(
+        self, actions: NDArray[np.float64]
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+    ]:
+        """Steps every sub-env with its row of ``actions`` (C-contiguous float64, shape
+        (num_envs, k)); a sub-env whose episode ended at the previous step is reset instead
+        (its action ignored, reward 0, not done).
+
+        Returns:
+            ``(obs, rewards, terminated, truncated, terms, was_reset)``; the columns of
+            ``terms`` (n, 15) are the :data:`QUADCPG_STEP_INFO_KEYS` (``fell`` as 0/1), then
+            ``diverged`` as 0/1.
+
+        Raises:
+            ValueError: wrong shape, not C-contiguous float64, or NaN/inf (checked before
+                any sub-env is stepped).
+        """
+
+    def reset_finished(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Resets at once the sub-envs whose episode ended at the last step (same-step reset):
+        ``(obs, reset_mask)``."""
+
+    def summary(self, i: int) -> dict[str, Any]:
+        """The episode summary of sub-env ``i`` (the :data:`QUADCPG_SUMMARY_KEYS`), valid
+        right after its episode ended.
 
         Raises:
             ValueError: ``i`` out of range.

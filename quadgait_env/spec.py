@@ -1,7 +1,7 @@
-"""The ``QuadTrot-v0`` spec, read from the Rust core that applies it (``rust/src/task/``): the
-one public Python home of the environment's keywords, the action parameters (bounds, dims,
-units and the physical ↔ normalised maps), eq. 5.1 and eq. 5.2's feasible frequencies, the
-observation layout and the info keys.
+"""The ``QuadTrot-v0`` and ``QuadCPG-v0`` specs, read from the Rust core that applies them
+(``rust/src/task/``): the one public Python home of the environments' keywords, the action
+parameters (bounds, dims, units and the physical ↔ normalised maps), eq. 5.1 and eq. 5.2's
+feasible frequencies, the observation layout and the info keys.
 
 Validation happens once, in Rust: :func:`forward` only converts each keyword to its type and
 hands it over; every error is a ``ValueError`` naming the keyword, its value and the range.
@@ -26,6 +26,16 @@ from quadgait_env import _core
 KEYWORDS: dict[str, dict[str, Any]] = {k["name"]: dict(k) for k in _core.KEYWORDS}
 #: Keyword defaults.
 DEFAULTS: dict[str, Any] = {name: k["default"] for name, k in KEYWORDS.items()}
+#: The ``QuadCPG-v0`` keywords (``rust/src/task/quadcpg/spec.rs``), same layout as
+#: :data:`KEYWORDS`; the shared ones (model, contact, servo, fall, terrain, perturbation) are
+#: the very entries of ``QuadTrot-v0``. ``range`` keywords may default to a ``(low, high)``.
+QUADCPG_KEYWORDS: dict[str, dict[str, Any]] = {k["name"]: dict(k) for k in _core.QUADCPG_KEYWORDS}
+#: ``QuadCPG-v0`` keyword defaults.
+QUADCPG_DEFAULTS: dict[str, Any] = {name: k["default"] for name, k in QUADCPG_KEYWORDS.items()}
+#: ``QuadCPG-v0`` per-step ``info`` keys besides ``diverged`` (``reward_*`` weighted, summing to
+#: the reward), and the episode-summary keys of an episode's last step.
+QUADCPG_STEP_INFO_KEYS: tuple[str, ...] = tuple(_core.QUADCPG_STEP_INFO_KEYS)
+QUADCPG_SUMMARY_KEYS: tuple[str, ...] = tuple(_core.QUADCPG_SUMMARY_KEYS)
 
 _ACTIONS = {a["name"]: a for a in _core.ACTIONS}
 #: Physical (low, high) of each action parameter (eq. 5.2 for the first three).
@@ -68,19 +78,24 @@ def _number(name: str, value: Any, spec: Mapping[str, Any]) -> float:
     )
 
 
-def forward(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+def forward(
+    kwargs: Mapping[str, Any],
+    keywords: Mapping[str, Mapping[str, Any]] = KEYWORDS,
+    env_id: str = "QuadTrot-v0",
+) -> dict[str, Any]:
     """Converts environment keywords to the types the Rust core reads (it validates them).
 
-    Unknown keywords raise ``TypeError`` (as a Python function would); a value of the wrong
-    type raises ``ValueError`` naming the keyword and its allowed values.
+    ``keywords`` is the env's table (:data:`KEYWORDS` or :data:`QUADCPG_KEYWORDS`). Unknown
+    keywords raise ``TypeError`` (as a Python function would); a value of the wrong type
+    raises ``ValueError`` naming the keyword and its allowed values.
     """
     out: dict[str, Any] = {}
     for name, value in kwargs.items():
-        spec = KEYWORDS.get(name)
+        spec = keywords.get(name)
         if spec is None:
             raise TypeError(
-                f"QuadTrot-v0 got an unexpected keyword {name!r}: expected one of "
-                f"{', '.join(KEYWORDS)}"
+                f"{env_id} got an unexpected keyword {name!r}: expected one of "
+                f"{', '.join(keywords)}"
             )
         kind = spec["kind"]
         if kind == "float":
@@ -134,6 +149,23 @@ def resolve(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     config["action_params"] = tuple(config["action_params"])
     tv = config["target_velocity"]
     config["target_velocity"] = tuple(tv) if isinstance(tv, tuple) else (tv, tv)
+    config.update(derived)
+    return config
+
+
+def resolve_quadcpg(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The full ``QuadCPG-v0`` configuration of ``kwargs``: every keyword (defaults filled in,
+    types converted, validated by the core; ``range`` keywords as ``(low, high)``) plus the
+    derived ``control_steps``, ``episode_steps``, ``control_interval`` (s), ``action_dim``,
+    ``observation_dim``, ``observation_layout``, ``observation_low``/``_high`` and the
+    per-step reward bounds ``r_min``, ``r_max``."""
+    forwarded = forward(kwargs, QUADCPG_KEYWORDS, "QuadCPG-v0")
+    derived = _core.quadcpg_check_config(forwarded)
+    config = {name: QUADCPG_DEFAULTS[name] for name in QUADCPG_KEYWORDS}
+    config.update(forwarded)
+    for name, k in QUADCPG_KEYWORDS.items():
+        if k["kind"] == "range" and not isinstance(config[name], tuple):
+            config[name] = (config[name], config[name])
     config.update(derived)
     return config
 
@@ -209,10 +241,11 @@ def feasible_frequencies(velocity: float, *, strict: bool = False) -> tuple[floa
     return interval
 
 
-def keyword_table() -> str:
-    """The Markdown table of the keywords (the one in ``QuadTrotEnv``'s docstring)."""
+def keyword_table(keywords: Mapping[str, Mapping[str, Any]] = KEYWORDS) -> str:
+    """The Markdown table of the keywords of ``keywords`` (the one in ``QuadTrotEnv``'s
+    docstring by default; ``QuadCPGEnv``'s with :data:`QUADCPG_KEYWORDS`)."""
     rows = ["| keyword | default | range | unit | meaning |", "|---|---|---|---|---|"]
-    for name, k in KEYWORDS.items():
+    for name, k in keywords.items():
         if k["kind"] in ("float", "range"):
             rng = f"[{k['low']:g}, {k['high']:g}]"
         elif k["kind"] == "choice":
@@ -222,7 +255,12 @@ def keyword_table() -> str:
         else:
             rng = "True, False"
         default = k["default"]
-        shown = f"{default:g}" if isinstance(default, float) else repr(default)
+        if isinstance(default, float):
+            shown = f"{default:g}"
+        elif isinstance(default, tuple) and all(isinstance(x, float) for x in default):
+            shown = "(" + ", ".join(f"{x:g}" for x in default) + ")"
+        else:
+            shown = repr(default)
         rows.append(f"| {name} | {shown} | {rng} | {k['unit']} | {k['doc']} |")
     return "\n".join(rows)
 

@@ -76,7 +76,71 @@ def check_actions(actions: Any, shape: tuple[int, ...], name: str = "action") ->
     return a
 
 
-class QuadTrotEnv(gym.Env):
+def check_render(render_mode: str | None, render_size: tuple[int, int]) -> tuple[int, int]:
+    """Validates ``render_mode`` (None, "rgb_array" or "human") and ``render_size`` (width,
+    height in px, integers in [16, 4096]); returns the size as ints."""
+    if render_mode not in (None, "rgb_array", "human"):
+        raise ValueError(
+            f"render_mode = {render_mode!r} is invalid: expected None, 'rgb_array' or 'human'"
+        )
+    w, h = render_size
+    for i, x in enumerate((w, h)):
+        if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or not 16 <= x <= 4096:
+            raise ValueError(
+                f"render_size[{i}] = {x!r} is invalid: expected an integer in [16, 4096]"
+            )
+    return int(w), int(h)
+
+
+class NativeEnv(gym.Env):
+    """What the envs on a native core handle (``self._core``) share: rendering through the
+    core's headless software renderer (``"rgb_array"``, or a matplotlib window for
+    ``"human"``), closing, and ``copy.deepcopy`` (the core is copied mid-episode)."""
+
+    _title = "quadgait"
+    _figure: Any = None
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        frame = self._core.render(*self.render_size)
+        if self.render_mode == "rgb_array":
+            return frame
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            plt.ion()
+            self._figure = plt.figure(self._title)
+            self._image = self._figure.gca().imshow(frame)
+            self._figure.gca().set_axis_off()
+        else:
+            self._image.set_data(frame)
+        self._figure.canvas.draw_idle()
+        plt.pause(1e-3)
+        return None
+
+    def close(self):
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+
+    def __deepcopy__(self, memo):
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():
+            if key == "_core":
+                new._core = self._core.copy()
+            elif key in ("_figure", "_image"):
+                setattr(new, key, None)
+            else:
+                setattr(new, key, copy.deepcopy(value, memo))
+        return new
+
+
+class QuadTrotEnv(NativeEnv):
     r"""
     ## Description
 
@@ -225,6 +289,7 @@ class QuadTrotEnv(gym.Env):
     #: ``render_fps`` is set per instance to ``1 / decision_interval`` (one frame per decision),
     #: so that a recorded video plays in real time; 4 at the defaults.
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
+    _title = "QuadTrot-v0"
 
     def __init__(
         self,
@@ -232,16 +297,7 @@ class QuadTrotEnv(gym.Env):
         render_size: tuple[int, int] = (480, 480),
         **kwargs: Any,
     ) -> None:
-        if render_mode not in (None, "rgb_array", "human"):
-            raise ValueError(
-                f"render_mode = {render_mode!r} is invalid: expected None, 'rgb_array' or 'human'"
-            )
-        w, h = render_size
-        for i, x in enumerate((w, h)):
-            if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or not 16 <= x <= 4096:
-                raise ValueError(
-                    f"render_size[{i}] = {x!r} is invalid: expected an integer in [16, 4096]"
-                )
+        w, h = check_render(render_mode, render_size)
         self._kwargs = dict(kwargs)
         self._config = make_config(**kwargs)
         self._core = _core.EnvCoreHandle(spec.forward(kwargs))
@@ -284,45 +340,6 @@ class QuadTrotEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, truncated, info
-
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
-        frame = self._core.render(*self.render_size)
-        if self.render_mode == "rgb_array":
-            return frame
-        import matplotlib.pyplot as plt
-
-        if self._figure is None:
-            plt.ion()
-            self._figure = plt.figure("QuadTrot-v0")
-            self._image = self._figure.gca().imshow(frame)
-            self._figure.gca().set_axis_off()
-        else:
-            self._image.set_data(frame)
-        self._figure.canvas.draw_idle()
-        plt.pause(1e-3)
-        return None
-
-    def close(self):
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure)
-            self._figure = None
-
-    def __deepcopy__(self, memo):
-        new = type(self).__new__(type(self))
-        memo[id(self)] = new
-        for key, value in self.__dict__.items():
-            if key == "_core":
-                new._core = self._core.copy()
-            elif key in ("_figure", "_image"):
-                setattr(new, key, None)
-            else:
-                setattr(new, key, copy.deepcopy(value, memo))
-        return new
 
     def __getstate__(self):
         # The episode in progress is pickled as its record (the generator at its reset and

@@ -1,6 +1,7 @@
 """A Stable-Baselines3 ``VecEnv`` over the native batch (same-step reset, with
 ``terminal_observation`` in ``infos``), so that
-``PPO("MlpPolicy", quadgait_env.envs.sb3.make_vec_env(num_envs=8))`` trains with no other glue.
+``PPO("MlpPolicy", quadgait_env.envs.sb3.make_vec_env(num_envs=8))`` trains with no other glue
+(``env_id="QuadCPG-v0"`` for the closed-loop env).
 
 Stable-Baselines3 is an optional dependency: this module imports it lazily.
 """
@@ -12,8 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from quadgait_env.envs.quadcpg_vector import QuadCPGVectorEnv
 from quadgait_env.envs.quadtrot import check_actions
-from quadgait_env.envs.vector import SUMMARY_KEYS, QuadTrotVectorEnv, step_infos, sub_env_seeds
+from quadgait_env.envs.vector import NativeVectorEnv, QuadTrotVectorEnv, sub_env_seeds
 
 try:
     from stable_baselines3.common.monitor import Monitor
@@ -24,32 +26,50 @@ except ImportError as exc:  # pragma: no cover - exercised only without SB3
     ) from exc
 
 
+#: The native batch of each env id.
+VECTOR_ENVS: dict[str, type[NativeVectorEnv]] = {
+    "QuadTrot-v0": QuadTrotVectorEnv,
+    "QuadCPG-v0": QuadCPGVectorEnv,
+}
+
+
 class QuadTrotSB3VecEnv(VecEnv):
-    """SB3 ``VecEnv`` of ``num_envs`` ``QuadTrot-v0`` sub-envs stepped in Rust.
+    """SB3 ``VecEnv`` of ``num_envs`` ``QuadTrot-v0`` (or, with ``env_id="QuadCPG-v0"``,
+    ``QuadCPG-v0``) sub-envs stepped in Rust.
 
     SB3 resets a finished sub-env within the same ``step`` and returns the new episode's first
     observation; the last observation of the finished episode is in
     ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` tells a
     truncation from a termination. The episode summary (``fitness`` …) is in ``infos[i]``
     too, and ``infos[i]["episode"]`` as SB3's ``Monitor`` writes it (``r`` the return =
-    −fitness, ``l`` the length in decisions, ``t`` wall-clock seconds since the env was made),
+    −fitness for ``QuadTrot-v0``, the summed rewards for ``QuadCPG-v0``; ``l`` the length in
+    decisions, ``t`` wall-clock seconds since the env was made),
     which SB3's ``ep_rew_mean`` / ``ep_len_mean`` logging reads; ``env_is_wrapped(Monitor)``
     is True, so ``evaluate_policy`` and ``EvalCallback`` use these episode records without
     warning. Per-step infos carry the keys of the single env (weighted ``reward_*`` terms
     summing to the reward, ``x_position``, ``x_velocity``, ``step_size``, ``diverged``).
     Actions must be real and finite (NaN/inf raise ``ValueError``, as in the env); finite
     actions outside [−1, 1] are clipped by the core. Keywords are those of
-    :class:`quadgait_env.QuadTrotEnv` plus ``num_threads``.
+    :class:`quadgait_env.QuadTrotEnv` (or :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`) plus
+    ``num_threads``.
     """
 
-    def __init__(self, num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> None:
-        self.batch = QuadTrotVectorEnv(num_envs=num_envs, num_threads=num_threads, **kwargs)
+    def __init__(
+        self, num_envs: int = 8, num_threads: int = 0, env_id: str = "QuadTrot-v0", **kwargs: Any
+    ) -> None:
+        if env_id not in VECTOR_ENVS:
+            raise ValueError(
+                f"env_id = {env_id!r} is invalid: expected one of {tuple(VECTOR_ENVS)}"
+            )
+        self.env_id = env_id
+        self.batch = VECTOR_ENVS[env_id](num_envs=num_envs, num_threads=num_threads, **kwargs)
         super().__init__(
             num_envs, self.batch.single_observation_space, self.batch.single_action_space
         )
         self._actions: np.ndarray | None = None
         self._started = False
         self._lengths = np.zeros(num_envs, dtype=np.int64)
+        self._returns = np.zeros(num_envs, dtype=np.float64)
         self._t_start = time.perf_counter()
 
     def reset(self) -> np.ndarray:
@@ -58,6 +78,7 @@ class QuadTrotSB3VecEnv(VecEnv):
         self._started = True
         obs = self.batch._core.reset(seeds)
         self._lengths[:] = 0
+        self._returns[:] = 0.0
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -74,22 +95,24 @@ class QuadTrotSB3VecEnv(VecEnv):
         obs, rewards, terminated, truncated, terms, _ = core.step(self._actions)
         dones = terminated | truncated
         self._lengths += 1
-        columns = step_infos(terms)
+        self._returns += rewards
+        columns = self.batch.step_infos(terms)
         infos: list[dict[str, Any]] = [
             {key: col[i].item() for key, col in columns.items()} for i in range(self.num_envs)
         ]
         if dones.any():
             for i in np.flatnonzero(dones):
                 summary = core.summary(int(i))
-                infos[i].update({k: summary[k] for k in SUMMARY_KEYS})
+                infos[i].update({k: summary[k] for k in self.batch._summary_keys})
                 infos[i]["terminal_observation"] = obs[i].copy()
                 infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
                 infos[i]["episode"] = {
-                    "r": -summary["fitness"],
+                    "r": self.batch.episode_return(summary, float(self._returns[i])),
                     "l": int(self._lengths[i]),
                     "t": time.perf_counter() - self._t_start,
                 }
                 self._lengths[i] = 0
+                self._returns[i] = 0.0
             obs, _ = core.reset_finished()
         return obs, rewards.astype(np.float32), dones, infos
 
@@ -118,6 +141,10 @@ class QuadTrotSB3VecEnv(VecEnv):
         return list(indices)
 
 
-def make_vec_env(num_envs: int = 8, num_threads: int = 0, **kwargs: Any) -> QuadTrotSB3VecEnv:
-    """The SB3 vector env of ``QuadTrot-v0`` (keywords of :class:`quadgait_env.QuadTrotEnv`)."""
-    return QuadTrotSB3VecEnv(num_envs=num_envs, num_threads=num_threads, **kwargs)
+def make_vec_env(
+    num_envs: int = 8, num_threads: int = 0, env_id: str = "QuadTrot-v0", **kwargs: Any
+) -> QuadTrotSB3VecEnv:
+    """The SB3 vector env of ``env_id`` (``"QuadTrot-v0"``, keywords of
+    :class:`quadgait_env.QuadTrotEnv`, or ``"QuadCPG-v0"``, keywords of
+    :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`)."""
+    return QuadTrotSB3VecEnv(num_envs=num_envs, num_threads=num_threads, env_id=env_id, **kwargs)

@@ -38,6 +38,7 @@ use crate::physics::model::{Model, N_JOINTS, N_LEGS};
 use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
 use crate::physics::step::{step, Controls};
+use crate::physics::terrain::Terrain;
 
 /// The thesis's manually tuned parameters of §4.2 for `gait`: [`CpgParams::CRAWL`] (0.025 m,
 /// 0.1 m, 0.96 Hz, duty 0.75) for the crawl ([`Gait::Walk`]), [`CpgParams::TROT`] (0.05 m,
@@ -76,6 +77,8 @@ pub struct Walker {
     toe_targets: [[f64; 3]; N_LEGS],
     clamped: [bool; N_LEGS],
     joint_reference: [f64; N_JOINTS],
+    /// Residual toe offsets added to the CPG's targets before the IK ([`Walker::set_toe_offsets`]).
+    toe_offsets: Option<[[f64; 3]; N_LEGS]>,
 }
 
 impl Walker {
@@ -91,6 +94,7 @@ impl Walker {
             toe_targets: [[0.0; 3]; N_LEGS],
             clamped: [false; N_LEGS],
             joint_reference: [0.0; N_JOINTS],
+            toe_offsets: None,
         };
         walker.update_references(model);
         Ok(walker)
@@ -105,13 +109,51 @@ impl Walker {
         self.cpg.set_params(params).map_err(cpg_error)
     }
 
-    /// Recomputes the servo references from the CPG's current toe targets: per leg,
-    /// `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15), each angle then clipped to the model's
-    /// joint limits. A leg is flagged in [`Walker::clamped`] when its target was outside the
-    /// IK workspace or an angle had to be clipped.
+    /// Sets (or with `None` clears) a residual offset per leg (m, each leg's hip frame, leg
+    /// order), added to the CPG's toe target before the IK from the next
+    /// [`Walker::update_references`] on. Without offsets the targets are the CPG's, bit for
+    /// bit (an offset of zero would turn a `-0.0` coordinate into `+0.0`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `toe_offsets[leg][axis]` if an entry is not finite;
+    /// the old offsets are kept.
+    pub fn set_toe_offsets(&mut self, offsets: Option<[[f64; 3]; N_LEGS]>) -> Result<(), Error> {
+        if let Some(o) = &offsets {
+            for (leg, xyz) in o.iter().enumerate() {
+                for (axis, v) in xyz.iter().enumerate() {
+                    if !v.is_finite() {
+                        return Err(Error::invalid(
+                            &format!("toe_offsets[{leg}][{axis}]"),
+                            v,
+                            "a finite number (m)",
+                        ));
+                    }
+                }
+            }
+        }
+        self.toe_offsets = offsets;
+        Ok(())
+    }
+
+    /// The residual toe offsets in use (m, hip frames), if any.
+    pub fn toe_offsets(&self) -> Option<[[f64; 3]; N_LEGS]> {
+        self.toe_offsets
+    }
+
+    /// Recomputes the servo references from the CPG's current toe targets (plus the residual
+    /// offsets, if set): per leg, `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15), each angle
+    /// then clipped to the model's joint limits. A leg is flagged in [`Walker::clamped`] when
+    /// its target was outside the IK workspace or an angle had to be clipped.
     pub fn update_references(&mut self, model: &Model) {
         let geometry = leg_geometry(model);
         self.toe_targets = self.cpg.toe_targets();
+        if let Some(offsets) = &self.toe_offsets {
+            for (target, offset) in self.toe_targets.iter_mut().zip(offsets) {
+                for (t, o) in target.iter_mut().zip(offset) {
+                    *t += o;
+                }
+            }
+        }
         for (l, target) in self.toe_targets.iter().enumerate() {
             let sol = leg_ik(&geometry, *target, FOOT_PITCH_TARGET);
             let mut clamped = sol.clamped;
@@ -216,12 +258,25 @@ impl Default for FallCriterion {
 }
 
 impl FallCriterion {
-    /// Whether `state` meets the criterion for a fall.
+    /// Whether `state` meets the criterion for a fall (trunk height above z = 0).
     pub fn has_fallen(&self, state: &State) -> bool {
         let [roll, pitch, _] = state.roll_pitch_yaw();
         // Written so that a NaN counts as fallen.
         !(roll.abs() <= self.max_tilt
             && pitch.abs() <= self.max_tilt
             && state.base_position.z >= self.min_height)
+    }
+
+    /// [`FallCriterion::has_fallen`] on `terrain`: the trunk height counts above the ground
+    /// under the trunk centre (on the plane, exactly `has_fallen`).
+    pub fn has_fallen_on(&self, state: &State, terrain: &Terrain) -> bool {
+        match terrain {
+            Terrain::Plane => self.has_fallen(state),
+            Terrain::Field(f) => {
+                let mut s = *state;
+                s.base_position.z -= f.height(s.base_position.x, s.base_position.y);
+                self.has_fallen(&s)
+            }
+        }
     }
 }

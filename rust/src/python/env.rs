@@ -21,22 +21,24 @@ use crate::task::action::Units;
 use crate::task::batch::{evaluate as evaluate_batch, Batch};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
-use crate::task::spec::{self, Kind, Value};
+use crate::task::spec::{self, Keyword, Kind, Value};
 
 /// Reads the keyword dict of `quadgait_env.spec.forward` (values already converted to their
-/// Python types) into [`Value`]s, by the kind [`spec::KEYWORDS`] gives each keyword.
-fn keyword_values(d: &Bound<'_, PyDict>) -> PyResult<Vec<(String, Value)>> {
+/// Python types) into [`Value`]s, by the kind `table` (an env's keyword table, e.g.
+/// [`spec::KEYWORDS`]) gives each keyword.
+pub(crate) fn keyword_values(
+    d: &Bound<'_, PyDict>,
+    table: &[Keyword],
+) -> PyResult<Vec<(String, Value)>> {
     let mut out = Vec::with_capacity(d.len());
     for (key, item) in d.iter() {
         let name: String = key.extract()?;
-        let Some(k) = spec::keyword(&name) else {
+        let Some(k) = table.iter().find(|k| k.name == name) else {
+            let names: Vec<&str> = table.iter().map(|k| k.name).collect();
             return Err(to_py_err(Error::invalid(
                 &name,
                 "given",
-                &format!(
-                    "one of the keywords {}",
-                    spec::KEYWORDS.map(|k| k.name).join(", ")
-                ),
+                &format!("one of the keywords {}", names.join(", ")),
             )));
         };
         let bad = |what: &str| {
@@ -64,7 +66,7 @@ fn keyword_values(d: &Bound<'_, PyDict>) -> PyResult<Vec<(String, Value)>> {
 /// Builds an [`EnvConfig`] from a dict of environment keywords (validated once, by
 /// [`spec::build_config`]; missing keywords take their default).
 pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<EnvConfig> {
-    spec::build_config(&keyword_values(d)?).map_err(to_py_err)
+    spec::build_config(&keyword_values(d, &spec::KEYWORDS)?).map_err(to_py_err)
 }
 
 fn step_info<'py>(py: Python<'py>, r: &StepResult) -> PyResult<Bound<'py, PyDict>> {

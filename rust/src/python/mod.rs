@@ -12,6 +12,7 @@ use crate::physics::model::{BODY_NAMES, JOINT_NAMES, LEG_NAMES, N_CONTACTS};
 pub mod convert;
 pub mod env;
 pub mod physics;
+pub mod quadcpg;
 pub mod spec;
 pub mod terrain;
 pub mod walk;
@@ -23,6 +24,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     env::register(m)?;
     walk::register(m)?;
     spec::register(m)?;
+    quadcpg::register(m)?;
     m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
     m.add("BODY_NAMES", BODY_NAMES.to_vec())?;
     m.add("LEG_NAMES", LEG_NAMES.to_vec())?;

@@ -13,7 +13,7 @@ use crate::python::convert::to_py_err;
 use crate::python::env::{config_from_dict, STEP_INFO_KEYS, SUMMARY_KEYS};
 use crate::task::action::{self, ActionParam};
 use crate::task::observation::{observation_bounds, OBSERVATION_LAYOUT, OBS_DIM};
-use crate::task::spec::{self, Default, Kind, GAITS, KEYWORDS};
+use crate::task::spec::{self, Default, Keyword, Kind, GAITS, KEYWORDS};
 
 /// Eq. 5.1: the step size l_s = v / f, m, for velocity `v` (m/s) and frequency `f` (Hz).
 #[pyfunction]
@@ -88,9 +88,14 @@ fn check_config<'py>(py: Python<'py>, config: &Bound<'py, PyDict>) -> PyResult<B
     Ok(d)
 }
 
-fn keywords(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+/// A keyword table as a list of dicts `{"name", "kind", "choices", "default", "low", "high",
+/// "unit", "doc"}` (shared by every env's spec).
+pub(crate) fn keyword_list<'py>(
+    py: Python<'py>,
+    table: &[Keyword],
+) -> PyResult<Bound<'py, PyList>> {
     let list = PyList::empty(py);
-    for k in KEYWORDS {
+    for k in table {
         let d = PyDict::new(py);
         d.set_item("name", k.name)?;
         let (kind, choices): (&str, &[&str]) = match k.kind {
@@ -107,6 +112,7 @@ fn keywords(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
             Default::Bool(b) => d.set_item("default", b)?,
             Default::Text(t) => d.set_item("default", t)?,
             Default::Names(n) => d.set_item("default", pyo3::types::PyTuple::new(py, n)?)?,
+            Default::Pair(lo, hi) => d.set_item("default", (lo, hi))?,
         }
         d.set_item("low", k.low)?;
         d.set_item("high", k.high)?;
@@ -141,7 +147,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_config, m)?)?;
     m.add_function(wrap_pyfunction!(denormalize, m)?)?;
     m.add_function(wrap_pyfunction!(normalize, m)?)?;
-    m.add("KEYWORDS", keywords(py)?)?;
+    m.add("KEYWORDS", keyword_list(py, &KEYWORDS)?)?;
     m.add("ACTIONS", actions(py)?)?;
     let bounds = PyDict::new(py);
     for (name, param) in ActionParam::ALL {

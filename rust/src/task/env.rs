@@ -31,11 +31,9 @@ use crate::error::Error;
 use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
 use crate::gait::cpg::CpgParams;
 use crate::gait::pose::standing_state;
-use crate::physics::contact::place_on_ground;
 use crate::physics::model::Model;
 use crate::physics::perturb::{standard_normal, PushSchedule, Pusher};
 use crate::physics::state::{Data, State};
-use crate::physics::terrain::Terrain;
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 pub use crate::task::config::EnvConfig;
 use crate::task::fitness::{Fitness, FitnessAccumulator};
@@ -195,30 +193,29 @@ impl EnvCore {
         self.episode_rng = self.rng.clone();
         self.actions.clear();
         self.units = Units::Normalized;
-        let c = &self.config;
-        let mut state = standing_state(&self.model, c.cpg.stance_height, c.cpg.foot_spread)
-            .expect("validated stance");
-        if c.reset_noise > 0.0 {
-            for q in state.joint_positions.iter_mut() {
-                *q += self.rng.random_range(-c.reset_noise..=c.reset_noise);
-            }
-        }
-        let (lo, hi) = c.target_velocity;
-        self.target_velocity = if hi > lo {
-            self.rng.random_range(lo..=hi)
-        } else {
-            lo
-        };
-        if c.randomization.is_on() {
-            let p = c.randomization.sample(&c.model, &mut self.rng);
-            let model = Model::new(p).expect("validated randomisation ranges");
-            self.model = std::sync::Arc::new(model.with_terrain(self.base_model.terrain.clone()));
-        }
-        place_on_ground(&self.model, &mut state);
-        self.pusher = Pusher::new(c.push, state.time, &mut self.rng);
+        let c = self.config.clone();
+        let (start, target_velocity) = crate::task::start::start_episode(
+            &self.base_model,
+            &mut self.model,
+            (c.cpg.stance_height, c.cpg.foot_spread),
+            c.reset_noise,
+            &c.randomization,
+            c.push,
+            &mut self.rng,
+            |rng| {
+                let (lo, hi) = c.target_velocity;
+                if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                }
+            },
+        );
+        let state = start.state;
+        self.target_velocity = target_velocity;
+        self.pusher = start.pusher;
         self.state = state;
         self.draw_observation_noise();
-        let c = &self.config;
         self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.acc = FitnessAccumulator::new(&state);
         self.decisions = 0;
@@ -227,11 +224,7 @@ impl EnvCore {
         self.done = false;
         self.fell = false;
         self.diverged = false;
-        crate::physics::dynamics::forward_kinematics(&self.model, &self.state, &mut self.data);
-        crate::physics::contact::apply_contacts(&self.model, &self.state, &mut self.data);
-        // The feet start on the ground: latch their touchdown now, so the first observation's
-        // contact flags are right (the first step would latch the same points).
-        self.state.contact = self.data.contact_next;
+        crate::task::start::settle_contacts(&self.model, &mut self.state, &mut self.data);
     }
 
     /// The CPG parameters an action gives (clipped to bounds; eq. 5.1 for the step size when
@@ -355,16 +348,7 @@ impl EnvCore {
                 break;
             }
             self.acc.add_step(dt, &self.data, &self.state);
-            let fallen = match &self.model.terrain {
-                Terrain::Plane => self.fall.has_fallen(&self.state),
-                Terrain::Field(f) => {
-                    // The trunk height counts above the ground under its centre.
-                    let mut s = self.state;
-                    s.base_position.z -= f.height(s.base_position.x, s.base_position.y);
-                    self.fall.has_fallen(&s)
-                }
-            };
-            if fallen {
+            if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
                 self.fell = true;
                 break;
             }

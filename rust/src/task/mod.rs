@@ -2,7 +2,8 @@
 //! `QuadTrot-v0` keyword [`spec`] (its stability bounds are those of
 //! [`crate::physics::stability`]), the [`action`] (eqs. 5.1, 5.2), the episode ([`mod@env`]),
 //! its [`config`], [`observation`] and [`outcome`], the terrain and perturbation keywords
-//! ([`perturbation_spec`]) and the rayon [`batch`].
+//! ([`perturbation_spec`]), the rayon [`batch`], the shared episode [`start`], and the
+//! closed-loop `QuadCPG-v0` ([`quadcpg`]).
 
 pub mod action;
 pub mod batch;
@@ -12,5 +13,7 @@ pub mod fitness;
 pub mod observation;
 pub mod outcome;
 pub mod perturbation_spec;
+pub mod quadcpg;
 pub mod refusal;
 pub mod spec;
+pub mod start;

@@ -11,6 +11,7 @@
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::{CpgParams, Gait};
+use crate::physics::model::ModelParams;
 use crate::physics::stability::scaled_servo;
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
@@ -44,6 +45,8 @@ pub enum Default {
     Text(&'static str),
     /// A tuple of names.
     Names(&'static [&'static str]),
+    /// A `(low, high)` pair (a range keyword whose default is a range).
+    Pair(f64, f64),
 }
 
 /// One keyword of the environment.
@@ -109,7 +112,7 @@ pub const GAITS: &[&str] = &["walk", "crawl", "trot", "pace", "bound"];
 pub const KEYWORDS: [Keyword; 39] = concat(THESIS_KEYWORDS, PERTURBATION_KEYWORDS);
 
 /// `a` followed by `b`.
-const fn concat<const A: usize, const B: usize, const N: usize>(
+pub(crate) const fn concat<const A: usize, const B: usize, const N: usize>(
     a: [Keyword; A],
     b: [Keyword; B],
 ) -> [Keyword; N] {
@@ -477,20 +480,33 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.fall_height = num("fall_height")?;
     c.fall_penalty = num("fall_penalty")?;
     c.fitness_ceiling = num("fitness_ceiling")?;
-    let m = &mut c.model;
-    m.integrator.dt = dt;
+    c.model = model_keywords(c.model, &num, &|name| get(name).is_some())?;
+    let given = |name: &str| get(name).cloned();
+    crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
+    c.validate()?;
+    Ok(c)
+}
+
+/// The model keywords shared by every env (`dt`, the contact ones of eqs. 3.17–3.19 and
+/// `servo_gain_scale`) applied to `base`, with the stability checks of
+/// [`crate::task::refusal`] (`given(name)` says whether the caller set a keyword, so that the
+/// error names it). `num` returns a keyword's validated number or its default.
+pub(crate) fn model_keywords(
+    base: ModelParams,
+    num: &dyn Fn(&str) -> Result<f64, Error>,
+    given: &dyn Fn(&str) -> bool,
+) -> Result<ModelParams, Error> {
+    let mut m = base;
+    m.integrator.dt = num("dt")?;
     m.contact.stiffness = num("contact_stiffness")?;
     m.contact.damping = num("contact_damping")?;
     m.contact.friction = num("friction")?;
     m.contact.slip_stiffness = num("slip_stiffness")?;
     m.contact.friction_epsilon = num("friction_epsilon")?;
     let scale = num("servo_gain_scale")?;
-    *m = scaled_servo(m, scale);
-    check_stability(m, scale, &|name| get(name).is_some())?;
-    let given = |name: &str| get(name).cloned();
-    crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
-    c.validate()?;
-    Ok(c)
+    let m = scaled_servo(&m, scale);
+    check_stability(&m, scale, given)?;
+    Ok(m)
 }
 
 /// The base CPG parameters of a gait (those an action does not set): thesis §4.2 — walk/crawl

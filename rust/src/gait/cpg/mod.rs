@@ -16,10 +16,12 @@
 //! `crate::gait::cpg::X` names every public item.
 
 mod amplitude;
+pub mod modulation;
 pub mod network;
 pub mod params;
 pub mod toe_path;
 
+pub use modulation::LegModulation;
 pub use network::Cpg;
 pub use params::{CpgError, CpgParams};
 

@@ -2,6 +2,7 @@
 //! eq. (4.2): four coupled oscillators, one per leg (thesis Chapter 4).
 
 use super::amplitude::Damped;
+use super::modulation::LegModulation;
 use super::params::{check, CpgError, CpgParams};
 use super::{Gait, LOCK_COS, MAX_SUBSTEP, OFFSET_LIMIT, OFFSET_NAMES};
 use crate::math::{sin_cos, wrap_pi, wrap_two_pi};
@@ -10,7 +11,8 @@ use std::f64::consts::{PI, TAU};
 /// The CPG network: four coupled phase oscillators with amplitude states,
 /// producing toe-tip references (eqs. (4.1)–(4.3)).
 ///
-/// * Phases follow eq. (4.1) with `omega_i = 2 pi step_frequency`,
+/// * Phases follow eq. (4.1) with `omega_i = 2 pi step_frequency` (or the leg's own
+///   frequency under a [`LegModulation`], [`Cpg::set_modulation`]),
 ///   `lambda_ij = coupling` for all `i != j` and `dphi` from
 ///   [`connection_matrix`](super::connection_matrix) of the current offsets.
 /// * Amplitudes: eq. (4.2) as printed has `r'` on both sides; it is read as
@@ -18,7 +20,7 @@ use std::f64::consts::{PI, TAU};
 ///   (Ijspeert 2008, Neural Networks 21), `r'' = a (a/4 (R - r) - r')` with
 ///   `a = amplitude_gain`, which reaches `R` without overshoot. Each leg has
 ///   `r_x -> duty_factor * step_size / 2` (fore-aft half-stroke, see
-///   [`CpgParams::step_size`]) and `r_z -> step_height`.
+///   [`CpgParams::step_size`]) and `r_z -> step_height` (per leg under a modulation).
 ///   Stance height, foot spread and duty factor pass through the same filter,
 ///   so that no parameter change makes the references jump.
 /// * Initial state: `theta_i = offset_i / 2` (halfway between all legs in
@@ -40,6 +42,9 @@ pub struct Cpg {
     pub(super) duty_factor: Damped,
     pub(super) time: f64,
     pub(super) hold_until_locked: bool,
+    /// Per-leg frequencies and amplitude targets ([`Cpg::set_modulation`]); `None`: every leg
+    /// at the shared parameters.
+    pub(super) modulation: Option<LegModulation>,
 }
 
 impl Cpg {
@@ -63,6 +68,7 @@ impl Cpg {
             duty_factor: Damped::at_rest(params.duty_factor),
             time: 0.0,
             hold_until_locked: false,
+            modulation: None,
         })
     }
 
@@ -165,14 +171,18 @@ impl Cpg {
 
         let p = self.params;
         let gain = p.amplitude_gain;
-        let (target_x, target_z) = if self.hold_until_locked {
-            (0.0, 0.0)
-        } else {
-            (0.5 * p.duty_factor * p.step_size, p.step_height)
+        let (size, height) = match &self.modulation {
+            Some(m) => (m.step_size, m.step_height),
+            None => ([p.step_size; 4], [p.step_height; 4]),
         };
-        for (r_x, r_z) in self.r_x.iter_mut().zip(self.r_z.iter_mut()) {
-            r_x.step(target_x, gain, h);
-            r_z.step(target_z, gain, h);
+        for leg in 0..4 {
+            let (target_x, target_z) = if self.hold_until_locked {
+                (0.0, 0.0)
+            } else {
+                (0.5 * p.duty_factor * size[leg], height[leg])
+            };
+            self.r_x[leg].step(target_x, gain, h);
+            self.r_z[leg].step(target_z, gain, h);
         }
         self.stance_height.step(p.stance_height, gain, h);
         self.foot_spread.step(p.foot_spread, gain, h);
@@ -206,9 +216,11 @@ impl Cpg {
     fn rates_from(&self, sin_e: &[f64; 4], cos_e: &[f64; 4]) -> [f64; 4] {
         let sum_sin: f64 = sin_e.iter().sum();
         let sum_cos: f64 = cos_e.iter().sum();
-        let omega = TAU * self.params.step_frequency;
+        let frequency = self.leg_frequencies();
         let lambda = self.params.coupling;
-        std::array::from_fn(|i| omega + lambda * (cos_e[i] * sum_sin - sin_e[i] * sum_cos))
+        std::array::from_fn(|i| {
+            TAU * frequency[i] + lambda * (cos_e[i] * sum_sin - sin_e[i] * sum_cos)
+        })
     }
 
     /// Current phase velocities `theta_i'` of eq. (4.1) (rad/s), leg order.

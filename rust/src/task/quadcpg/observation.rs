@@ -1,0 +1,135 @@
+//! The observation of `QuadCPG-v0`: what a real robot senses (no position, no linear
+//! velocity, no height unless `privileged_observation`), its [`layout`], [`bounds`] and the
+//! writer [`QuadCpgEnv::observation`].
+//!
+//! | block | size | unit |
+//! |---|---|---|
+//! | `command` | 2 | commanded forward velocity m/s, yaw rate rad/s |
+//! | `roll_pitch` | 2 | trunk roll, pitch (Z-Y-X Euler angles), rad |
+//! | `base_angular_velocity` | 3 | trunk frame, rad/s |
+//! | `joint_angles` | 16 | rad, simulator joint order |
+//! | `joint_velocities` | 16 | rad/s |
+//! | `cpg_phase_sin`, `cpg_phase_cos` | 4 + 4 | sin, cos of the oscillator phases θ_i |
+//! | `cpg_frequency` | 4 | each leg's oscillator frequency `omega_i / 2pi`, Hz |
+//! | `foot_contact` | 4 | any corner of the foot touching, 0/1 |
+//! | `previous_action` | 12 or 24 | the last action, clipped to [−1, 1] (0 after a reset) |
+//! | `base_linear_velocity` | 3 | privileged only: trunk frame, m/s |
+//! | `trunk_height` | 1 | privileged only: trunk centre above the ground under it, m |
+//!
+//! Legs are in the order FL, FR, HL, HR. Observation noise (Gaussian, `observation_noise` in
+//! each block's units, drawn per control step) is added to the sensed blocks — roll/pitch,
+//! angular velocity, joint angles and rates, and the privileged blocks — and kept inside the
+//! bounds. Unbounded quantities are clamped to ±[`OBS_LIMIT`].
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::physics::model::{FOOT_POINTS, N_LEGS};
+use crate::task::observation::OBS_LIMIT;
+use crate::task::quadcpg::env::QuadCpgEnv;
+use crate::task::quadcpg::QuadCpgConfig;
+
+/// The observation's blocks in order, (name, size), for `c`.
+pub fn layout(c: &QuadCpgConfig) -> Vec<(&'static str, usize)> {
+    let mut l = vec![
+        ("command", 2),
+        ("roll_pitch", 2),
+        ("base_angular_velocity", 3),
+        ("joint_angles", 16),
+        ("joint_velocities", 16),
+        ("cpg_phase_sin", 4),
+        ("cpg_phase_cos", 4),
+        ("cpg_frequency", 4),
+        ("foot_contact", 4),
+        ("previous_action", c.action_dim()),
+    ];
+    if c.privileged_observation {
+        l.push(("base_linear_velocity", 3));
+        l.push(("trunk_height", 1));
+    }
+    l
+}
+
+/// Start of the sensed blocks roll_pitch … joint_velocities.
+const SENSED: std::ops::Range<usize> = 2..39;
+/// Start of the previous action.
+const PREVIOUS: usize = 55;
+
+/// Lower and upper bound of every component for `c`: the command ranges, the Euler-angle
+/// ranges, ±[`OBS_LIMIT`] for rates, joints, velocities and height, ±1 for sin/cos and the
+/// action, the frequency range, 0/1 for contacts.
+pub fn bounds(c: &QuadCpgConfig) -> (Vec<f64>, Vec<f64>) {
+    let n = c.observation_dim();
+    let (mut low, mut high) = (vec![0.0; n], vec![0.0; n]);
+    let mut set = |range: std::ops::Range<usize>, lo: f64, hi: f64| {
+        low[range.clone()].fill(lo);
+        high[range].fill(hi);
+    };
+    set(0..1, c.command_velocity.0, c.command_velocity.1);
+    set(1..2, c.command_yaw_rate.0, c.command_yaw_rate.1);
+    set(2..3, -PI, PI);
+    set(3..4, -FRAC_PI_2, FRAC_PI_2);
+    set(4..39, -OBS_LIMIT, OBS_LIMIT);
+    set(39..47, -1.0, 1.0);
+    set(47..51, c.frequency.0, c.frequency.1);
+    set(51..55, 0.0, 1.0);
+    set(PREVIOUS..PREVIOUS + c.action_dim(), -1.0, 1.0);
+    set(PREVIOUS + c.action_dim()..n, -OBS_LIMIT, OBS_LIMIT);
+    (low, high)
+}
+
+/// The indices that carry sensor noise (see the module docs).
+pub fn noisy(c: &QuadCpgConfig) -> impl Iterator<Item = usize> {
+    let privileged = PREVIOUS + c.action_dim()..c.observation_dim();
+    SENSED.chain(privileged)
+}
+
+impl QuadCpgEnv {
+    /// Writes the observation into `out` ([`QuadCpgConfig::observation_dim`] entries; module
+    /// docs for the layout).
+    pub fn observation(&self, out: &mut [f64]) {
+        let c = self.config();
+        let s = self.state();
+        let cpg = &self.walker().cpg;
+        let (v, w) = self.command();
+        out[0] = v;
+        out[1] = w;
+        let [roll, pitch, _] = s.roll_pitch_yaw();
+        out[2] = roll;
+        out[3] = pitch;
+        out[4..7].copy_from_slice(s.base_angular_velocity.as_slice());
+        out[7..23].copy_from_slice(&s.joint_positions);
+        out[23..39].copy_from_slice(&s.joint_velocities);
+        let phases = cpg.phases();
+        let frequency = cpg.leg_frequencies();
+        for l in 0..N_LEGS {
+            let (sn, cs) = phases[l].sin_cos();
+            out[39 + l] = sn;
+            out[43 + l] = cs;
+            out[47 + l] = frequency[l];
+            let touching = s.contact.active[FOOT_POINTS * l..FOOT_POINTS * (l + 1)]
+                .iter()
+                .any(|a| *a);
+            out[51 + l] = if touching { 1.0 } else { 0.0 };
+        }
+        let k = c.action_dim();
+        out[PREVIOUS..PREVIOUS + k].copy_from_slice(self.previous_action());
+        if c.privileged_observation {
+            let p = PREVIOUS + k;
+            out[p..p + 3].copy_from_slice(s.base_linear_velocity.as_slice());
+            let ground = self
+                .model()
+                .terrain
+                .height(s.base_position.x, s.base_position.y);
+            out[p + 3] = s.base_position.z - ground;
+        }
+        for i in noisy(c) {
+            out[i] = out[i].clamp(-OBS_LIMIT, OBS_LIMIT);
+        }
+        if let Some(noise) = self.observation_noise() {
+            let (low, high) = bounds(c);
+            for i in noisy(c) {
+                out[i] = (out[i] + noise[i]).clamp(low[i], high[i]);
+            }
+        }
+    }
+}
