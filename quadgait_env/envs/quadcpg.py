@@ -31,7 +31,8 @@ def make_config(**kwargs: Any) -> dict[str, Any]:
 def open_loop_action(
     frequency: float, step_length: float, step_height: float, **kwargs: Any
 ) -> np.ndarray:
-    """The constant normalised action (float32, as the action space) of an open-loop gait:
+    """The constant normalised action (float64: exact; the env reads actions as float64, the
+    space's float32 would move 1.6 Hz by 6e-9 Hz) of an open-loop gait:
     every leg at ``frequency`` (Hz), ``step_length`` (stride B of eq. 5.1, m) and
     ``step_height`` (R_z of eq. 4.2, m), residual toe offsets 0, for an env made with the
     keywords ``kwargs``. ``ValueError`` names a value outside its configured range. E.g. the
@@ -50,7 +51,7 @@ def open_loop_action(
     ]
     forwarded = spec.forward(kwargs, spec.QUADCPG_KEYWORDS, "QuadCPG-v0")
     a = _core.quadcpg_open_loop_action(forwarded, *values)
-    return np.asarray(a, dtype=np.float32)
+    return np.asarray(a, dtype=np.float64)
 
 
 def observation_table(config: dict[str, Any]) -> str:
