@@ -11,7 +11,7 @@ use quadgait::gait::cpg::{Gait, LegModulation};
 use quadgait::gait::scenario::initial_state;
 use quadgait::physics::model::Model;
 use quadgait::task::quadcpg::action::open_loop_action;
-use quadgait::task::quadcpg::batch::CpgBatch;
+use quadgait::task::quadcpg::batch::new_batch;
 use quadgait::task::quadcpg::env::QuadCpgEnv;
 use quadgait::task::quadcpg::QuadCpgConfig;
 use quadgait::{Data, State};
@@ -191,7 +191,7 @@ fn the_batch_gives_single_env_bits_on_any_number_of_threads() {
         expected.push(row);
     }
     for threads in [1, 2, 3] {
-        let mut batch = CpgBatch::new(config.clone(), n, threads).unwrap();
+        let mut batch = new_batch(config.clone(), n, threads).unwrap();
         batch.reset(Some(&seeds)).unwrap();
         for (k, row) in expected.iter().enumerate() {
             let actions: Vec<f64> = (0..n).flat_map(|i| action(k + i, dim)).collect();

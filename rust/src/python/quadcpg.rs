@@ -16,7 +16,7 @@ use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::python::env::keyword_values;
 use crate::python::spec::keyword_list;
 use crate::render::{robot_boxes, Camera, Renderer};
-use crate::task::quadcpg::batch::CpgBatch;
+use crate::task::quadcpg::batch::{new_batch, CpgBatch};
 use crate::task::quadcpg::env::{CpgStep, CpgSummary, QuadCpgEnv};
 use crate::task::quadcpg::{action, observation, spec, QuadCpgConfig};
 
@@ -279,7 +279,7 @@ impl QuadCpgBatchHandle {
     #[new]
     fn new(config: &Bound<'_, PyDict>, num_envs: usize, num_threads: usize) -> PyResult<Self> {
         let c = config_from_dict(config)?;
-        let inner = CpgBatch::new(c, num_envs, num_threads).map_err(to_py_err)?;
+        let inner = new_batch(c, num_envs, num_threads).map_err(to_py_err)?;
         Ok(QuadCpgBatchHandle { inner })
     }
 

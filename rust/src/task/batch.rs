@@ -1,5 +1,6 @@
-//! N environments stepped in parallel across the cores (rayon), and the batch fitness
-//! evaluation used by the GA and CMA-ES. Every sub-environment owns its state and random
+//! N environments stepped in parallel across the cores (rayon) — any [`BatchEnv`]: the
+//! `QuadTrot-v0` [`EnvCore`] or `QuadCPG-v0`'s env — and the batch fitness evaluation used by
+//! the GA and CMA-ES. Every sub-environment owns its state and random
 //! generator, so the results are bit-identical to N single environments with the same seeds,
 //! whatever the number of threads.
 
@@ -27,34 +28,108 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
         })
 }
 
+/// What [`Batch`] needs of an environment: seeded and continued resets, a checked step, the
+/// observation writer and the episode summary. Implemented by `QuadTrot-v0`'s [`EnvCore`]
+/// (here) and `QuadCPG-v0`'s [`crate::task::quadcpg::env::QuadCpgEnv`].
+pub trait BatchEnv: Clone + Send {
+    /// What a step returns.
+    type Step: Copy + Send;
+    /// What an episode's end reports.
+    type Summary: Copy + Send;
+    /// Starts an episode with a generator seeded by `seed`.
+    fn reset(&mut self, seed: u64);
+    /// Starts an episode continuing the generator.
+    fn reset_with_rng(&mut self);
+    /// One step with `action` (checked by the env; on error nothing changes).
+    fn step(&mut self, action: &[f64]) -> Result<Self::Step, Error>;
+    /// Writes the observation into `out` ([`BatchEnv::observation_dim`] entries).
+    fn observation(&self, out: &mut [f64]);
+    /// The episode summary so far.
+    fn summary(&self) -> Self::Summary;
+    /// Action components.
+    fn action_dim(&self) -> usize;
+    /// Observation components.
+    fn observation_dim(&self) -> usize;
+    /// Whether `step` ended the episode (terminated or truncated).
+    fn ended(step: &Self::Step) -> bool;
+    /// The result an autoreset step reports (it did nothing), after `previous`.
+    fn autoreset_step(&self, previous: &Self::Step) -> Self::Step;
+}
+
+impl BatchEnv for EnvCore {
+    type Step = StepResult;
+    type Summary = EpisodeSummary;
+    fn reset(&mut self, seed: u64) {
+        EnvCore::reset(self, seed)
+    }
+    fn reset_with_rng(&mut self) {
+        EnvCore::reset_with_rng(self)
+    }
+    fn step(&mut self, action: &[f64]) -> Result<StepResult, Error> {
+        EnvCore::step(self, action)
+    }
+    fn observation(&self, out: &mut [f64]) {
+        EnvCore::observation(self, out)
+    }
+    fn summary(&self) -> EpisodeSummary {
+        EnvCore::summary(self)
+    }
+    fn action_dim(&self) -> usize {
+        self.config().action_dim()
+    }
+    fn observation_dim(&self) -> usize {
+        OBS_DIM
+    }
+    fn ended(step: &StepResult) -> bool {
+        step.terminated || step.truncated
+    }
+    /// Zero, keeping the step size in use.
+    fn autoreset_step(&self, previous: &StepResult) -> StepResult {
+        StepResult {
+            step_size: previous.step_size,
+            ..StepResult::zero()
+        }
+    }
+}
+
 /// A batch of environments with Gymnasium's NEXT_STEP autoreset: the step after a
 /// sub-environment's episode ends resets it (its action is ignored, reward 0, neither
 /// terminated nor truncated) and returns the first observation of the new episode.
-pub struct Batch {
-    envs: Vec<EnvCore>,
+pub struct Batch<E: BatchEnv = EnvCore> {
+    envs: Vec<E>,
     pending_reset: Vec<bool>,
     pool: rayon::ThreadPool,
-    /// Observations, row-major (n, [`OBS_DIM`]).
+    obs_dim: usize,
+    /// Observations, row-major (n, observation_dim).
     pub observations: Vec<f64>,
     /// Per-sub-env step results of the last call.
-    pub results: Vec<StepResult>,
+    pub results: Vec<E::Step>,
     /// Per-sub-env episode summaries, valid where the episode just ended.
-    pub summaries: Vec<EpisodeSummary>,
+    pub summaries: Vec<E::Summary>,
     /// Whether each sub-env was reset by the last step (NEXT_STEP autoreset).
     pub was_reset: Vec<bool>,
 }
 
 impl Batch {
-    /// `n` copies of the environment on a pool of `threads` workers.
+    /// `n` copies of the `QuadTrot-v0` environment on a pool of `threads` workers.
     pub fn new(config: EnvConfig, n: usize, threads: usize) -> Result<Batch, Error> {
+        let model = Arc::new(config.build_model()?);
+        let env = EnvCore::new(Arc::new(config), model)?;
+        let zero = StepResult::zero();
+        Batch::from_env(env, zero, n, threads)
+    }
+}
+
+impl<E: BatchEnv> Batch<E> {
+    /// `n` copies of `env` on a pool of `threads` workers (0 = one per core), each reporting
+    /// `initial` until its first step; sub-env `i` starts from seed `i` (distinct generators
+    /// even before a seeded reset).
+    pub fn from_env(env: E, initial: E::Step, n: usize, threads: usize) -> Result<Self, Error> {
         if n == 0 {
             return Err(Error::invalid("num_envs", 0, "at least 1"));
         }
-        let model = Arc::new(config.build_model()?);
-        let config = Arc::new(config);
-        let env = EnvCore::new(config, model)?;
         let summary = env.summary();
-        // Distinct generators even before a seeded reset (sub-env i starts from seed i).
+        let obs_dim = env.observation_dim();
         let envs = (0..n)
             .map(|i| {
                 let mut e = env.clone();
@@ -66,8 +141,9 @@ impl Batch {
             envs,
             pending_reset: vec![false; n],
             pool: thread_pool(threads)?,
-            observations: vec![0.0; n * OBS_DIM],
-            results: vec![StepResult::zero(); n],
+            obs_dim,
+            observations: vec![0.0; n * obs_dim],
+            results: vec![initial; n],
             summaries: vec![summary; n],
             was_reset: vec![false; n],
         })
@@ -83,6 +159,16 @@ impl Batch {
         self.envs.is_empty()
     }
 
+    /// Observation components per sub-env.
+    pub fn observation_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action components per sub-env.
+    pub fn action_dim(&self) -> usize {
+        self.envs[0].action_dim()
+    }
+
     /// Resets every sub-env, sub-env `i` with `seeds[i]` (or continuing its generator).
     pub fn reset(&mut self, seeds: Option<&[u64]>) -> Result<(), Error> {
         if let Some(s) = seeds {
@@ -94,11 +180,12 @@ impl Batch {
                 ));
             }
         }
+        let d = self.obs_dim;
         let obs = &mut self.observations;
         self.pool.install(|| {
             self.envs
                 .par_iter_mut()
-                .zip(obs.par_chunks_mut(OBS_DIM))
+                .zip(obs.par_chunks_mut(d))
                 .enumerate()
                 .for_each(|(i, (env, o))| {
                     match seeds {
@@ -117,10 +204,11 @@ impl Batch {
     /// observations; returns which were reset. The next step then steps them normally.
     pub fn reset_finished(&mut self) -> Vec<bool> {
         let reset: Vec<bool> = self.pending_reset.clone();
+        let d = self.obs_dim;
         for (i, env) in self.envs.iter_mut().enumerate() {
             if self.pending_reset[i] {
                 env.reset_with_rng();
-                env.observation(&mut self.observations[i * OBS_DIM..(i + 1) * OBS_DIM]);
+                env.observation(&mut self.observations[i * d..(i + 1) * d]);
                 self.pending_reset[i] = false;
             }
         }
@@ -130,7 +218,7 @@ impl Batch {
     /// Steps every sub-env with its row of `actions` (row-major (n, action_dim)), checked for
     /// shape and finiteness before anything is simulated.
     pub fn step(&mut self, actions: &[f64]) -> Result<(), Error> {
-        let dim = self.envs[0].config().action_dim();
+        let dim = self.action_dim();
         let n = self.envs.len();
         if actions.len() != n * dim {
             return Err(Error::invalid(
@@ -140,6 +228,7 @@ impl Batch {
             ));
         }
         crate::error::check_finite("actions", actions)?;
+        let d = self.obs_dim;
         let obs = &mut self.observations;
         let results = &mut self.results;
         let summaries = &mut self.summaries;
@@ -148,7 +237,7 @@ impl Batch {
         self.pool.install(|| {
             self.envs
                 .par_iter_mut()
-                .zip(obs.par_chunks_mut(OBS_DIM))
+                .zip(obs.par_chunks_mut(d))
                 .zip(actions.par_chunks(dim))
                 .zip(results.par_iter_mut())
                 .zip(summaries.par_iter_mut())
@@ -157,16 +246,13 @@ impl Batch {
                 .try_for_each(|((((((env, o), a), r), s), reset), p)| {
                     if *p {
                         env.reset_with_rng();
-                        *r = StepResult {
-                            step_size: r.step_size,
-                            ..StepResult::zero()
-                        };
+                        *r = env.autoreset_step(r);
                         *reset = true;
                         *p = false;
                     } else {
                         *r = env.step(a)?;
                         *reset = false;
-                        if r.terminated || r.truncated {
+                        if E::ended(r) {
                             *s = env.summary();
                             *p = true;
                         }
