@@ -132,7 +132,9 @@ class QuadCPGEnv(NativeEnv):
 
     Weights are per second, so returns do not depend on the control rate. Defaults:
     ``w_t = 1``, ``w_e = 0.1``, ``w_b = 0.2``, ``w_a = 0.1``, ``fall_penalty = 1``,
-    ``σ_v = 0.1`` m/s, ``σ_ω = 0.2`` rad/s. Each step (``reward_fall`` aside) lies in
+    ``σ_v = 0.1`` m/s, ``σ_ω = 0.2`` rad/s: for the §4.2 trot (aid off, commanded its own
+    0.37 m/s; 5–20 s) the terms are, per second, tracking 0.97, energy −0.16 (cost of
+    transport ≈ 1.6), balance −0.03, alive 0.1. Each step (``reward_fall`` aside) lies in
     ``[r_min, r_max]`` with ``r_min = −Δt (5 w_e + 4 w_b) = −0.026`` and
     ``r_max = Δt (w_t + w_a) = 0.022`` at the defaults (``env.unwrapped.config["r_min"]``).
     So a complete episode of N steps returns at least ``N r_min`` (−26 at the defaults), and

@@ -30,10 +30,13 @@
 
 use crate::error::{check_range, Error};
 
-/// Cap `C_E` on the step's cost of transport: 5, about 7× the thesis trot's (the energy
-/// fitness of §6 gives ~700 J/m at 0.3 m/s, a cost of transport of 0.7 for the 100 kg robot).
+/// Cap `C_E` on the step's cost of transport: 5. The §4.2 trot without the aid has an
+/// episode cost of transport of 1.59 and, scored against a 0.3 m/s command, steps between
+/// 0.5 and 4.3 (measured over 5-20 s), so the cap only binds on gaits that spend several
+/// times its energy.
 pub const ENERGY_CAP: f64 = 5.0;
-/// Cap `C_B` on the balance measure `b`: 4, e.g. a steady 0.2 rad tilt, or 2 rad/s roll rate.
+/// Cap `C_B` on the balance measure `b`: 4, e.g. a steady 0.2 rad tilt, or 2 rad/s roll rate
+/// (the §4.2 trot: mean 0.15, largest step 0.85).
 pub const BALANCE_CAP: f64 = 4.0;
 /// Tilt scale of `b`, rad.
 pub const TILT_SCALE: f64 = 0.1;
@@ -62,11 +65,11 @@ pub struct RewardWeights {
 }
 
 impl RewardWeights {
-    /// Defaults: tracking dominates (up to 1 per second); energy 0.1 (the thesis trot's cost
-    /// of transport ~0.7 costs 0.07 per second); balance 0.2 (the thesis trot's RMS tilt of
-    /// ~0.015 rad and rates of ~0.2 rad/s give b ≈ 0.1, a cost of 0.02 per second); alive
-    /// 0.1 per second; a fall costs 1 beyond the worst complete return. σ_v = 0.1 m/s is a
-    /// quarter of the default command range; σ_ω = 0.2 rad/s its yaw half-range.
+    /// Defaults: tracking dominates (up to 1 per second); energy 0.1 and balance 0.2, so that
+    /// for the §4.2 trot (aid off, command at its own 0.37 m/s, 5-20 s) the terms are, per
+    /// second, tracking 0.97, energy −0.16 (cost of transport ≈ 1.6), balance −0.03
+    /// (b ≈ 0.15), alive 0.1; a fall costs 1 beyond the worst complete return. σ_v = 0.1 m/s
+    /// is a quarter of the default command range; σ_ω = 0.2 rad/s its yaw half-range.
     pub const DEFAULT: RewardWeights = RewardWeights {
         tracking: 1.0,
         energy: 0.1,

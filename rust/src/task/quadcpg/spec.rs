@@ -3,7 +3,7 @@
 //! [`QuadCpgConfig`]. The model, contact, servo, fall and coupling keywords are the very
 //! entries of [`crate::task::spec::KEYWORDS`] and the terrain, push, randomisation and noise
 //! keywords those of [`PERTURBATION_KEYWORDS`] (same names, ranges and docs), parsed by the
-//! same code ([`crate::task::spec::model_keywords`], [`crate::task::perturbation_spec::apply`]).
+//! same code (`crate::task::spec::model_keywords`, [`crate::task::perturbation_spec::apply`]).
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::Gait;
