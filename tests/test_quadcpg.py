@@ -35,16 +35,22 @@ def run(env, seed, action=TROT):
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"render_mode": None}, {"render_mode": "rgb_array"}, {"residual_toe": 0.02}],
-    ids=["plain", "rgb_array", "residual"],
+    [
+        {"render_mode": None},
+        {"render_mode": "rgb_array"},
+        {"residual_toe": 0.02},
+        # Fixed command and frequency: the bounds are the keywords' ranges, never low == high.
+        {"command_velocity": 0.3, "command_yaw_rate": 0.0, "frequency_offset": 0.0},
+    ],
+    ids=["plain", "rgb_array", "residual", "fixed"],
 )
 def test_gymnasium_and_sb3_check_env_pass_without_a_warning(kwargs):
     from gymnasium.utils.env_checker import check_env
 
     kwargs = {**SHORT, "privileged_observation": "residual_toe" in kwargs, **kwargs}
-    env = gym.make("QuadCPG-v0", **kwargs)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        env = gym.make("QuadCPG-v0", **kwargs)
         check_env(env.unwrapped, skip_render_check=env.unwrapped.render_mode is None)
         sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
         sb3.check_env(gym.make("QuadCPG-v0", **kwargs).unwrapped)

@@ -26,6 +26,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use crate::physics::model::{FOOT_POINTS, N_LEGS};
 use crate::task::observation::OBS_LIMIT;
 use crate::task::quadcpg::env::QuadCpgEnv;
+use crate::task::quadcpg::spec::{COMMAND_VELOCITY_RANGE, COMMAND_YAW_RATE_RANGE, MAX_FREQUENCY};
 use crate::task::quadcpg::QuadCpgConfig;
 
 /// The observation's blocks in order, (name, size), for `c`.
@@ -54,9 +55,12 @@ const SENSED: std::ops::Range<usize> = 2..39;
 /// Start of the previous action.
 const PREVIOUS: usize = 55;
 
-/// Lower and upper bound of every component for `c`: the command ranges, the Euler-angle
+/// Lower and upper bound of every component for `c`: the ranges the command keywords accept
+/// ([0, 1] m/s, [−1, 1] rad/s) and (0, [`MAX_FREQUENCY`]] Hz for the oscillator frequencies —
+/// the keywords' ranges rather than this configuration's, so that no bound is degenerate when
+/// a command or the frequency is fixed (Gymnasium warns on low == high) —, the Euler-angle
 /// ranges, ±[`OBS_LIMIT`] for rates, joints, velocities and height, ±1 for sin/cos and the
-/// action, the frequency range, 0/1 for contacts.
+/// action, 0/1 for contacts.
 pub fn bounds(c: &QuadCpgConfig) -> (Vec<f64>, Vec<f64>) {
     let n = c.observation_dim();
     let (mut low, mut high) = (vec![0.0; n], vec![0.0; n]);
@@ -64,13 +68,13 @@ pub fn bounds(c: &QuadCpgConfig) -> (Vec<f64>, Vec<f64>) {
         low[range.clone()].fill(lo);
         high[range].fill(hi);
     };
-    set(0..1, c.command_velocity.0, c.command_velocity.1);
-    set(1..2, c.command_yaw_rate.0, c.command_yaw_rate.1);
+    set(0..1, COMMAND_VELOCITY_RANGE.0, COMMAND_VELOCITY_RANGE.1);
+    set(1..2, COMMAND_YAW_RATE_RANGE.0, COMMAND_YAW_RATE_RANGE.1);
     set(2..3, -PI, PI);
     set(3..4, -FRAC_PI_2, FRAC_PI_2);
     set(4..39, -OBS_LIMIT, OBS_LIMIT);
     set(39..47, -1.0, 1.0);
-    set(47..51, c.frequency.0, c.frequency.1);
+    set(47..51, 0.0, MAX_FREQUENCY);
     set(51..55, 0.0, 1.0);
     set(PREVIOUS..PREVIOUS + c.action_dim(), -1.0, 1.0);
     set(PREVIOUS + c.action_dim()..n, -OBS_LIMIT, OBS_LIMIT);

@@ -76,6 +76,10 @@ const fn flag(name: &'static str, default: bool, doc: &'static str) -> Keyword {
 /// Highest oscillator frequency, Hz: the range of [`crate::gait::cpg::CpgParams`]'s
 /// `step_frequency`.
 pub const MAX_FREQUENCY: f64 = 5.0;
+/// Range `command_velocity` accepts, m/s.
+pub const COMMAND_VELOCITY_RANGE: (f64, f64) = (0.0, 1.0);
+/// Range `command_yaw_rate` accepts, rad/s.
+pub const COMMAND_YAW_RATE_RANGE: (f64, f64) = (-1.0, 1.0);
 
 /// The task's own keywords and the shared ones it reads, in documentation order.
 const TASK_KEYWORDS: [Keyword; 30] = [
@@ -103,16 +107,16 @@ const TASK_KEYWORDS: [Keyword; 30] = [
     pair(
         "command_velocity",
         (0.1, 0.5),
-        0.0,
-        1.0,
+        COMMAND_VELOCITY_RANGE.0,
+        COMMAND_VELOCITY_RANGE.1,
         "m/s",
         "commanded forward velocity, or (low, high) drawn uniformly per reset",
     ),
     pair(
         "command_yaw_rate",
         (-0.2, 0.2),
-        -1.0,
-        1.0,
+        COMMAND_YAW_RATE_RANGE.0,
+        COMMAND_YAW_RATE_RANGE.1,
         "rad/s",
         "commanded yaw rate, or (low, high) drawn uniformly per reset",
     ),
