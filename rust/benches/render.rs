@@ -1,8 +1,11 @@
 //! Frame time of the software renderer at 480 x 480 px: a mock quadruped
 //! (trunk and 16 leg links, 17 boxes) and, for reference, the empty scene
-//! (sky and ground only). Frames/s = 1 / reported time.
+//! (sky and ground only), on the plane z = 0 and on the environments' default
+//! 40 m x 20 m, 5 cm height fields (rough 2 cm RMS, a 0.1 rad slope).
+//! Frames/s = 1 / reported time.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use quadgait::physics::terrain::{GridExtent, TerrainSpec};
 use quadgait::render::{BoxShape, Camera, Renderer};
 use std::hint::black_box;
 
@@ -49,6 +52,40 @@ fn bench_render(c: &mut Criterion) {
     c.bench_function("render_480x480_empty_scene", |b| {
         b.iter(|| renderer.render(black_box(&camera), black_box(&[]))[0])
     });
+    let extent = GridExtent::default();
+    let fields = [
+        (
+            "rough_2cm",
+            TerrainSpec::Rough {
+                rms: 0.02,
+                correlation: 0.3,
+                seed: 1,
+            },
+        ),
+        (
+            "slope_0.1rad",
+            TerrainSpec::Slope {
+                angle: 0.1,
+                start: -5.0,
+            },
+        ),
+    ];
+    for (name, spec) in fields {
+        let terrain = spec.build(&extent).expect("a valid terrain");
+        // The mock robot stands at z = 0; lift it and the camera onto the local ground.
+        let lift = terrain.height(0.0, 0.0);
+        let lifted: Vec<BoxShape> = boxes
+            .iter()
+            .map(|b| BoxShape {
+                center: [b.center[0], b.center[1], b.center[2] + lift],
+                ..*b
+            })
+            .collect();
+        let camera = Camera::follow([0.0, 0.0, 0.5 + lift]);
+        c.bench_function(&format!("render_480x480_quadruped_17_boxes_{name}"), |b| {
+            b.iter(|| renderer.render_on(black_box(&camera), black_box(&lifted), &terrain)[0])
+        });
+    }
 }
 
 criterion_group!(benches, bench_render);

@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 
 use crate::error::Error;
 use crate::python::convert::{finite_vector_arg, to_py_err};
-use crate::render::{robot_boxes, Camera, Renderer};
+use crate::render::{Camera, Renderer};
 use crate::task::action::Units;
 use crate::task::batch::{evaluate as evaluate_batch, Batch};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
@@ -218,8 +218,8 @@ impl EnvCoreHandle {
         PyArray1::from_vec(py, flat).reshape([17, 12])
     }
 
-    /// An RGB frame (height, width, 3) uint8 of the robot from a camera following the trunk,
-    /// drawn by the headless software renderer (no GPU, display or OpenGL).
+    /// An RGB frame (height, width, 3) uint8 of the robot on the model's terrain from a camera
+    /// following the trunk, drawn by the headless software renderer (no GPU, display or OpenGL).
     fn render<'py>(
         &mut self,
         py: Python<'py>,
@@ -236,10 +236,10 @@ impl EnvCoreHandle {
             );
         }
         let renderer = self.renderer.as_mut().expect("created above");
-        let boxes = robot_boxes(self.inner.model(), self.inner.data());
+        let (model, data) = (self.inner.model(), self.inner.data());
         let p = self.inner.state().base_position;
-        let camera = Camera::follow([p.x, p.y, 0.5 * p.z]);
-        let frame = py.detach(|| renderer.render(&camera, &boxes).to_vec());
+        let camera = Camera::follow_robot(&model.terrain, [p.x, p.y, p.z]);
+        let frame = py.detach(|| renderer.render_model(&camera, model, data).to_vec());
         PyArray1::from_vec(py, frame).reshape([height, width, 3])
     }
 

@@ -38,6 +38,15 @@ impl Camera {
         }
     }
 
+    /// [`Camera::follow`] of the point halfway between the trunk origin
+    /// `base` (world frame, m) and the ground under it on `terrain`, which
+    /// keeps the robot framed on slopes and steps (on the plane z = 0: the
+    /// point `(x, y, z / 2)`).
+    pub fn follow_robot(terrain: &crate::physics::terrain::Terrain, base: [f64; 3]) -> Camera {
+        let ground = terrain.height(base[0], base[1]);
+        Camera::follow([base[0], base[1], ground + 0.5 * (base[2] - ground)])
+    }
+
     /// Projects a world point (m) into a `width` x `height` px image seen by
     /// this camera. Returns image coordinates (x right, y down, px, origin at
     /// the top-left image corner), possibly outside the image, or `None` if
@@ -191,12 +200,20 @@ pub(super) fn clip_project(
     quad: [[f64; 3]; 4],
     out: &mut [ScreenVert; MAX_VERTS],
 ) -> usize {
+    clip_project_clip(view, &quad.map(|p| view.world_to_clip(p)), out)
+}
+
+/// [`clip_project`] for a planar convex polygon of 3 or 4 vertices already in
+/// clip coordinates.
+pub(super) fn clip_project_clip(
+    view: &View,
+    verts: &[ClipVert],
+    out: &mut [ScreenVert; MAX_VERTS],
+) -> usize {
     let mut a = [ClipVert::default(); MAX_VERTS];
     let mut b = [ClipVert::default(); MAX_VERTS];
-    for (dst, p) in a.iter_mut().zip(quad) {
-        *dst = view.world_to_clip(p);
-    }
-    let mut n = 4;
+    a[..verts.len()].copy_from_slice(verts);
+    let mut n = verts.len();
     if !a[..n]
         .iter()
         .all(|v| v.plane_dists().iter().all(|&d| d >= 0.0))

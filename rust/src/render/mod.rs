@@ -1,6 +1,7 @@
-//! Headless software renderer: oriented boxes (the robot), the ground plane
-//! z = 0 with a grid, a faint checker and drop shadows, and a sky gradient,
-//! rasterised on the CPU into an RGB byte buffer. No GPU, display or OpenGL.
+//! Headless software renderer: oriented boxes (the robot), the ground (the
+//! plane z = 0 or a height field, see [`Renderer::render_on`]) with a grid, a
+//! faint checker and drop shadows, and a sky gradient, rasterised on the CPU
+//! into an RGB byte buffer. No GPU, display or OpenGL.
 //!
 //! Conventions: the world frame is right-handed with z up, lengths in metres,
 //! angles in radians. Images are row-major RGB8 (3 bytes per pixel), row 0 at
@@ -10,11 +11,15 @@
 //!
 //! Split by idea: `camera` (the pinhole camera, view transforms and
 //! clipping), `raster` (scan conversion and shading), [`scene`] (box
-//! geometry and the robot's boxes); the public items are re-exported here.
+//! geometry and the robot's boxes), [`terrain`] (the height-field mesh, its
+//! shading and the shadow map); the public items are re-exported here.
 
 mod camera;
 mod raster;
 pub mod scene;
+pub mod terrain;
+#[cfg(test)]
+mod terrain_tests;
 #[cfg(test)]
 mod tests;
 
@@ -22,10 +27,14 @@ pub use camera::Camera;
 pub use scene::robot_boxes;
 
 use crate::math::{add, cross, dot, normalize, scale, sub};
+use crate::physics::model::Model;
+use crate::physics::state::Data;
+use crate::physics::terrain::Terrain;
 use camera::*;
 use raster::*;
 use scene::*;
 use std::fmt;
+use terrain::{GroundAttr, MeshVert, ShadowMap};
 
 /// Smallest accepted image width or height, px.
 pub const MIN_SIZE: usize = 16;
@@ -120,8 +129,9 @@ impl fmt::Display for RenderError {
 
 impl std::error::Error for RenderError {}
 
-/// Software renderer owning its frame buffers. All buffers are allocated in
-/// [`Renderer::new`] and reused, so [`Renderer::render`] does not allocate.
+/// Software renderer owning its frame buffers. The buffers are allocated in
+/// [`Renderer::new`] (those of the height-field ground at its first frame)
+/// and reused, so rendering does not allocate.
 pub struct Renderer {
     width: usize,
     height: usize,
@@ -129,8 +139,16 @@ pub struct Renderer {
     rgb: Vec<u8>,
     /// Per-pixel 1 / view depth (1/m); larger is nearer, 0 is the sky.
     depth: Vec<f32>,
-    /// Per-pixel flag: the ground seen here is in a drop shadow.
+    /// Per-pixel flag: the ground seen here is in a drop shadow (plane only).
     shadow: Vec<u8>,
+    /// Per-pixel height-field shading attributes (empty until needed).
+    ground_attr: GroundAttr,
+    /// The boxes' depth map from the sun, for shadows on a height field.
+    shadow_map: ShadowMap,
+    /// One clipmap level's vertices, reused.
+    mesh: Vec<MeshVert>,
+    /// The robot's boxes for [`Renderer::render_model`], reused.
+    boxes: Vec<BoxShape>,
 }
 
 impl Renderer {
@@ -153,6 +171,10 @@ impl Renderer {
             rgb: vec![0; n * 3],
             depth: vec![0.0; n],
             shadow: vec![0; n],
+            ground_attr: GroundAttr::default(),
+            shadow_map: ShadowMap::new(0),
+            mesh: Vec::new(),
+            boxes: Vec::new(),
         })
     }
 
@@ -194,6 +216,34 @@ impl Renderer {
                 self.draw_box(&view, &geom, b.color);
             }
         }
+        &self.rgb
+    }
+
+    /// Renders `boxes` (world frame) on `terrain` as seen by `camera`: for
+    /// [`Terrain::Plane`] exactly [`Renderer::render`]; for a
+    /// [`Terrain::Field`] the surface `z = h(x, y)` (the contact model's
+    /// C1 B-spline) as a shaded mesh around the view (see [`terrain`]),
+    /// to about 50 m, with the same grid, checker, haze and drop shadows and
+    /// relief lighting from the surface normal; boxes are depth-tested
+    /// against it. Non-finite boxes and degenerate cameras as in
+    /// [`Renderer::render`]; the surface is one-sided (seen from below,
+    /// only the sky is drawn).
+    pub fn render_on(&mut self, camera: &Camera, boxes: &[BoxShape], terrain: &Terrain) -> &[u8] {
+        match terrain {
+            Terrain::Plane => self.render(camera, boxes),
+            Terrain::Field(field) => self.render_field(camera, boxes, field),
+        }
+    }
+
+    /// Renders the robot of `model` at the body poses of `data` (after the
+    /// kinematics of a step) on `model.terrain`, as seen by `camera`: the
+    /// one call an environment's `render` needs ([`robot_boxes`] and
+    /// [`Renderer::render_on`]).
+    pub fn render_model(&mut self, camera: &Camera, model: &Model, data: &Data) -> &[u8] {
+        let mut boxes = std::mem::take(&mut self.boxes);
+        scene::fill_robot_boxes(model, data, &mut boxes);
+        self.render_on(camera, &boxes, &model.terrain);
+        self.boxes = boxes;
         &self.rgb
     }
 

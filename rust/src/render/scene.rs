@@ -95,6 +95,17 @@ pub fn robot_boxes(
     data: &crate::physics::state::Data,
 ) -> Vec<BoxShape> {
     let mut boxes = Vec::with_capacity(crate::physics::model::N_BODIES);
+    fill_robot_boxes(model, data, &mut boxes);
+    boxes
+}
+
+/// [`robot_boxes`] into a reused vector (cleared first).
+pub(super) fn fill_robot_boxes(
+    model: &crate::physics::model::Model,
+    data: &crate::physics::state::Data,
+    boxes: &mut Vec<BoxShape>,
+) {
+    boxes.clear();
     for (b, geometry) in model.geometry.iter().enumerate() {
         let Some((center, size)) = geometry else {
             continue;
@@ -117,5 +128,4 @@ pub fn robot_boxes(
             color,
         });
     }
-    boxes
 }
