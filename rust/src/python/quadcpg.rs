@@ -15,7 +15,7 @@ use pyo3::types::PyDict;
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::python::env::keyword_values;
 use crate::python::spec::keyword_list;
-use crate::render::{robot_boxes, Camera, Renderer};
+use crate::render::{Camera, Renderer};
 use crate::task::quadcpg::batch::{new_batch, CpgBatch};
 use crate::task::quadcpg::env::{CpgStep, CpgSummary, QuadCpgEnv};
 use crate::task::quadcpg::{action, observation, spec, QuadCpgConfig};
@@ -223,8 +223,8 @@ impl QuadCpgHandle {
         self.inner.state().time
     }
 
-    /// An RGB frame (height, width, 3) uint8 from a camera following the trunk (the headless
-    /// software renderer of `QuadTrot-v0`).
+    /// An RGB frame (height, width, 3) uint8 of the robot on the model's terrain from a camera
+    /// following the trunk (the headless software renderer of `QuadTrot-v0`).
     fn render<'py>(
         &mut self,
         py: Python<'py>,
@@ -241,10 +241,10 @@ impl QuadCpgHandle {
             );
         }
         let renderer = self.renderer.as_mut().expect("created above");
-        let boxes = robot_boxes(self.inner.model(), self.inner.data());
+        let (model, data) = (self.inner.model(), self.inner.data());
         let p = self.inner.state().base_position;
-        let camera = Camera::follow([p.x, p.y, 0.5 * p.z]);
-        let frame = py.detach(|| renderer.render(&camera, &boxes).to_vec());
+        let camera = Camera::follow_robot(&model.terrain, [p.x, p.y, p.z]);
+        let frame = py.detach(|| renderer.render_model(&camera, model, data).to_vec());
         PyArray1::from_vec(py, frame).reshape([height, width, 3])
     }
 
