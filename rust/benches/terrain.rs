@@ -1,7 +1,8 @@
 //! The physics step on a height field vs the plane (issue 11: rough terrain ≤ 1.25× the flat
 //! step). Each iteration runs 1000 steps of diagonal-pair gait-like servo references (contacts
 //! make and break) from the same settled state, on: the plane z = 0 (the fast path), rough
-//! ground (RMS 3 cm, correlation 0.3 m, default 40 m × 20 m grid at 5 cm) and a 10° slope.
+//! ground (RMS 1, 2 and 3 cm, correlation 0.3 m, default 40 m × 20 m grid at 5 cm) and
+//! slopes of 0.1 rad (the robustness benchmark's) and 10°.
 //! Results are recorded in BENCHMARKS.md.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -27,23 +28,19 @@ fn run(model: &Model, standing: &State, state: &mut State, data: &mut Data, k0: 
 fn bench(c: &mut Criterion) {
     let plane = Model::thesis();
     let extent = GridExtent::default();
+    let rough = |rms: f64| TerrainSpec::Rough {
+        rms,
+        correlation: 0.3,
+        seed: 1,
+    };
+    let slope = |angle: f64| TerrainSpec::Slope { angle, start: -5.0 };
     let cases = [
         ("plane", TerrainSpec::Flat),
-        (
-            "rough_3cm",
-            TerrainSpec::Rough {
-                rms: 0.03,
-                correlation: 0.3,
-                seed: 1,
-            },
-        ),
-        (
-            "slope_10deg",
-            TerrainSpec::Slope {
-                angle: 10f64.to_radians(),
-                start: -5.0,
-            },
-        ),
+        ("rough_1cm", rough(0.01)),
+        ("rough_2cm", rough(0.02)),
+        ("rough_3cm", rough(0.03)),
+        ("slope_0.1rad", slope(0.1)),
+        ("slope_10deg", slope(10f64.to_radians())),
     ];
     let mut group = c.benchmark_group("step_1000_gait_like");
     group.sample_size(20);

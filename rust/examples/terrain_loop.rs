@@ -1,6 +1,8 @@
 //! Runs the gait-like stepping of `benches/terrain.rs` on one terrain for a given number of
 //! steps; with `valgrind --tool=callgrind` it counts instructions per step on the plane vs a
-//! height field independently of machine noise. Usage: `terrain_loop {plane|rough|slope} N`.
+//! height field independently of machine noise. Usage: `terrain_loop {plane|rough|slope} N
+//! [P]`, P the rough ground's RMS height in m (default 0.03) or the slope's angle in degrees
+//! (default 10).
 
 use quadgait::gait::pose::standing_state;
 use quadgait::physics::model::Model;
@@ -13,14 +15,17 @@ use gait_references::set_gait_references;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    let param = args
+        .get(3)
+        .map(|s| s.parse::<f64>().expect("P is a number"));
     let spec = match args.get(1).map(String::as_str) {
         Some("rough") => TerrainSpec::Rough {
-            rms: 0.03,
+            rms: param.unwrap_or(0.03),
             correlation: 0.3,
             seed: 1,
         },
         Some("slope") => TerrainSpec::Slope {
-            angle: 10f64.to_radians(),
+            angle: param.unwrap_or(10.0).to_radians(),
             start: -5.0,
         },
         _ => TerrainSpec::Flat,
