@@ -36,7 +36,8 @@ const RELIEF: f64 = 1.5;
 /// deg with the 1.5x gradient a 0.1 rad slope facing the light is 11 % brighter and one
 /// facing away 13 % darker, so slopes and bumps read at a glance. Shadows still use
 /// [`LIGHT_DIR`].
-pub(super) const RELIEF_LIGHT: [f64; 3] = [-0.575_396_4, 0.410_997_5, 0.707_106_8];
+pub(super) const RELIEF_LIGHT: [f64; 3] =
+    [-0.575_396_4, 0.410_997_5, std::f64::consts::FRAC_1_SQRT_2];
 /// A ground point is in shadow if a box surface lies more than this (m) nearer to the sun
 /// along the light ray: keeps the ground just under a resting foot's rim from shadowing
 /// itself through shadow-map quantisation.
