@@ -71,7 +71,7 @@ def check_actions(actions: Any, shape: tuple[int, ...], name: str = "action") ->
     a = np.ascontiguousarray(raw, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f"{name} = {a!r} is invalid: expected finite numbers (no NaN or inf)")
     return a
 
