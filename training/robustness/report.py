@@ -1,0 +1,258 @@
+"""Statistics, tables, verdicts and the figure of a robustness run.
+
+Metrics of a cell (one method on one condition, n seeded episodes):
+
+* **fall rate** — the fraction of episodes that end in a fall (the env's fall rule: trunk
+  tilt or height past ``fall_tilt`` / ``fall_height``) before the episode's end, with its 95 %
+  Wilson interval;
+* **velocity error** — per episode the env's ``episode_velocity_error``, the mean over
+  control steps of |x_velocity − v_cmd| (m/s); median and IQR over all n episodes (a fallen
+  episode's mean runs to its fall);
+* **CoT** — per episode ``episode_cost_of_transport`` = E / (m g d) (actuator energy over
+  weight times forward distance, dimensionless); median and IQR over the episodes that did
+  not fall (a fall cuts d short);
+* also the achieved mean velocity (m/s) and the return, medians.
+
+Comparison of two cells on one condition (the criterion of every verdict, stated in the
+report before its numbers): the one with fewer falls is better if Fisher's exact test on the
+fall counts gives p < 0.05 (two-sided); otherwise the one with the lower median velocity
+error is better if the Mann–Whitney U test gives p < 0.05 (two-sided); otherwise they are
+*as good* (no difference the episodes can resolve).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+#: Display order and labels of the methods.
+METHOD_LABELS: dict[str, str] = {
+    "thesis_ga": "(a) thesis GA gait",
+    "cmaes_flat": "(b) CMA-ES open loop, flat",
+    "cmaes_retuned": "(c) CMA-ES re-tuned per condition",
+    "reflex_open": "(d0) reflex base gait, gains 0",
+    "reflex": "(d) CPG + reflexes (CMA-ES, randomised)",
+    "ppo": "(e) PPO closed loop (randomised)",
+}
+OPEN_LOOP = ("thesis_ga", "cmaes_flat", "cmaes_retuned")
+FEEDBACK = ("reflex", "ppo")
+ALPHA = 0.05
+CRITERION = (
+    "the cell with fewer falls is better if Fisher's exact test on the fall counts gives "
+    f"p < {ALPHA} (two-sided); otherwise the one with the lower median velocity error is "
+    f"better if the Mann–Whitney U test gives p < {ALPHA} (two-sided); otherwise they are "
+    "*as good*"
+)
+
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k / n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def quartiles(x: np.ndarray) -> tuple[float, float, float]:
+    """(q1, median, q3) of the finite values of x (NaN if none)."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return (math.nan, math.nan, math.nan)
+    q1, q2, q3 = np.percentile(x, [25, 50, 75])
+    return (float(q1), float(q2), float(q3))
+
+
+def summarise(episodes: dict[str, Sequence]) -> dict[str, Any]:
+    """The metrics of one cell from its per-episode lists."""
+    fell = np.asarray(episodes["fell"], dtype=bool)
+    n, k = len(fell), int(fell.sum())
+    lo, hi = wilson(k, n)
+    err = quartiles(np.asarray(episodes["episode_velocity_error"]))
+    cot = quartiles(np.asarray(episodes["episode_cost_of_transport"])[~fell])
+    vel = quartiles(np.asarray(episodes["episode_mean_velocity"]))
+    ret = quartiles(np.asarray(episodes["episode_return"]))
+    return {
+        "episodes": n,
+        "falls": k,
+        "fall_rate": k / n if n else math.nan,
+        "fall_rate_ci_low": lo,
+        "fall_rate_ci_high": hi,
+        "velocity_error_q1": err[0],
+        "velocity_error_median": err[1],
+        "velocity_error_q3": err[2],
+        "cot_q1": cot[0],
+        "cot_median": cot[1],
+        "cot_q3": cot[2],
+        "mean_velocity_median": vel[1],
+        "return_median": ret[1],
+    }
+
+
+def compare(a: dict[str, Sequence], b: dict[str, Sequence]) -> tuple[str, str]:
+    """(verdict, evidence) of cell ``a`` against cell ``b`` under :data:`CRITERION`:
+    verdict "better", "worse" or "as good"."""
+    from scipy.stats import fisher_exact, mannwhitneyu
+
+    fa, fb = np.asarray(a["fell"], bool), np.asarray(b["fell"], bool)
+    table = [[int(fa.sum()), int((~fa).sum())], [int(fb.sum()), int((~fb).sum())]]
+    p_fall = float(fisher_exact(table)[1])
+    falls = f"falls {table[0][0]}/{len(fa)} vs {table[1][0]}/{len(fb)} (Fisher p = {p_fall:.2g})"
+    if p_fall < ALPHA:
+        return ("better" if fa.mean() < fb.mean() else "worse", falls)
+    ea = np.asarray(a["episode_velocity_error"], float)
+    eb = np.asarray(b["episode_velocity_error"], float)
+    p_err = float(mannwhitneyu(ea, eb, alternative="two-sided")[1])
+    ma, mb = float(np.median(ea)), float(np.median(eb))
+    rel = 100.0 * (ma - mb) / mb if mb > 0 else math.nan
+    errors = f"velocity error {ma:.3f} vs {mb:.3f} m/s ({rel:+.0f} %, Mann–Whitney p = {p_err:.2g})"
+    evidence = f"{falls}; {errors}"
+    if p_err < ALPHA:
+        return ("better" if ma < mb else "worse", evidence)
+    return ("as good", evidence)
+
+
+def best_of(cells: dict[str, dict], methods: Sequence[str]) -> str | None:
+    """The method among ``methods`` (present in ``cells``) with the fewest falls, ties broken
+    by the lower median velocity error."""
+    present = [m for m in methods if m in cells]
+    if not present:
+        return None
+    return min(
+        present,
+        key=lambda m: (
+            int(np.sum(cells[m]["fell"])),
+            float(np.median(cells[m]["episode_velocity_error"])),
+        ),
+    )
+
+
+CSV_FIELDS = (
+    "condition",
+    "method",
+    "episodes",
+    "falls",
+    "fall_rate",
+    "fall_rate_ci_low",
+    "fall_rate_ci_high",
+    "velocity_error_median",
+    "velocity_error_q1",
+    "velocity_error_q3",
+    "cot_median",
+    "cot_q1",
+    "cot_q3",
+    "mean_velocity_median",
+    "return_median",
+)
+
+
+def to_csv(rows: Sequence[dict[str, Any]]) -> str:
+    """The summary table as CSV (one row per condition and method)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return buf.getvalue()
+
+
+def _fmt(x: float, digits: int = 3) -> str:
+    return "–" if not math.isfinite(x) else f"{x:.{digits}g}"
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The Markdown table of the summary rows."""
+    out = [
+        "| condition | method | falls | fall rate [95 % CI] | velocity error m/s, median "
+        "[IQR] | CoT, median [IQR] | v̄ m/s | return |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['condition']} | {METHOD_LABELS.get(r['method'], r['method'])} | "
+            f"{r['falls']}/{r['episodes']} | {_fmt(r['fall_rate'], 2)} "
+            f"[{_fmt(r['fall_rate_ci_low'], 2)}, {_fmt(r['fall_rate_ci_high'], 2)}] | "
+            f"{_fmt(r['velocity_error_median'])} [{_fmt(r['velocity_error_q1'])}, "
+            f"{_fmt(r['velocity_error_q3'])}] | {_fmt(r['cot_median'])} "
+            f"[{_fmt(r['cot_q1'])}, {_fmt(r['cot_q3'])}] | "
+            f"{_fmt(r['mean_velocity_median'])} | {_fmt(r['return_median'], 4)} |"
+        )
+    return "\n".join(out)
+
+
+def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
+    """Markdown bullets: per condition, best feedback vs best open loop, (c) vs (b), (d) vs
+    (d0); each with the criterion's outcome and its numbers."""
+    lines = []
+    pairs = (
+        ("feedback vs open loop", FEEDBACK, OPEN_LOOP),
+        ("re-tuning vs the flat optimum", ("cmaes_retuned",), ("cmaes_flat",)),
+        ("reflexes vs their base gait", ("reflex",), ("reflex_open",)),
+    )
+    for cond in conditions:
+        c = cells.get(cond, {})
+        for title, left, right in pairs:
+            a, b = best_of(c, left), best_of(c, right)
+            if a is None or b is None:
+                continue
+            verdict, evidence = compare(c[a], c[b])
+            word = {"better": "**wins**", "worse": "**loses**", "as good": "is **as good**"}
+            lines.append(
+                f"- {cond}, {title}: {METHOD_LABELS[a]} {word[verdict]} against "
+                f"{METHOD_LABELS[b]} — {evidence}."
+            )
+    return lines
+
+
+def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any) -> None:
+    """Three panels over the conditions — fall rate (95 % CI), velocity error and CoT (median,
+    IQR) — one bar per method; saved as PNG at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    methods = [m for m in METHOD_LABELS if any(r["method"] == m for r in rows)]
+    by = {(r["condition"], r["method"]): r for r in rows}
+    panels = (
+        ("fall_rate", "fall_rate_ci_low", "fall_rate_ci_high", "fall rate"),
+        ("velocity_error_median", "velocity_error_q1", "velocity_error_q3", "|v − v_cmd| m/s"),
+        ("cot_median", "cot_q1", "cot_q3", "cost of transport"),
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    width = 0.8 / max(1, len(methods))
+    x = np.arange(len(conditions))
+    for ax, (mid, lo, hi, label) in zip(axes, panels, strict=True):
+        for j, m in enumerate(methods):
+            vals = [by.get((c, m), {}).get(mid, math.nan) for c in conditions]
+            low = [by.get((c, m), {}).get(lo, math.nan) for c in conditions]
+            high = [by.get((c, m), {}).get(hi, math.nan) for c in conditions]
+            v = np.array(vals, float)
+            err = np.array([np.array(v) - np.array(low), np.array(high) - np.array(v)])
+            ax.bar(x + (j - (len(methods) - 1) / 2) * width, v, width, label=METHOD_LABELS[m])
+            ax.errorbar(
+                x + (j - (len(methods) - 1) / 2) * width,
+                v,
+                yerr=np.nan_to_num(np.abs(err)),
+                fmt="none",
+                ecolor="k",
+                elinewidth=0.8,
+                capsize=2,
+            )
+        ax.set_xticks(x, conditions, rotation=20)
+        ax.set_ylabel(label)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylim(0, 1.05)
+    axes[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle("QuadCPG-v0 at 0.3 m/s, aid off: open loop vs feedback")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
