@@ -34,16 +34,17 @@ from typing import Any
 
 #: Commanded forward velocity, m/s.
 VELOCITY = 0.3
-#: The task's keywords: command, aid off, 20 s episodes, and a frequency range holding eq.
-#: 5.2's [0.8, 2.5] Hz (f_i = 1.65 ± 0.85 Hz), where the thesis and CMA-ES gaits live.
+#: The task's keywords, the same for every method: command, aid off, 20 s episodes.
 TASK: dict[str, Any] = {
     "command_velocity": VELOCITY,
     "command_yaw_rate": 0.0,
     "virtual_aid": False,
     "episode_duration": 20.0,
-    "base_frequency": 1.65,
-    "frequency_offset": 0.85,
 }
+#: The action range of the open-loop and reflex methods: a frequency range holding eq. 5.2's
+#: [0.8, 2.5] Hz (f_i = 1.65 ± 0.85 Hz), where the thesis and CMA-ES gaits live (PPO keeps
+#: the keywords it was trained with).
+GAIT_RANGE: dict[str, Any] = {"base_frequency": 1.65, "frequency_offset": 0.85}
 #: The residual toe bound of the reflex controller, m (its vestibular offset at the 0.1 rad
 #: slope, 0.6 m x 0.1 rad = 0.06 m at full levelling, is clipped to it).
 REFLEX_RESIDUAL_TOE = 0.05
@@ -91,10 +92,11 @@ CONDITIONS: tuple[Condition, ...] = (
 BY_NAME: dict[str, Condition] = {c.name: c for c in CONDITIONS}
 
 #: Model randomisation of the reflex controller's tuning episodes (per reset): trunk mass
-#: ±10 %, friction ±25 %, servo gain ±20 %, contact stiffness ±25 %.
+#: ±10 %, friction −30 % to 0 (0.8 is the stability bound of the viscous friction at the
+#: default friction_epsilon and dt), servo gain ±20 %, contact stiffness ±25 %.
 RANDOMISATION: dict[str, Any] = {
     "randomize_trunk_mass": (0.9, 1.1),
-    "randomize_friction": (0.75, 1.25),
+    "randomize_friction": (0.7, 1.0),
     "randomize_servo_gain": (0.8, 1.2),
     "randomize_contact_stiffness": (0.75, 1.25),
 }

@@ -19,6 +19,7 @@ from training.robustness.conditions import (
     BY_NAME,
     CMAES_FLAT,
     CONDITIONS,
+    GAIT_RANGE,
     RANDOMISATION,
     TASK,
     THESIS_GA,
@@ -177,17 +178,21 @@ class Run:
             "kwargs": cond.kwargs,
             "terrains": cond.tune_terrains,
             "task": TASK,
+            "gait_range": GAIT_RANGE,
             "budget": asdict(self.s.retune),
             "x0": CMAES_FLAT,
         }
         path = self.out / "tuned" / f"cmaes_{cond.name}.json"
         self.bar.set_postfix_str(f"re-tune {cond.name}")
-        return store.cached(
+        record, computed = store.cached(
             path,
             settings,
             _tune_problem(self.s.retune.generations, "gait"),
             lambda: tune_constant(cond, CMAES_FLAT, self.s.retune, self.s.num_threads, self.bar),
         )
+        if not computed:
+            self.bar.update(self.s.retune.generations)
+        return record
 
     def reflex(self) -> dict[str, Any]:
         settings = {
@@ -201,7 +206,7 @@ class Run:
             "x0": CMAES_FLAT,
         }
         self.bar.set_postfix_str("reflex gains")
-        return store.cached(
+        record, computed = store.cached(
             self.out / "tuned" / "reflex.json",
             settings,
             _tune_problem(self.s.reflex.generations, "params"),
@@ -209,6 +214,9 @@ class Run:
                 self.conditions, CMAES_FLAT, self.s.reflex, self.s.num_threads, self.bar
             ),
         )
+        if not computed:
+            self.bar.update(self.s.reflex.generations)
+        return record
 
     def evaluate(self, cond: Condition, method: str, spec: dict[str, Any], policy_for) -> dict:
         settings = {
@@ -241,7 +249,7 @@ class Run:
             }
 
         self.bar.set_postfix_str(f"{method} on {cond.name}")
-        record = store.cached(
+        record, _ = store.cached(
             self.out / "cells" / f"{cond.name}__{method}.json",
             settings,
             _cell_problem(self.s.episodes),
@@ -257,7 +265,7 @@ class Run:
             def make(env, env_kw, size):
                 return ConstantPolicy(np.repeat(constant_actions([gait], env_kw), size, axis=0))
 
-            return {"gait": gait, "env_kwargs": {}}, make
+            return {"gait": gait, "env_kwargs": GAIT_RANGE}, make
 
         def with_reflex(params: dict[str, float]):
             def make(env, env_kw, size):

@@ -64,12 +64,14 @@ def cached(
     settings: dict[str, Any],
     problem: Callable[[dict[str, Any]], str | None],
     compute: Callable[[], dict[str, Any]],
-) -> dict[str, Any]:
-    """The validated saved record, or ``compute()`` saved (and checked with ``problem``)."""
+) -> tuple[dict[str, Any], bool]:
+    """(record, computed): the validated saved record (computed False), or ``compute()``
+    saved and checked with ``problem`` (computed True)."""
     record = load(path, settings, problem)
-    if record is None:
-        record = save(path, settings, compute())
-        why = problem(record)
-        if why is not None:
-            raise RuntimeError(f"{path}: the computed stage does not validate: {why}")
-    return record
+    if record is not None:
+        return record, False
+    record = save(path, settings, compute())
+    why = problem(record)
+    if why is not None:
+        raise RuntimeError(f"{path}: the computed stage does not validate: {why}")
+    return record, True

@@ -22,6 +22,7 @@ import numpy as np
 from quadgait_env import reflex
 from quadgait_env.cmaes import CMAES
 from training.robustness.conditions import (
+    GAIT_RANGE,
     RANDOMISATION,
     REFLEX_RESIDUAL_TOE,
     TASK,
@@ -66,9 +67,10 @@ def constant_actions(gaits: Sequence[dict[str, float]], env_kwargs: dict[str, An
     ``open_loop_action`` (every leg alike, residual 0)."""
     from quadgait_env.envs.quadcpg import open_loop_action
 
+    ranges = {k: env_kwargs[k] for k in (*GAIT_RANGE, "residual_toe") if k in env_kwargs}
     return np.array(
         [
-            open_loop_action(g["frequency"], g["step_length"], g["step_height"], **env_kwargs)
+            open_loop_action(g["frequency"], g["step_length"], g["step_height"], **ranges)
             for g in gaits
         ],
         dtype=np.float64,
@@ -176,7 +178,7 @@ def tune_constant(
         3,
         gait_unit(x0_gait),
         budget,
-        lambda popsize: PopulationRunner([condition], popsize, budget, {}, num_threads),
+        lambda popsize: PopulationRunner([condition], popsize, budget, GAIT_RANGE, num_threads),
         policy_for,
         progress,
     )
@@ -185,8 +187,8 @@ def tune_constant(
 
 
 def reflex_kwargs() -> dict[str, Any]:
-    """Env keywords of the reflex controller: the residual toe offset switched on."""
-    return {"residual_toe": REFLEX_RESIDUAL_TOE}
+    """Env keywords of the reflex controller: the gait range and the residual toe offset."""
+    return {**GAIT_RANGE, "residual_toe": REFLEX_RESIDUAL_TOE}
 
 
 def reflex_policy(env: Any, params: Any, num_envs: int) -> reflex.ReflexPolicy:

@@ -1,0 +1,97 @@
+"""The robustness benchmark (training.robustness): a smaller-still --quick run end to end in
+the real QuadCPG-v0 (every method, two conditions), resume, and the verdict statistics."""
+
+from __future__ import annotations
+
+import csv
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from training.robustness import report
+from training.robustness.cli import main
+from training.robustness.store import StaleStageWarning
+
+TINY = [
+    "--quick",
+    "--no-progress",
+    "--episodes", "3",
+    "--duration", "1.5",
+    "--retune-generations", "1",
+    "--retune-episodes", "1",
+    "--retune-duration", "1",
+    "--reflex-generations", "1",
+    "--reflex-episodes", "1",
+    "--reflex-duration", "1",
+    "--conditions", "flat", "rough_2cm",
+]  # fmt: skip
+METHODS = {"thesis_ga", "cmaes_flat", "cmaes_retuned", "reflex_open", "reflex"}
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robustness")
+    assert main(["--out", str(out), *TINY, "--figure", str(out / "copy" / "fig.png")]) == 0
+    return out
+
+
+def test_tiny_quick_run_writes_every_output(run_dir):
+    rows = list(csv.DictReader((run_dir / "robustness.csv").open()))
+    assert {(r["condition"], r["method"]) for r in rows} == {
+        (c, m) for c in ("flat", "rough_2cm") for m in METHODS
+    }
+    for r in rows:
+        assert int(r["episodes"]) == 3
+        assert 0.0 <= float(r["fall_rate"]) <= 1.0
+        assert float(r["velocity_error_median"]) >= 0.0
+    md = (run_dir / "robustness.md").read_text()
+    assert report.CRITERION in md and "not run: no PPO policy" in md
+    assert md.index("Criterion") < md.index("- flat, feedback vs open loop")
+    assert (run_dir / "robustness.png").stat().st_size > 10_000
+    assert (run_dir / "copy" / "fig.png").exists()
+    cell = json.loads((run_dir / "cells" / "rough_2cm__reflex.json").read_text())
+    # Rough-terrain episodes are spread over the evaluation terrains, 1.5 s each.
+    assert cell["settings"]["terrains"] == [2001, 2002, 2003, 2004]
+    assert all(0.0 < t <= 1.5 + 1e-9 for t in cell["episodes"]["episode_time"])
+
+
+def test_resume_reuses_valid_stages_and_recomputes_a_damaged_one(run_dir):
+    cell = run_dir / "cells" / "flat__thesis_ga.json"
+    tuned = run_dir / "tuned" / "reflex.json"
+    before = {p: p.stat().st_mtime_ns for p in (cell, tuned)}
+    record = json.loads(cell.read_text())
+    record["episodes"]["fell"] = record["episodes"]["fell"][:-1]
+    cell.write_text(json.dumps(record))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["--out", str(run_dir), *TINY]) == 0
+    stale = [w for w in caught if issubclass(w.category, StaleStageWarning)]
+    assert len(stale) == 1 and "flat__thesis_ga.json" in str(stale[0].message)
+    assert tuned.stat().st_mtime_ns == before[tuned]
+    assert len(json.loads(cell.read_text())["episodes"]["fell"]) == 3
+
+
+def test_bad_arguments_are_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--episodes", "0"])
+    assert "--episodes = 0 is invalid" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--duration", "nan"])
+
+
+def _cell(falls, errors):
+    n = len(errors)
+    return {"fell": [i < falls for i in range(n)], "episode_velocity_error": list(errors)}
+
+
+def test_verdict_statistics():
+    rng = np.random.default_rng(0)
+    low, high = rng.uniform(0.02, 0.04, 20), rng.uniform(0.10, 0.14, 20)
+    assert report.compare(_cell(0, high), _cell(15, low))[0] == "better"  # falls first
+    assert report.compare(_cell(2, low), _cell(3, high))[0] == "better"  # then tracking
+    assert report.compare(_cell(2, high), _cell(3, low))[0] == "worse"
+    same = rng.uniform(0.05, 0.06, 20)
+    assert report.compare(_cell(1, same), _cell(1, same[::-1]))[0] == "as good"
+    assert report.wilson(0, 20)[0] == 0.0 and 0.15 < report.wilson(0, 20)[1] < 0.17
