@@ -11,7 +11,7 @@ import pytest
 
 import quadgait_env  # noqa: F401
 from quadgait_env import reflex
-from quadgait_env.envs.quadcpg import OBSERVATION_LAYOUT, open_loop_action
+from quadgait_env.envs.quadcpg import open_loop_action
 
 KW = {"base_frequency": 1.65, "frequency_offset": 0.85, "residual_toe": 0.05}
 GAIT = {"frequency": 2.5, "step_length": 0.12, "step_height": 0.04}
@@ -27,6 +27,10 @@ def amap():
     env = _env()
     yield reflex.ActionMap.from_config(env.unwrapped.config)
     env.close()
+
+
+#: The observation layout with the residual on (previous_action has 24 entries).
+OBSERVATION_LAYOUT = _env().unwrapped.observation_layout
 
 
 def _slices():
@@ -165,9 +169,11 @@ def _hold(env, action, seconds):
 def test_toe_offset_signs_in_the_simulator():
     """The frames the vestibular reflex assumes, in QuadCPG-v0 itself: standing (stride and
     step height 0), raising the left toes by r and lowering the right ones tilts the trunk to
-    the left (roll < 0) by about atan(2 r / 0.6); raising the front toes lowers the nose
-    (pitch > 0) by about atan(2 r / 1.2). Tolerance: half the geometric angle, which covers
-    the servo tracking error and the sinking of the penalty contact (about 1 mm)."""
+    the left (roll < 0) by atan(2 r / 0.6); raising the front toes lowers the nose (pitch > 0)
+    by atan(2 r / 1.2). Tolerance 10 %: the feet's penalty-contact sink (~0.6 mm under a
+    quarter of the weight) and the servos' static deflection change with the shifted load by
+    under 1 mm between legs, i.e. under 0.0017 rad over the 1.2 m lever, 5 % of the 0.033 rad
+    pitch (3 % of the roll), doubled for margin."""
     r = 0.02
     sl, _ = _slices()
     for axis, lean, lever, index in ((1, [1, -1, 1, -1], 0.6, 0), (2, [1, 1, -1, -1], 1.2, 1)):
@@ -180,7 +186,7 @@ def test_toe_offset_signs_in_the_simulator():
         obs = _hold(env, a, 1.0)
         angle = obs[sl["roll_pitch"]][index]
         want = math.atan(2 * r / lever) * (-1 if axis == 1 else 1)
-        assert abs(angle - want) < 0.5 * abs(want), (axis, angle, want)
+        assert abs(angle - want) < 0.1 * abs(want), (axis, angle, want)
         env.close()
 
 

@@ -83,7 +83,11 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
 
 def _cell(falls, errors):
     n = len(errors)
-    return {"fell": [i < falls for i in range(n)], "episode_velocity_error": list(errors)}
+    return {
+        "fell": [i < falls for i in range(n)],
+        "episode_velocity_error": list(errors),
+        "episode_speed_error": list(errors),
+    }
 
 
 def test_verdict_statistics():

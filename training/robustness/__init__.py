@@ -2,9 +2,10 @@
 
 ``python -m training.robustness --out DIR [--quick] [--ppo RUN_FOLDER] [--figure PNG]``
 
-On ``QuadCPG-v0`` (trot, commanded 0.3 m/s, yaw 0, aid off) and five conditions — flat, rough
-ground of 0.01 and 0.02 m RMS, a 0.1 rad slope, and 300 N x 0.1 s pushes (sized in
-:mod:`training.robustness.conditions`) — it scores, on the same seeded episodes:
+On ``QuadCPG-v0`` (trot, commanded 0.3 m/s, yaw 0, aid off) and six conditions — flat, rough
+ground of 0.01 and 0.02 m RMS, a 0.1 rad slope, pushes of 300 N x 0.1 s (Δv 0.3 m/s) and of
+1800 N x 0.1 s (Δv 1.8 m/s, near the tip-over threshold), sized in
+:mod:`training.robustness.conditions` — it scores, on the same seeded episodes:
 
 * **(a) thesis_ga** — the thesis GA gait at 0.3 m/s (Table 6.1, energy fitness: f = 2.5 Hz,
   h_s = 0.03 m, B = v / f by eq. 5.1) as a constant action (``open_loop_action``);

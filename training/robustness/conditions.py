@@ -5,7 +5,8 @@ Task: ``QuadCPG-v0`` trot at a commanded 0.3 m/s forward (yaw rate 0), aid off. 
 speed at which both reference gaits exist: the thesis GA's (Table 6.1) and the benchmark's
 CMA-ES optimum (docs/results/benchmark, thesis2d space, energy fitness eq. 6.1).
 
-Conditions (each a set of env keywords on top of the task):
+Conditions (each a set of env keywords on top of the task; six, the issue's five plus a
+strong push):
 
 * ``flat`` — the thesis plane.
 * ``rough_1cm``, ``rough_2cm`` — smooth random bumps of RMS height 0.01 and 0.02 m
@@ -21,6 +22,13 @@ Conditions (each a set of env keywords on top of the task):
 * ``push`` — horizontal pushes of 300 N for 0.1 s in a random direction every 2–4 s. The
   impulse 30 N·s changes the 100 kg robot's velocity by 0.3 m/s, as large as the commanded
   speed.
+* ``push_strong`` — the same at 1800 N (Δv = 1.8 m/s): near the robot's tip-over threshold.
+  A rigid point-mass estimate puts it at sqrt(2 g Δh) = 1.3 m/s (raising the 0.5 m high
+  centre of mass over the 0.3 m lateral support half-width, Δh = 0.083 m); measured with the
+  open-loop optimum (b), 20 episodes of 20 s: no fall up to Δv = 1.3 m/s, 4/20 at 1.6 m/s,
+  18/20 at 2.0 m/s. 1.8 m/s lies where some but not all episodes fall, where a difference in
+  fall rate can show. (The 0.3 m/s pushes and the rough and sloped ground topple no gait in
+  that scan: the wide, low robot fails there by stalling, which the tracking error shows.)
 
 Rough-terrain episodes are spread over several terrain seeds (the ground is fixed per env);
 tuning and evaluation use disjoint seeds, so nothing is evaluated on the ground it was tuned
@@ -87,6 +95,11 @@ CONDITIONS: tuple[Condition, ...] = (
         "push",
         {"push_force": 300.0, "push_duration": 0.1, "push_interval": (2.0, 4.0)},
         "300 N x 0.1 s pushes, random direction, every 2-4 s",
+    ),
+    Condition(
+        "push_strong",
+        {"push_force": 1800.0, "push_duration": 0.1, "push_interval": (2.0, 4.0)},
+        "1800 N x 0.1 s pushes (Δv 1.8 m/s), random direction, every 2-4 s",
     ),
 )
 BY_NAME: dict[str, Condition] = {c.name: c for c in CONDITIONS}

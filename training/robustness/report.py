@@ -7,7 +7,10 @@ Metrics of a cell (one method on one condition, n seeded episodes):
   Wilson interval;
 * **velocity error** — per episode the env's ``episode_velocity_error``, the mean over
   control steps of |x_velocity − v_cmd| (m/s); median and IQR over all n episodes (a fallen
-  episode's mean runs to its fall);
+  episode's mean runs to its fall). For this robot it is dominated by the surge within each
+  stride (about ±0.15 m/s even at the right mean speed), so also:
+* **speed error** — ``episode_speed_error`` = |mean velocity − v_cmd| (m/s), median and IQR:
+  whether the gait holds the commanded speed on average (a stalled gait scores ~0.3);
 * **CoT** — per episode ``episode_cost_of_transport`` = E / (m g d) (actuator energy over
   weight times forward distance, dimensionless); median and IQR over the episodes that did
   not fall (a fall cuts d short);
@@ -77,6 +80,7 @@ def summarise(episodes: dict[str, Sequence]) -> dict[str, Any]:
     n, k = len(fell), int(fell.sum())
     lo, hi = wilson(k, n)
     err = quartiles(np.asarray(episodes["episode_velocity_error"]))
+    speed = quartiles(np.asarray(episodes["episode_speed_error"]))
     cot = quartiles(np.asarray(episodes["episode_cost_of_transport"])[~fell])
     vel = quartiles(np.asarray(episodes["episode_mean_velocity"]))
     ret = quartiles(np.asarray(episodes["episode_return"]))
@@ -89,6 +93,9 @@ def summarise(episodes: dict[str, Sequence]) -> dict[str, Any]:
         "velocity_error_q1": err[0],
         "velocity_error_median": err[1],
         "velocity_error_q3": err[2],
+        "speed_error_q1": speed[0],
+        "speed_error_median": speed[1],
+        "speed_error_q3": speed[2],
         "cot_q1": cot[0],
         "cot_median": cot[1],
         "cot_q3": cot[2],
@@ -114,7 +121,9 @@ def compare(a: dict[str, Sequence], b: dict[str, Sequence]) -> tuple[str, str]:
     ma, mb = float(np.median(ea)), float(np.median(eb))
     rel = 100.0 * (ma - mb) / mb if mb > 0 else math.nan
     errors = f"velocity error {ma:.3f} vs {mb:.3f} m/s ({rel:+.0f} %, Mann–Whitney p = {p_err:.2g})"
-    evidence = f"{falls}; {errors}"
+    sa = float(np.median(np.asarray(a["episode_speed_error"], float)))
+    sb = float(np.median(np.asarray(b["episode_speed_error"], float)))
+    evidence = f"{falls}; {errors}; speed error {sa:.3f} vs {sb:.3f} m/s"
     if p_err < ALPHA:
         return ("better" if ma < mb else "worse", evidence)
     return ("as good", evidence)
@@ -146,6 +155,9 @@ CSV_FIELDS = (
     "velocity_error_median",
     "velocity_error_q1",
     "velocity_error_q3",
+    "speed_error_median",
+    "speed_error_q1",
+    "speed_error_q3",
     "cot_median",
     "cot_q1",
     "cot_q3",
@@ -172,8 +184,8 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     """The Markdown table of the summary rows."""
     out = [
         "| condition | method | falls | fall rate [95 % CI] | velocity error m/s, median "
-        "[IQR] | CoT, median [IQR] | v̄ m/s | return |",
-        "|---|---|---|---|---|---|---|---|",
+        "[IQR] | speed error m/s, median [IQR] | CoT, median [IQR] | v̄ m/s | return |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         out.append(
@@ -181,7 +193,9 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
             f"{r['falls']}/{r['episodes']} | {_fmt(r['fall_rate'], 2)} "
             f"[{_fmt(r['fall_rate_ci_low'], 2)}, {_fmt(r['fall_rate_ci_high'], 2)}] | "
             f"{_fmt(r['velocity_error_median'])} [{_fmt(r['velocity_error_q1'])}, "
-            f"{_fmt(r['velocity_error_q3'])}] | {_fmt(r['cot_median'])} "
+            f"{_fmt(r['velocity_error_q3'])}] | {_fmt(r['speed_error_median'])} "
+            f"[{_fmt(r['speed_error_q1'])}, {_fmt(r['speed_error_q3'])}] | "
+            f"{_fmt(r['cot_median'])} "
             f"[{_fmt(r['cot_q1'])}, {_fmt(r['cot_q3'])}] | "
             f"{_fmt(r['mean_velocity_median'])} | {_fmt(r['return_median'], 4)} |"
         )

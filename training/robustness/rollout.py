@@ -18,6 +18,7 @@ EPISODE_KEYS = (
     "episode_return",
     "fell",
     "episode_velocity_error",
+    "episode_speed_error",
     "episode_cost_of_transport",
     "episode_mean_velocity",
     "episode_energy",

@@ -83,8 +83,8 @@ QUICK = Settings(
 FULL = Settings(
     episodes=20,
     duration=20.0,
-    retune=Budget(generations=10, episodes=4, duration=10.0),
-    reflex=Budget(generations=16, episodes=2, duration=10.0),
+    retune=Budget(generations=12, episodes=4, duration=10.0),
+    reflex=Budget(generations=24, episodes=2, duration=10.0),
 )
 
 
@@ -124,7 +124,7 @@ def _cell_problem(n: int):
         for key, values in ep.items():
             if not isinstance(values, list) or len(values) != n:
                 return f"{key} does not hold {n} values"
-        for key in ("episode_return", "episode_velocity_error", "episode_time"):
+        for key in ("episode_return", "episode_velocity_error", "episode_speed_error"):
             if not all(store.finite(v) for v in ep[key]):
                 return f"{key} holds a non-finite value"
         if not all(isinstance(f, bool) for f in ep["fell"]):
@@ -333,7 +333,9 @@ class Run:
             "Metrics: **fall rate** = fraction of episodes ending in a fall, with its 95 % "
             "Wilson interval; **velocity error** = per episode the mean over control steps of "
             "|x_velocity − v_cmd| (`episode_velocity_error`), median [IQR] over all episodes "
-            "(a fallen episode's mean runs to the fall); **CoT** = E / (m g d) "
+            "(a fallen episode's mean runs to the fall; it includes the surge within each "
+            "stride); **speed error** = |mean velocity − v_cmd| (`episode_speed_error`), "
+            "median [IQR]; **CoT** = E / (m g d) "
             "(`episode_cost_of_transport`), median [IQR] over the episodes that did not fall; "
             "v̄ = median achieved mean velocity; return = median QuadCPG-v0 return.",
             "",
@@ -388,7 +390,7 @@ class Run:
         lines += [
             "",
             "Reflex tuning curve (best / median return per generation): "
-            + ", ".join(f"{c['best']:.0f}/{c['median']:.0f}" for c in curve)
+            + ", ".join(f"{c['best']:.2f}/{c['median']:.2f}" for c in curve)
             + ".",
             "",
         ]

@@ -193,10 +193,9 @@ def reflex_kwargs() -> dict[str, Any]:
 
 def reflex_policy(env: Any, params: Any, num_envs: int) -> reflex.ReflexPolicy:
     """The reflex policy for ``env`` (its action ranges and observation layout)."""
-    from quadgait_env.envs.quadcpg import OBSERVATION_LAYOUT
-
-    amap = reflex.ActionMap.from_config(env.config)
-    return reflex.ReflexPolicy(params, amap, OBSERVATION_LAYOUT, num_envs)
+    config = env.config
+    amap = reflex.ActionMap.from_config(config)
+    return reflex.ReflexPolicy(params, amap, config["observation_layout"], num_envs)
 
 
 def tune_reflex(
