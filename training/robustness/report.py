@@ -227,8 +227,8 @@ def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> li
 
 
 def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any) -> None:
-    """Three panels over the conditions — fall rate (95 % CI), velocity error and CoT (median,
-    IQR) — one bar per method; saved as PNG at ``path``."""
+    """Four panels over the conditions — fall rate (95 % CI), velocity error, speed error and
+    CoT (median, IQR) — one bar per method; saved as PNG at ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -237,11 +237,18 @@ def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any)
     methods = [m for m in METHOD_LABELS if any(r["method"] == m for r in rows)]
     by = {(r["condition"], r["method"]): r for r in rows}
     panels = (
-        ("fall_rate", "fall_rate_ci_low", "fall_rate_ci_high", "fall rate"),
-        ("velocity_error_median", "velocity_error_q1", "velocity_error_q3", "|v − v_cmd| m/s"),
-        ("cot_median", "cot_q1", "cot_q3", "cost of transport"),
+        ("fall_rate", "fall_rate_ci_low", "fall_rate_ci_high", "fall rate (95 % CI)"),
+        (
+            "velocity_error_median",
+            "velocity_error_q1",
+            "velocity_error_q3",
+            "velocity error, mean |v − v_cmd| per step, m/s",
+        ),
+        ("speed_error_median", "speed_error_q1", "speed_error_q3", "speed error |v̄ − v_cmd|, m/s"),
+        ("cot_median", "cot_q1", "cot_q3", "cost of transport (no falls; log)"),
     )
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, grid = plt.subplots(2, 2, figsize=(14, 8))
+    axes = grid.ravel()
     width = 0.8 / max(1, len(methods))
     x = np.arange(len(conditions))
     for ax, (mid, lo, hi, label) in zip(axes, panels, strict=True):
@@ -266,7 +273,8 @@ def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylim(0, 1.05)
     axes[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("QuadCPG-v0 at 0.3 m/s, aid off: open loop vs feedback")
+    axes[3].set_yscale("log")
+    fig.suptitle("QuadCPG-v0 at 0.3 m/s, aid off: open loop vs feedback (medians, IQR)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
