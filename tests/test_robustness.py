@@ -73,6 +73,13 @@ def test_resume_reuses_valid_stages_and_recomputes_a_damaged_one(run_dir):
     assert len(json.loads(cell.read_text())["episodes"]["fell"]) == 3
 
 
+def test_help_names_the_extra_and_shows_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "rl extra" in text and "(default: 40; --quick: 4)" in text
+
+
 def test_bad_arguments_are_refused(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--out", str(tmp_path), "--episodes", "0"])
@@ -81,21 +88,23 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
         main(["--out", str(tmp_path), "--duration", "nan"])
 
 
-def _cell(falls, errors):
-    n = len(errors)
+def _cell(falls, speed, velocity=None):
+    n = len(speed)
     return {
         "fell": [i < falls for i in range(n)],
-        "episode_velocity_error": list(errors),
-        "episode_speed_error": list(errors),
+        "episode_speed_error": list(speed),
+        "episode_velocity_error": list(speed if velocity is None else velocity),
     }
 
 
 def test_verdict_statistics():
     rng = np.random.default_rng(0)
     low, high = rng.uniform(0.02, 0.04, 20), rng.uniform(0.10, 0.14, 20)
+    same = rng.uniform(0.05, 0.06, 20)
     assert report.compare(_cell(0, high), _cell(15, low))[0] == "better"  # falls first
     assert report.compare(_cell(2, low), _cell(3, high))[0] == "better"  # then tracking
     assert report.compare(_cell(2, high), _cell(3, low))[0] == "worse"
-    same = rng.uniform(0.05, 0.06, 20)
+    assert report.compare(_cell(1, low, same), _cell(1, high, same[::-1]))[0] == "better"
+    assert report.compare(_cell(1, low, high), _cell(1, high, low))[0] == "mixed"
     assert report.compare(_cell(1, same), _cell(1, same[::-1]))[0] == "as good"
     assert report.wilson(0, 20)[0] == 0.0 and 0.15 < report.wilson(0, 20)[1] < 0.17

@@ -75,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m training.robustness",
         description="Open loop vs feedback on QuadCPG-v0: thesis GA gait, CMA-ES optimum (flat "
         "and re-tuned per condition), CPG with reflexes, PPO; fall rate, velocity error and "
-        "cost of transport on flat, rough, slope and push conditions.",
+        "cost of transport on flat, rough, slope and push conditions. Needs the rl extra "
+        "(cma, scipy; stable-baselines3 for --ppo): pip install 'quadgait-env[rl]'.",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", required=True, help="Output folder; created, resumable.")
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         "--quick", action="store_true", help="CI-sized run (< 3 min on 2 cores): short episodes."
     )
     parser.add_argument(
-        "--episodes", type=int, default=None, help="Episodes per cell (default: 20; --quick: 4)."
+        "--episodes", type=int, default=None, help="Episodes per cell (default: 40; --quick: 4)."
     )
     parser.add_argument(
         "--duration",

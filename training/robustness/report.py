@@ -16,11 +16,11 @@ Metrics of a cell (one method on one condition, n seeded episodes):
   not fall (a fall cuts d short);
 * also the achieved mean velocity (m/s) and the return, medians.
 
-Comparison of two cells on one condition (the criterion of every verdict, stated in the
-report before its numbers): the one with fewer falls is better if Fisher's exact test on the
-fall counts gives p < 0.05 (two-sided); otherwise the one with the lower median velocity
-error is better if the Mann–Whitney U test gives p < 0.05 (two-sided); otherwise they are
-*as good* (no difference the episodes can resolve).
+Comparison of two cells on one condition (the criterion of every verdict, :data:`CRITERION`,
+stated in the report before its numbers): falls first (Fisher's exact test), then the two
+tracking measures (Mann–Whitney U); both are used because they can disagree — a shorter,
+smoother stride lowers the per-step error while losing mean speed — and a disagreement is
+reported as *mixed* rather than resolved by picking one.
 """
 
 from __future__ import annotations
@@ -47,9 +47,11 @@ FEEDBACK = ("reflex", "ppo")
 ALPHA = 0.05
 CRITERION = (
     "the cell with fewer falls is better if Fisher's exact test on the fall counts gives "
-    f"p < {ALPHA} (two-sided); otherwise the one with the lower median velocity error is "
-    f"better if the Mann–Whitney U test gives p < {ALPHA} (two-sided); otherwise they are "
-    "*as good*"
+    f"p < {ALPHA} (two-sided); otherwise the speed error and the velocity error are each "
+    f"compared by the Mann–Whitney U test (two-sided, p < {ALPHA}): a cell is better if at "
+    "least one is significantly lower and neither significantly higher, worse in the mirror "
+    "case, *mixed* if one is significantly lower and the other higher, and *as good* if "
+    "neither differs significantly"
 )
 
 
@@ -104,34 +106,44 @@ def summarise(episodes: dict[str, Sequence]) -> dict[str, Any]:
     }
 
 
+def _tracking(a: dict[str, Sequence], b: dict[str, Sequence], key: str, name: str):
+    """(sign, evidence) of a's ``key`` against b's: sign −1 if a's is lower with a two-sided
+    Mann–Whitney p < ALPHA, +1 if higher, 0 otherwise."""
+    from scipy.stats import mannwhitneyu
+
+    xa, xb = np.asarray(a[key], float), np.asarray(b[key], float)
+    p = float(mannwhitneyu(xa, xb, alternative="two-sided")[1])
+    ma, mb = float(np.median(xa)), float(np.median(xb))
+    rel = f"{100.0 * (ma - mb) / mb:+.0f} %, " if mb > 0 else ""
+    evidence = f"{name} {ma:.3f} vs {mb:.3f} m/s ({rel}Mann–Whitney p = {p:.2g})"
+    return (0 if p >= ALPHA else (-1 if ma < mb else 1)), evidence
+
+
 def compare(a: dict[str, Sequence], b: dict[str, Sequence]) -> tuple[str, str]:
     """(verdict, evidence) of cell ``a`` against cell ``b`` under :data:`CRITERION`:
-    verdict "better", "worse" or "as good"."""
-    from scipy.stats import fisher_exact, mannwhitneyu
+    verdict "better", "worse", "mixed" or "as good"."""
+    from scipy.stats import fisher_exact
 
     fa, fb = np.asarray(a["fell"], bool), np.asarray(b["fell"], bool)
     table = [[int(fa.sum()), int((~fa).sum())], [int(fb.sum()), int((~fb).sum())]]
     p_fall = float(fisher_exact(table)[1])
     falls = f"falls {table[0][0]}/{len(fa)} vs {table[1][0]}/{len(fb)} (Fisher p = {p_fall:.2g})"
+    speed, speed_text = _tracking(a, b, "episode_speed_error", "speed error")
+    velocity, velocity_text = _tracking(a, b, "episode_velocity_error", "velocity error")
+    evidence = f"{falls}; {speed_text}; {velocity_text}"
     if p_fall < ALPHA:
-        return ("better" if fa.mean() < fb.mean() else "worse", falls)
-    ea = np.asarray(a["episode_velocity_error"], float)
-    eb = np.asarray(b["episode_velocity_error"], float)
-    p_err = float(mannwhitneyu(ea, eb, alternative="two-sided")[1])
-    ma, mb = float(np.median(ea)), float(np.median(eb))
-    rel = 100.0 * (ma - mb) / mb if mb > 0 else math.nan
-    errors = f"velocity error {ma:.3f} vs {mb:.3f} m/s ({rel:+.0f} %, Mann–Whitney p = {p_err:.2g})"
-    sa = float(np.median(np.asarray(a["episode_speed_error"], float)))
-    sb = float(np.median(np.asarray(b["episode_speed_error"], float)))
-    evidence = f"{falls}; {errors}; speed error {sa:.3f} vs {sb:.3f} m/s"
-    if p_err < ALPHA:
-        return ("better" if ma < mb else "worse", evidence)
-    return ("as good", evidence)
+        return ("better" if fa.mean() < fb.mean() else "worse", evidence)
+    signs = {speed, velocity}
+    if signs == {0}:
+        return ("as good", evidence)
+    if -1 in signs and 1 in signs:
+        return ("mixed", evidence)
+    return ("better" if -1 in signs else "worse", evidence)
 
 
 def best_of(cells: dict[str, dict], methods: Sequence[str]) -> str | None:
     """The method among ``methods`` (present in ``cells``) with the fewest falls, ties broken
-    by the lower median velocity error."""
+    by the lower median speed error."""
     present = [m for m in methods if m in cells]
     if not present:
         return None
@@ -139,7 +151,7 @@ def best_of(cells: dict[str, dict], methods: Sequence[str]) -> str | None:
         present,
         key=lambda m: (
             int(np.sum(cells[m]["fell"])),
-            float(np.median(cells[m]["episode_velocity_error"])),
+            float(np.median(cells[m]["episode_speed_error"])),
         ),
     )
 
@@ -202,15 +214,38 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+PAIRS = (
+    ("feedback vs open loop", FEEDBACK, OPEN_LOOP),
+    ("re-tuning vs the flat optimum", ("cmaes_retuned",), ("cmaes_flat",)),
+    ("reflexes vs their base gait", ("reflex",), ("reflex_open",)),
+)
+
+
+def tally(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
+    """One Markdown bullet per comparison of :data:`PAIRS`: on how many conditions the left
+    side wins, is as good, loses."""
+    lines = []
+    for title, left, right in PAIRS:
+        counts = {"better": [], "as good": [], "mixed": [], "worse": []}
+        for cond in conditions:
+            c = cells.get(cond, {})
+            a, b = best_of(c, left), best_of(c, right)
+            if a is not None and b is not None:
+                counts[compare(c[a], c[b])[0]].append(cond)
+        lines.append(
+            f"- {title}: wins on {len(counts['better'])} ({', '.join(counts['better']) or '–'}), "
+            f"as good on {len(counts['as good'])} ({', '.join(counts['as good']) or '–'}), "
+            f"mixed on {len(counts['mixed'])} ({', '.join(counts['mixed']) or '–'}), "
+            f"loses on {len(counts['worse'])} ({', '.join(counts['worse']) or '–'})."
+        )
+    return lines
+
+
 def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
     """Markdown bullets: per condition, best feedback vs best open loop, (c) vs (b), (d) vs
     (d0); each with the criterion's outcome and its numbers."""
     lines = []
-    pairs = (
-        ("feedback vs open loop", FEEDBACK, OPEN_LOOP),
-        ("re-tuning vs the flat optimum", ("cmaes_retuned",), ("cmaes_flat",)),
-        ("reflexes vs their base gait", ("reflex",), ("reflex_open",)),
-    )
+    pairs = PAIRS
     for cond in conditions:
         c = cells.get(cond, {})
         for title, left, right in pairs:
@@ -218,7 +253,12 @@ def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> li
             if a is None or b is None:
                 continue
             verdict, evidence = compare(c[a], c[b])
-            word = {"better": "**wins**", "worse": "**loses**", "as good": "is **as good**"}
+            word = {
+                "better": "**wins**",
+                "worse": "**loses**",
+                "as good": "is **as good**",
+                "mixed": "is **mixed**",
+            }
             lines.append(
                 f"- {cond}, {title}: {METHOD_LABELS[a]} {word[verdict]} against "
                 f"{METHOD_LABELS[b]} — {evidence}."

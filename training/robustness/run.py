@@ -81,7 +81,7 @@ QUICK = Settings(
     reflex=Budget(generations=3, episodes=1, duration=3.0),
 )
 FULL = Settings(
-    episodes=20,
+    episodes=40,
     duration=20.0,
     retune=Budget(generations=12, episodes=4, duration=10.0),
     reflex=Budget(generations=24, episodes=2, duration=10.0),
@@ -344,8 +344,10 @@ class Run:
             "## Verdicts",
             "",
             f"Criterion (for every line below, stated before its numbers): {report.CRITERION}. "
-            "'Best' of a group = fewest falls, then lowest median velocity error (chosen on the "
+            "'Best' of a group = fewest falls, then lowest median speed error (chosen on the "
             "same episodes, which favours the group with more members).",
+            "",
+            *report.tally(cells, [c.name for c in self.conditions]),
             "",
             *report.verdicts(cells, [c.name for c in self.conditions]),
             "",
