@@ -48,7 +48,8 @@ def test_tiny_quick_run_writes_every_output(run_dir):
         assert float(r["velocity_error_median"]) >= 0.0
     md = (run_dir / "robustness.md").read_text()
     assert report.CRITERION in md and "not run: no PPO policy" in md
-    assert md.index("Criterion") < md.index("- flat, feedback vs open loop")
+    assert md.index("Criterion") < md.index("| condition | d vs a |")
+    assert "- flat: (d) CPG + reflexes" in md
     assert (run_dir / "robustness.png").stat().st_size > 10_000
     assert (run_dir / "copy" / "fig.png").exists()
     cell = json.loads((run_dir / "cells" / "rough_2cm__reflex.json").read_text())

@@ -141,21 +141,6 @@ def compare(a: dict[str, Sequence], b: dict[str, Sequence]) -> tuple[str, str]:
     return ("better" if -1 in signs else "worse", evidence)
 
 
-def best_of(cells: dict[str, dict], methods: Sequence[str]) -> str | None:
-    """The method among ``methods`` (present in ``cells``) with the fewest falls, ties broken
-    by the lower median speed error."""
-    present = [m for m in methods if m in cells]
-    if not present:
-        return None
-    return min(
-        present,
-        key=lambda m: (
-            int(np.sum(cells[m]["fell"])),
-            float(np.median(cells[m]["episode_speed_error"])),
-        ),
-    )
-
-
 CSV_FIELDS = (
     "condition",
     "method",
@@ -214,55 +199,82 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
-PAIRS = (
-    ("feedback vs open loop", FEEDBACK, OPEN_LOOP),
-    ("re-tuning vs the flat optimum", ("cmaes_retuned",), ("cmaes_flat",)),
-    ("reflexes vs their base gait", ("reflex",), ("reflex_open",)),
+#: Short names of the methods in the verdict table.
+SHORT = {
+    "thesis_ga": "a",
+    "cmaes_flat": "b",
+    "cmaes_retuned": "c",
+    "reflex_open": "d0",
+    "reflex": "d",
+    "ppo": "e",
+}
+#: The comparisons of the verdict table: every feedback method against every open-loop one,
+#: then re-tuning against the flat optimum and the reflexes against their own base gait.
+PAIRS: tuple[tuple[str, str], ...] = (
+    *((f, o) for f in FEEDBACK for o in OPEN_LOOP),
+    ("cmaes_retuned", "cmaes_flat"),
+    ("reflex", "reflex_open"),
 )
 
 
+def _pairs(cells: dict[str, dict[str, dict]], conditions: Sequence[str]):
+    present = {m for c in conditions for m in cells.get(c, {})}
+    return [(a, b) for a, b in PAIRS if a in present and b in present]
+
+
+def verdict_table(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
+    """Markdown table: one row per condition, one column per comparison of :data:`PAIRS`
+    ("d vs c" = the verdict of (d) against (c))."""
+    pairs = _pairs(cells, conditions)
+    head = " | ".join(f"{SHORT[a]} vs {SHORT[b]}" for a, b in pairs)
+    lines = [f"| condition | {head} |", "|---|" + "---|" * len(pairs)]
+    for cond in conditions:
+        c = cells.get(cond, {})
+        row = [compare(c[a], c[b])[0] if a in c and b in c else "–" for a, b in pairs]
+        lines.append(f"| {cond} | " + " | ".join(row) + " |")
+    return lines
+
+
 def tally(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
-    """One Markdown bullet per comparison of :data:`PAIRS`: on how many conditions the left
-    side wins, is as good, loses."""
+    """Markdown bullets per feedback method: the conditions where it is better than every
+    open-loop method, where some open-loop method is better than it, and the rest."""
     lines = []
-    for title, left, right in PAIRS:
-        counts = {"better": [], "as good": [], "mixed": [], "worse": []}
+    for f in FEEDBACK:
+        beats, beaten, rest = [], [], []
         for cond in conditions:
             c = cells.get(cond, {})
-            a, b = best_of(c, left), best_of(c, right)
-            if a is not None and b is not None:
-                counts[compare(c[a], c[b])[0]].append(cond)
-        lines.append(
-            f"- {title}: wins on {len(counts['better'])} ({', '.join(counts['better']) or '–'}), "
-            f"as good on {len(counts['as good'])} ({', '.join(counts['as good']) or '–'}), "
-            f"mixed on {len(counts['mixed'])} ({', '.join(counts['mixed']) or '–'}), "
-            f"loses on {len(counts['worse'])} ({', '.join(counts['worse']) or '–'})."
-        )
+            if f not in c:
+                continue
+            results = [compare(c[f], c[o])[0] for o in OPEN_LOOP if o in c]
+            if all(r == "better" for r in results):
+                beats.append(cond)
+            elif "worse" in results:
+                beaten.append(cond)
+            else:
+                rest.append(cond)
+        if beats or beaten or rest:
+            lines.append(
+                f"- {METHOD_LABELS[f]}: better than every open-loop method on {len(beats)} "
+                f"conditions ({', '.join(beats) or '–'}); worse than at least one on "
+                f"{len(beaten)} ({', '.join(beaten) or '–'}); otherwise (as good or mixed "
+                f"against some) on {len(rest)} ({', '.join(rest) or '–'})."
+            )
     return lines
 
 
 def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
-    """Markdown bullets: per condition, best feedback vs best open loop, (c) vs (b), (d) vs
-    (d0); each with the criterion's outcome and its numbers."""
+    """Markdown bullets: every comparison of :data:`PAIRS` on every condition, with the
+    criterion's outcome and its numbers."""
     lines = []
-    pairs = PAIRS
     for cond in conditions:
         c = cells.get(cond, {})
-        for title, left, right in pairs:
-            a, b = best_of(c, left), best_of(c, right)
-            if a is None or b is None:
-                continue
-            verdict, evidence = compare(c[a], c[b])
-            word = {
-                "better": "**wins**",
-                "worse": "**loses**",
-                "as good": "is **as good**",
-                "mixed": "is **mixed**",
-            }
-            lines.append(
-                f"- {cond}, {title}: {METHOD_LABELS[a]} {word[verdict]} against "
-                f"{METHOD_LABELS[b]} — {evidence}."
-            )
+        for a, b in _pairs(cells, conditions):
+            if a in c and b in c:
+                verdict, evidence = compare(c[a], c[b])
+                lines.append(
+                    f"- {cond}: {METHOD_LABELS[a]} vs {METHOD_LABELS[b]}: **{verdict}** — "
+                    f"{evidence}."
+                )
     return lines
 
 

@@ -317,6 +317,7 @@ class Run:
 
     def markdown(self, command, rows, cells, retuned, tuned_reflex, ppo, wall) -> str:
         s = self.s
+        names = [c.name for c in self.conditions]
         lines = [
             "# Robustness: open loop vs feedback on QuadCPG-v0",
             "",
@@ -344,12 +345,16 @@ class Run:
             "## Verdicts",
             "",
             f"Criterion (for every line below, stated before its numbers): {report.CRITERION}. "
-            "'Best' of a group = fewest falls, then lowest median speed error (chosen on the "
-            "same episodes, which favours the group with more members).",
+            "Table: the verdict of the first method against the second (methods by letter as "
+            "above).",
             "",
-            *report.tally(cells, [c.name for c in self.conditions]),
+            *report.verdict_table(cells, names),
             "",
-            *report.verdicts(cells, [c.name for c in self.conditions]),
+            *report.tally(cells, names),
+            "",
+            "Every comparison with its numbers:",
+            "",
+            *report.verdicts(cells, names),
             "",
             "## Tuned parameters",
             "",
