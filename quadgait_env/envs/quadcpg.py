@@ -31,7 +31,8 @@ def make_config(**kwargs: Any) -> dict[str, Any]:
 def open_loop_action(
     frequency: float, step_length: float, step_height: float, **kwargs: Any
 ) -> np.ndarray:
-    """The constant normalised action (float32, as the action space) of an open-loop gait:
+    """The constant normalised action (float64: exact; the env reads actions as float64, the
+    space's float32 would move 1.6 Hz by 6e-9 Hz) of an open-loop gait:
     every leg at ``frequency`` (Hz), ``step_length`` (stride B of eq. 5.1, m) and
     ``step_height`` (R_z of eq. 4.2, m), residual toe offsets 0, for an env made with the
     keywords ``kwargs``. ``ValueError`` names a value outside its configured range. E.g. the
@@ -50,7 +51,7 @@ def open_loop_action(
     ]
     forwarded = spec.forward(kwargs, spec.QUADCPG_KEYWORDS, "QuadCPG-v0")
     a = _core.quadcpg_open_loop_action(forwarded, *values)
-    return np.asarray(a, dtype=np.float32)
+    return np.asarray(a, dtype=np.float64)
 
 
 def observation_table(config: dict[str, Any]) -> str:
@@ -131,7 +132,9 @@ class QuadCPGEnv(NativeEnv):
 
     Weights are per second, so returns do not depend on the control rate. Defaults:
     ``w_t = 1``, ``w_e = 0.1``, ``w_b = 0.2``, ``w_a = 0.1``, ``fall_penalty = 1``,
-    ``σ_v = 0.1`` m/s, ``σ_ω = 0.2`` rad/s. Each step (``reward_fall`` aside) lies in
+    ``σ_v = 0.1`` m/s, ``σ_ω = 0.2`` rad/s: for the §4.2 trot (aid off, commanded its own
+    0.37 m/s; 5–20 s) the terms are, per second, tracking 0.97, energy −0.16 (cost of
+    transport ≈ 1.6), balance −0.03, alive 0.1. Each step (``reward_fall`` aside) lies in
     ``[r_min, r_max]`` with ``r_min = −Δt (5 w_e + 4 w_b) = −0.026`` and
     ``r_max = Δt (w_t + w_a) = 0.022`` at the defaults (``env.unwrapped.config["r_min"]``).
     So a complete episode of N steps returns at least ``N r_min`` (−26 at the defaults), and
