@@ -98,6 +98,14 @@ PARAMETERS: tuple[Parameter, ...] = (
 NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
 #: The ten reflex gains (every parameter but the base gait).
 GAIN_NAMES: tuple[str, ...] = NAMES[3:]
+#: The five reflexes and their gains (for ablations: a reflex is off when its gains are 0).
+REFLEXES: dict[str, tuple[str, ...]] = {
+    "vestibular": ("roll_to_stance", "pitch_to_stance"),
+    "step_height": ("tilt_to_step_height", "rate_to_step_height"),
+    "lateral": ("roll_to_lateral", "roll_rate_to_lateral"),
+    "stride": ("pitch_to_step_length", "pitch_rate_to_step_length"),
+    "stumble": ("stumble_step_height", "stumble_lift"),
+}
 #: Observation blocks the policy reads.
 OBSERVED_BLOCKS = (
     "roll_pitch",

@@ -50,6 +50,9 @@ def test_tiny_quick_run_writes_every_output(run_dir):
     assert report.CRITERION in md and "not run: no PPO policy" in md
     assert md.index("Criterion") < md.index("| condition | d vs a |")
     assert "- flat: (d) CPG + reflexes" in md
+    assert "| rough_2cm | stumble | " in md  # the reflex ablation, 2 episodes a cell (--quick)
+    ablated = json.loads((run_dir / "cells" / "flat__reflex_without_stumble.json").read_text())
+    assert ablated["settings"]["policy"]["params"]["stumble_lift"] == 0.0
     assert (run_dir / "robustness.png").stat().st_size > 10_000
     assert (run_dir / "copy" / "fig.png").exists()
     cell = json.loads((run_dir / "cells" / "rough_2cm__reflex.json").read_text())

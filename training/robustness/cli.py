@@ -45,6 +45,9 @@ def settings_from(args: argparse.Namespace) -> Settings:
     s = Settings(
         episodes=args.episodes if args.episodes is not None else base.episodes,
         duration=args.duration if args.duration is not None else base.duration,
+        ablation_episodes=(
+            args.ablation_episodes if args.ablation_episodes is not None else base.ablation_episodes
+        ),
         retune=budget("retune", base.retune),
         reflex=budget("reflex", base.reflex),
         conditions=conditions,
@@ -57,6 +60,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
         ("--retune-episodes", s.retune.episodes, 1),
         ("--reflex-generations", s.reflex.generations, 1),
         ("--reflex-episodes", s.reflex.episodes, 1),
+        ("--ablation-episodes", s.ablation_episodes, 0),
     ):
         if value < low:
             raise ValueError(f"{name} = {value} is invalid: expected an integer >= {low}")
@@ -91,6 +95,12 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         default=None,
         help="Evaluation episode length, s (default: 20; --quick: 4).",
+    )
+    parser.add_argument(
+        "--ablation-episodes",
+        type=int,
+        default=None,
+        help="Episodes per cell of the reflex ablation, 0 = none (default: 20; --quick: 2).",
     )
     _budget_args(parser, "retune", FULL.retune, QUICK.retune)
     _budget_args(parser, "reflex", FULL.reflex, QUICK.reflex)

@@ -62,12 +62,14 @@ _TRAINING_ONLY = (
 @dataclass(frozen=True)
 class Settings:
     """What a run does: evaluation episodes per cell and their duration (s), the CMA-ES
-    budgets of (c) and (d), the conditions, the PPO run folder (or None) and threads."""
+    budgets of (c) and (d), episodes per cell of the reflex ablation (0: none; the first
+    seeds of the (d) cell's), the conditions, the PPO run folder (or None) and threads."""
 
     episodes: int
     duration: float
     retune: Budget
     reflex: Budget
+    ablation_episodes: int = 20
     conditions: tuple[str, ...] = tuple(c.name for c in CONDITIONS)
     ppo: str | None = None
     num_threads: int = 0
@@ -79,6 +81,7 @@ QUICK = Settings(
     duration=4.0,
     retune=Budget(generations=2, episodes=2, duration=3.0),
     reflex=Budget(generations=3, episodes=1, duration=3.0),
+    ablation_episodes=2,
 )
 FULL = Settings(
     episodes=40,
@@ -167,9 +170,11 @@ class Run:
             len(self.conditions) * settings.retune.generations
             + settings.reflex.generations
             + len(self.conditions) * (5 + (settings.ppo is not None))
+            + len(self.conditions) * len(reflex.REFLEXES) * (settings.ablation_episodes > 0)
         )
         self.bar = tqdm(total=total, desc="robustness", unit="stage", disable=not progress)
-        self.timings: dict[str, float] = {}
+        #: Wall seconds the stages of the results took when computed (loaded ones included).
+        self.compute_seconds = 0.0
 
     def retuned(self, cond: Condition) -> dict[str, Any]:
         settings = {
@@ -218,7 +223,9 @@ class Run:
             self.bar.update(self.s.reflex.generations)
         return record
 
-    def evaluate(self, cond: Condition, method: str, spec: dict[str, Any], policy_for) -> dict:
+    def evaluate(
+        self, cond: Condition, method: str, spec: dict[str, Any], policy_for, episodes: int
+    ) -> dict:
         settings = {
             "stage": "evaluate",
             "method": method,
@@ -226,7 +233,7 @@ class Run:
             "kwargs": cond.kwargs,
             "terrains": cond.eval_terrains,
             "task": TASK,
-            "episodes": self.s.episodes,
+            "episodes": episodes,
             "duration": self.s.duration,
             "seed": EVAL_SEED,
             "policy": spec,
@@ -235,7 +242,7 @@ class Run:
         def compute() -> dict[str, Any]:
             start = time.perf_counter()
             parts = []
-            for g, (kw, size) in enumerate(episode_groups(cond, self.s.episodes, tuning=False)):
+            for g, (kw, size) in enumerate(episode_groups(cond, episodes, tuning=False)):
                 env_kw = {**spec["env_kwargs"], **TASK, **kw, "episode_duration": self.s.duration}
                 env = make_env(size, self.s.num_threads, **env_kw)
                 try:
@@ -252,7 +259,7 @@ class Run:
         record, _ = store.cached(
             self.out / "cells" / f"{cond.name}__{method}.json",
             settings,
-            _cell_problem(self.s.episodes),
+            _cell_problem(episodes),
             compute,
         )
         self.bar.update(1)
@@ -286,6 +293,19 @@ class Run:
             out["ppo"] = lambda c: ({**describe, "env_kwargs": kw}, lambda env, ekw, n: policy)
         return out
 
+    def ablations(self, tuned_reflex: dict[str, Any]):
+        """``{"reflex_without_<name>": (spec, policy_for)}``: (d) with one reflex's gains 0."""
+        out = {}
+        for name, gains in reflex.REFLEXES.items():
+            params = {**tuned_reflex["params"], **dict.fromkeys(gains, 0.0)}
+
+            def make(env, env_kw, size, params=params):
+                return reflex_policy(env, params, size)
+
+            spec = {"params": params, "env_kwargs": reflex_kwargs()}
+            out[f"reflex_without_{name}"] = (spec, make)
+        return out
+
     def execute(self, command: str) -> dict[str, Any]:
         start = time.perf_counter()
         retuned = {c.name: self.retuned(c) for c in self.conditions}
@@ -298,20 +318,28 @@ class Run:
             cells[cond.name] = {}
             for method, make in methods.items():
                 spec, policy_for = make(cond)
-                record = self.evaluate(cond, method, spec, policy_for)
+                record = self.evaluate(cond, method, spec, policy_for, self.s.episodes)
                 cells[cond.name][method] = record["episodes"]
-                rows.append(
-                    {
-                        "condition": cond.name,
-                        "method": method,
-                        **report.summarise(record["episodes"]),
-                    }
-                )
+                summary = report.summarise(record["episodes"])
+                rows.append({"condition": cond.name, "method": method, **summary})
+                self.compute_seconds += record["wall_seconds"]
+        ablation: dict[str, dict[str, dict]] = {}
+        if self.s.ablation_episodes > 0:
+            for cond in self.conditions:
+                ablation[cond.name] = {}
+                for method, (spec, policy_for) in self.ablations(tuned_reflex).items():
+                    record = self.evaluate(cond, method, spec, policy_for, self.s.ablation_episodes)
+                    ablation[cond.name][method] = record["episodes"]
+                    self.compute_seconds += record["wall_seconds"]
         self.bar.close()
         wall = time.perf_counter() - start
         write_atomic(self.out / "robustness.csv", report.to_csv(rows))
         report.figure(rows, [c.name for c in self.conditions], self.out / "robustness.png")
+        self.compute_seconds += sum(r["wall_seconds"] for r in retuned.values())
+        self.compute_seconds += tuned_reflex["wall_seconds"]
         md = self.markdown(command, rows, cells, retuned, tuned_reflex, ppo, wall)
+        if ablation:
+            md += "\n".join(ablation_lines(self.s.ablation_episodes, cells, ablation)) + "\n"
         write_atomic(self.out / "robustness.md", md)
         return {"rows": rows, "cells": cells, "wall_seconds": wall}
 
@@ -324,7 +352,8 @@ class Run:
             f"Command: `{command}`. Task: trot at a commanded {TASK['command_velocity']} m/s "
             f"(yaw 0), aid off; {s.episodes} seeded episodes of {s.duration:g} s per cell, the "
             "same seeds (and terrains) for every method of a condition. Wall time of this "
-            f"invocation {wall:.0f} s (stages loaded from an earlier run cost nothing).",
+            f"invocation {wall:.0f} s; the stages of these results took {self.compute_seconds:.0f}"
+            " s of wall time when they were computed (stages loaded on resume included).",
             "",
             "Conditions: "
             + "; ".join(f"**{c.name}** — {c.doc}" for c in self.conditions)
@@ -402,6 +431,32 @@ class Run:
             "",
         ]
         return "\n".join(lines)
+
+
+def ablation_lines(episodes: int, cells, ablation) -> list[str]:
+    """The reflex-ablation section of the report: per condition and ablated reflex, falls,
+    tracking errors and the verdict of (d) against it."""
+    lines = [
+        "## Reflex ablation",
+        "",
+        f"(d) with one reflex switched off (its gains 0), {episodes} episodes "
+        "per cell (the first seeds of the (d) cells'). Verdict: (d) against the ablated "
+        "controller under the criterion above — *better* means the reflex helps there.",
+        "",
+        "| condition | without | falls | speed error m/s | velocity error m/s | (d) vs it |",
+        "|---|---|---|---|---|---|",
+    ]
+    for cond, variants in ablation.items():
+        full = cells[cond].get("reflex")
+        for method, episodes in variants.items():
+            r = report.summarise(episodes)
+            verdict = report.compare(full, episodes)[0] if full is not None else "–"
+            lines.append(
+                f"| {cond} | {method.removeprefix('reflex_without_')} | {r['falls']}/"
+                f"{r['episodes']} | {r['speed_error_median']:.3f} | "
+                f"{r['velocity_error_median']:.3f} | {verdict} |"
+            )
+    return [*lines, ""]
 
 
 def finish(out: Path, figure: str | None) -> None:
