@@ -77,6 +77,18 @@ def test_resume_reuses_valid_stages_and_recomputes_a_damaged_one(run_dir):
     assert len(json.loads(cell.read_text())["episodes"]["fell"]) == 3
 
 
+def test_same_seeds_same_numbers_on_one_thread(run_dir, tmp_path):
+    """Determinism: the flat re-tuning and its cells, rerun alone on one Rust thread, give the
+    fixture's numbers bit for bit (they do not depend on the other conditions)."""
+    flat = [a for a in TINY if a != "rough_2cm"]
+    assert main(["--out", str(tmp_path), *flat, "--threads", "1", "--ablation-episodes", "0"]) == 0
+    for rel in ("tuned/cmaes_flat.json", "cells/flat__cmaes_retuned.json"):
+        a = json.loads((run_dir / rel).read_text())
+        b = json.loads((tmp_path / rel).read_text())
+        key = "unit" if rel.startswith("tuned") else "episodes"
+        assert a[key] == b[key], rel
+
+
 def test_help_names_the_extra_and_shows_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
