@@ -87,7 +87,7 @@ FULL = Settings(
     episodes=40,
     duration=20.0,
     retune=Budget(generations=12, episodes=4, duration=10.0),
-    reflex=Budget(generations=24, episodes=2, duration=10.0),
+    reflex=Budget(generations=24, episodes=3, duration=10.0),
 )
 
 
