@@ -28,7 +28,9 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -280,7 +282,7 @@ def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> li
 
 def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any) -> None:
     """Four panels over the conditions — fall rate (95 % CI), velocity error, speed error and
-    CoT (median, IQR) — one bar per method; saved as PNG at ``path``."""
+    CoT (median, IQR) — one bar per method; saved as PNG at ``path`` (atomically)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -328,5 +330,8 @@ def figure(rows: Sequence[dict[str, Any]], conditions: Sequence[str], path: Any)
     axes[3].set_yscale("log")
     fig.suptitle("QuadCPG-v0 at 0.3 m/s, aid off: open loop vs feedback (medians, IQR)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    target = Path(path)
+    tmp = target.with_name(f".{target.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
     plt.close(fig)
+    os.replace(tmp, target)  # atomic: an interrupted run leaves the old figure or the new

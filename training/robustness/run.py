@@ -4,6 +4,7 @@ docs, :mod:`training.robustness`)."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import time
 from dataclasses import asdict, dataclass, field
@@ -360,6 +361,19 @@ class Run:
             + ". Rough-terrain cells spread their episodes over the terrain seeds listed in "
             "`training/robustness/conditions.py` (disjoint from the tuning terrains).",
             "",
+            "Methods: **(a)** the thesis GA gait at 0.3 m/s (Table 6.1, energy fitness: "
+            f"f = {THESIS_GA['frequency']:g} Hz, h_s = {THESIS_GA['step_height']:g} m, "
+            f"B = v/f = {THESIS_GA['step_length']:.4g} m) and **(b)** the benchmark's CMA-ES "
+            "optimum on flat ground (docs/results/benchmark, thesis2d, energy: "
+            f"f = {CMAES_FLAT['frequency']:.4g} Hz, h_s = {CMAES_FLAT['step_height']:.4g} m, "
+            f"B = {CMAES_FLAT['step_length']:.4g} m), both tuned in QuadTrot-v0 with the "
+            "walking aid on and run here as constant actions with it off; **(c)** CMA-ES on the "
+            "QuadCPG-v0 return, constant (f, B, h_s) re-tuned on each condition from (b); "
+            "**(d)** the CPG with reflexes (`quadgait_env/reflex.py`), base gait and ten gains "
+            "tuned by CMA-ES on all conditions at once with model randomisation, and **(d0)** "
+            "its base gait with every gain 0; **(e)** helper D's PPO policy trained with "
+            "randomisation.",
+            "",
             "Metrics: **fall rate** = fraction of episodes ending in a fall, with its 95 % "
             "Wilson interval; **velocity error** = per episode the mean over control steps of "
             "|x_velocity − v_cmd| (`episode_velocity_error`), median [IQR] over all episodes "
@@ -460,8 +474,10 @@ def ablation_lines(episodes: int, cells, ablation) -> list[str]:
 
 
 def finish(out: Path, figure: str | None) -> None:
-    """Copies the figure to ``figure`` (if given)."""
+    """Copies the figure to ``figure`` (if given), atomically."""
     if figure:
         target = Path(figure)
         target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(out / "robustness.png", target)
+        tmp = target.with_name(f".{target.name}.tmp")
+        shutil.copyfile(out / "robustness.png", tmp)
+        os.replace(tmp, target)
