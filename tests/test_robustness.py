@@ -102,6 +102,9 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
     assert "--episodes = 0 is invalid" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["--out", str(tmp_path), "--duration", "nan"])
+    with pytest.raises(SystemExit):
+        main(["--out", str(tmp_path), "--episodes", "5", "--ablation-episodes", "6"])
+    assert "at most --episodes = 5" in capsys.readouterr().err
 
 
 def _cell(falls, speed, velocity=None):
@@ -123,4 +126,20 @@ def test_verdict_statistics():
     assert report.compare(_cell(1, low, same), _cell(1, high, same[::-1]))[0] == "better"
     assert report.compare(_cell(1, low, high), _cell(1, high, low))[0] == "mixed"
     assert report.compare(_cell(1, same), _cell(1, same[::-1]))[0] == "as good"
+    # Significant but below the minimum effect (0.01 m/s): no difference.
+    tiny = np.full(20, 0.100) + rng.uniform(0, 1e-4, 20)
+    assert report.compare(_cell(0, tiny), _cell(0, tiny + 0.005))[0] == "as good"
+    assert report.compare(_cell(0, tiny), _cell(0, tiny + 0.02))[0] == "better"
     assert report.wilson(0, 20)[0] == 0.0 and 0.15 < report.wilson(0, 20)[1] < 0.17
+
+
+def test_ablation_compares_the_same_episodes():
+    from training.robustness.conditions import BY_NAME
+    from training.robustness.run import eval_seeds, matching
+
+    for name in ("rough_2cm", "push"):
+        cond = BY_NAME[name]
+        big = [s for g in eval_seeds(cond, 40) for s in g]
+        small = [s for g in eval_seeds(cond, 20) for s in g]
+        assert set(small) <= set(big) and len(set(big)) == 40
+        assert matching(cond, {"seed": big}, 40, 20)["seed"] == small

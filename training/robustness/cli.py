@@ -64,6 +64,11 @@ def settings_from(args: argparse.Namespace) -> Settings:
     ):
         if value < low:
             raise ValueError(f"{name} = {value} is invalid: expected an integer >= {low}")
+    if s.ablation_episodes > s.episodes:
+        raise ValueError(
+            f"--ablation-episodes = {s.ablation_episodes} is invalid: expected at most "
+            f"--episodes = {s.episodes} (the ablation reuses the first seeds of each cell)"
+        )
     for name, value in (
         ("--duration", s.duration),
         ("--retune-duration", s.retune.duration),

@@ -18,9 +18,9 @@ Metrics of a cell (one method on one condition, n seeded episodes):
 
 Comparison of two cells on one condition (the criterion of every verdict, :data:`CRITERION`,
 stated in the report before its numbers): falls first (Fisher's exact test), then the two
-tracking measures (Mann–Whitney U); both are used because they can disagree — a shorter,
-smoother stride lowers the per-step error while losing mean speed — and a disagreement is
-reported as *mixed* rather than resolved by picking one.
+tracking measures (Mann–Whitney U and a minimum effect, :data:`MIN_EFFECT`); both are used
+because they can disagree — a shorter, smoother stride lowers the per-step error while losing
+mean speed — and a disagreement is reported as *mixed* rather than resolved by picking one.
 """
 
 from __future__ import annotations
@@ -47,13 +47,17 @@ METHOD_LABELS: dict[str, str] = {
 OPEN_LOOP = ("thesis_ga", "cmaes_flat", "cmaes_retuned")
 FEEDBACK = ("reflex", "ppo")
 ALPHA = 0.05
+#: Smallest difference of median tracking error that counts, m/s: 1/30 of the 0.3 m/s
+#: command. Nearly deterministic cells (flat ground: IQR ~1e-4 m/s) make differences of a few
+#: mm/s "significant" that no one would call better tracking.
+MIN_EFFECT = 0.01
 CRITERION = (
     "the cell with fewer falls is better if Fisher's exact test on the fall counts gives "
     f"p < {ALPHA} (two-sided); otherwise the speed error and the velocity error are each "
-    f"compared by the Mann–Whitney U test (two-sided, p < {ALPHA}): a cell is better if at "
-    "least one is significantly lower and neither significantly higher, worse in the mirror "
-    "case, *mixed* if one is significantly lower and the other higher, and *as good* if "
-    "neither differs significantly"
+    f"compared: one is lower if the Mann–Whitney U test gives p < {ALPHA} (two-sided) and "
+    f"the medians differ by at least {MIN_EFFECT} m/s (1/30 of the command); a cell is better "
+    "if at least one is lower and neither higher, worse in the mirror case, *mixed* if one is "
+    "lower and the other higher, and *as good* if neither differs"
 )
 
 
@@ -118,7 +122,9 @@ def _tracking(a: dict[str, Sequence], b: dict[str, Sequence], key: str, name: st
     ma, mb = float(np.median(xa)), float(np.median(xb))
     rel = f"{100.0 * (ma - mb) / mb:+.0f} %, " if mb > 0 else ""
     evidence = f"{name} {ma:.3f} vs {mb:.3f} m/s ({rel}Mann–Whitney p = {p:.2g})"
-    return (0 if p >= ALPHA else (-1 if ma < mb else 1)), evidence
+    if p >= ALPHA or abs(ma - mb) < MIN_EFFECT:
+        return 0, evidence
+    return (-1 if ma < mb else 1), evidence
 
 
 def compare(a: dict[str, Sequence], b: dict[str, Sequence]) -> tuple[str, str]:

@@ -158,6 +158,22 @@ def _tune_problem(generations: int, key: str):
     return problem
 
 
+def eval_seeds(cond: Condition, episodes: int) -> list[list[int]]:
+    """Reset seeds of an ``episodes``-episode evaluation of ``cond``, one list per env group
+    (:func:`~training.robustness.conditions.episode_groups`): group g, episode j gets
+    ``EVAL_SEED + 100 g + j``, so a smaller evaluation's episodes are a subset of a larger's."""
+    groups = episode_groups(cond, episodes, tuning=False)
+    return [[EVAL_SEED + 100 * g + j for j in range(size)] for g, (_, size) in enumerate(groups)]
+
+
+def matching(cond: Condition, cell: dict[str, list], n_cell: int, n: int) -> dict[str, list]:
+    """The episodes of an ``n_cell``-episode cell of ``cond`` whose seeds an ``n``-episode
+    evaluation uses (n <= n_cell), in that evaluation's order."""
+    flat = [s for group in eval_seeds(cond, n_cell) for s in group]
+    index = [flat.index(s) for group in eval_seeds(cond, n) for s in group]
+    return {k: [v[i] for i in index] for k, v in cell.items()}
+
+
 class Run:
     """One robustness run into ``out`` (resumable: every stage is a validated JSON file)."""
 
@@ -243,11 +259,11 @@ class Run:
         def compute() -> dict[str, Any]:
             start = time.perf_counter()
             parts = []
-            for g, (kw, size) in enumerate(episode_groups(cond, episodes, tuning=False)):
+            groups = episode_groups(cond, episodes, tuning=False)
+            for (kw, size), seeds in zip(groups, eval_seeds(cond, episodes), strict=True):
                 env_kw = {**spec["env_kwargs"], **TASK, **kw, "episode_duration": self.s.duration}
                 env = make_env(size, self.s.num_threads, **env_kw)
                 try:
-                    seeds = [EVAL_SEED + 100 * g + j for j in range(size)]
                     parts.append(run(env, policy_for(env, env_kw, size), seeds))
                 finally:
                     env.close()
@@ -340,7 +356,7 @@ class Run:
         self.compute_seconds += tuned_reflex["wall_seconds"]
         md = self.markdown(command, rows, cells, retuned, tuned_reflex, ppo, wall)
         if ablation:
-            md += "\n".join(ablation_lines(self.s.ablation_episodes, cells, ablation)) + "\n"
+            md += "\n".join(ablation_lines(self.s, cells, ablation)) + "\n"
         write_atomic(self.out / "robustness.md", md)
         return {"rows": rows, "cells": cells, "wall_seconds": wall}
 
@@ -447,24 +463,27 @@ class Run:
         return "\n".join(lines)
 
 
-def ablation_lines(episodes: int, cells, ablation) -> list[str]:
+def ablation_lines(settings: Settings, cells, ablation) -> list[str]:
     """The reflex-ablation section of the report: per condition and ablated reflex, falls,
     tracking errors and the verdict of (d) against it."""
     lines = [
         "## Reflex ablation",
         "",
-        f"(d) with one reflex switched off (its gains 0), {episodes} episodes "
-        "per cell (the first seeds of the (d) cells'). Verdict: (d) against the ablated "
-        "controller under the criterion above — *better* means the reflex helps there.",
+        f"(d) with one reflex switched off (its gains 0), {settings.ablation_episodes} episodes "
+        "per cell. Verdict: (d) on the same episodes (seeds and terrains, a subset of its cell) "
+        "against the ablated controller under the criterion above — *better* means the reflex "
+        "helps there.",
         "",
         "| condition | without | falls | speed error m/s | velocity error m/s | (d) vs it |",
         "|---|---|---|---|---|---|",
     ]
     for cond, variants in ablation.items():
-        full = cells[cond].get("reflex")
+        full = matching(
+            BY_NAME[cond], cells[cond]["reflex"], settings.episodes, settings.ablation_episodes
+        )
         for method, episodes in variants.items():
             r = report.summarise(episodes)
-            verdict = report.compare(full, episodes)[0] if full is not None else "–"
+            verdict = report.compare(full, episodes)[0]
             lines.append(
                 f"| {cond} | {method.removeprefix('reflex_without_')} | {r['falls']}/"
                 f"{r['episodes']} | {r['speed_error_median']:.3f} | "
