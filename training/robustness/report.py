@@ -270,6 +270,65 @@ def tally(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[
     return lines
 
 
+def _best_open_loop(c: dict[str, dict], key: str) -> tuple[float, str]:
+    """The lowest median of ``key`` among the open-loop cells (falls: the count), and which."""
+    values = {}
+    for m in OPEN_LOOP:
+        if m in c:
+            x = np.asarray(c[m][key], float)
+            values[m] = float(x.sum()) if key == "fell" else float(np.median(x))
+    m = min(values, key=values.get)
+    return values[m], SHORT[m]
+
+
+def reading(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
+    """Markdown bullets, per feedback method and condition: its falls and median tracking
+    errors beside the best open-loop value of each (any of (a), (b), (c)), and its verdicts
+    against (a), (b), (c); then where an open-loop method is as good or better."""
+    lines = []
+    for f in FEEDBACK:
+        for cond in conditions:
+            c = cells.get(cond, {})
+            if f not in c:
+                continue
+            n = len(c[f]["fell"])
+            falls, who = _best_open_loop(c, "fell")
+            parts = [f"falls {int(np.sum(c[f]['fell']))}/{n} vs {int(falls)}/{n} ({who})"]
+            for key, name in (
+                ("episode_speed_error", "speed error"),
+                ("episode_velocity_error", "velocity error"),
+            ):
+                best, who = _best_open_loop(c, key)
+                mine = float(np.median(c[f][key]))
+                rel = f", {100 * (mine - best) / best:+.0f} %" if best > 0 else ""
+                parts.append(f"{name} {mine:.3f} vs {best:.3f} m/s ({who}{rel})")
+            words = ", ".join(
+                f"vs ({SHORT[o]}) {compare(c[f], c[o])[0]}" for o in OPEN_LOOP if o in c
+            )
+            lines.append(
+                f"- {cond}, {METHOD_LABELS[f]} against the best open-loop value of each "
+                f"measure: {'; '.join(parts)}. Verdicts: {words}."
+            )
+        if not any(f in cells.get(cond, {}) for cond in conditions):
+            continue
+        for outcome, label in (
+            (("better", "as good"), "as good as or better than"),
+            (("mixed",), "mixed against"),
+        ):
+            per = []
+            for o in OPEN_LOOP:
+                where = [
+                    cond
+                    for cond in conditions
+                    if f in cells.get(cond, {})
+                    and o in cells[cond]
+                    and compare(cells[cond][o], cells[cond][f])[0] in outcome
+                ]
+                per.append(f"({SHORT[o]}) on {', '.join(where) or 'none'}")
+            lines.append(f"- Open loop {label} {METHOD_LABELS[f]}: {'; '.join(per)}.")
+    return lines
+
+
 def verdicts(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
     """Markdown bullets: every comparison of :data:`PAIRS` on every condition, with the
     criterion's outcome and its numbers."""

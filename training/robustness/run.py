@@ -411,6 +411,12 @@ class Run:
             "",
             *report.tally(cells, names),
             "",
+            "Reading (numbers: medians; 'best open-loop value' = the lowest of (a), (b), (c) on "
+            "that measure alone, so each comparison is against the strongest open-loop number; "
+            "the verdicts are the criterion's):",
+            "",
+            *report.reading(cells, names),
+            "",
             "Every comparison with its numbers:",
             "",
             *report.verdicts(cells, names),
