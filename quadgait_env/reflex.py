@@ -195,6 +195,11 @@ class ActionMap:
             float(config["residual_toe"]),
             float(config["control_frequency"]),
         )
+        if not amap.frequency_offset > 0:
+            raise ValueError(
+                f"frequency_offset = {amap.frequency_offset!r} is invalid for the reflex policy: "
+                "expected > 0 Hz (the policy sets its step frequency through the frequency block)"
+            )
         if not amap.residual_toe > 0:
             raise ValueError(
                 f"residual_toe = {amap.residual_toe!r} is invalid for the reflex policy: "

@@ -90,6 +90,8 @@ def test_shapes_bounds_and_refusals(amap):
     assert np.array_equal(pol.stumble, stumble)  # a refused call changes no state
     with pytest.raises(ValueError, match="residual_toe"):
         reflex.ActionMap.from_config(_env(residual_toe=0.0).unwrapped.config)
+    with pytest.raises(ValueError, match="frequency_offset"):
+        reflex.ActionMap.from_config(_env(frequency_offset=0.0).unwrapped.config)
 
 
 def test_zero_gains_reproduce_the_open_loop_action(amap):
