@@ -487,6 +487,11 @@ def ablation_lines(settings: Settings, cells, ablation) -> list[str]:
         full = matching(
             BY_NAME[cond], cells[cond]["reflex"], settings.episodes, settings.ablation_episodes
         )
+        r = report.summarise(full)
+        lines.append(
+            f"| {cond} | nothing: (d) itself | {r['falls']}/{r['episodes']} | "
+            f"{r['speed_error_median']:.3f} | {r['velocity_error_median']:.3f} | – |"
+        )
         for method, episodes in variants.items():
             r = report.summarise(episodes)
             verdict = report.compare(full, episodes)[0]
