@@ -20,9 +20,10 @@ ground of 0.01 and 0.02 m RMS, a 0.1 rad slope, pushes of 300 N x 0.1 s (Δv 0.3
   with model randomisation (trunk mass, friction, servo gain, contact stiffness), and
   **(d0) reflex_open**, its base gait with every gain 0 (the ablation that separates the
   reflexes from the re-tuned gait);
-* **(e) ppo** — helper D's PPO closed-loop policy trained with randomisation (``--ppo``: a run
-  folder with ``policy.zip``, ``vecnormalize.pkl``, ``config.json``); without it the table
-  has no PPO rows and says so.
+* **(e) ppo** — the PPO closed-loop policy trained with randomisation
+  (``python -m quadgait_env.ppo --env QuadCPG-v0 --randomize``; ``--ppo``: its run folder with
+  ``policy.zip``, ``vecnormalize.pkl``, ``config.json``); without it the table has no PPO
+  rows and says so.
 
 Every rollout runs in the native vector env (``gym.make_vec(..., vectorization_mode=
 "vector_entry_point")``): the episodes of a cell, or a CMA-ES population's, step in parallel

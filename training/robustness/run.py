@@ -98,7 +98,7 @@ def _tuples(kw: dict[str, Any]) -> dict[str, Any]:
 
 def load_ppo(folder: str) -> tuple[Any, dict[str, Any], dict[str, Any]]:
     """(policy, interface keywords, description) of a PPO run folder holding ``policy.zip``,
-    ``vecnormalize.pkl`` and ``config.json`` (with ``env_kwargs``), the layout of helper D's
+    ``vecnormalize.pkl`` and ``config.json`` (with ``env_kwargs``), the layout of
     ``quadgait_env.ppo_cpg`` runs; loaded with SB3 directly."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -387,7 +387,7 @@ class Run:
             "QuadCPG-v0 return, constant (f, B, h_s) re-tuned on each condition from (b); "
             "**(d)** the CPG with reflexes (`quadgait_env/reflex.py`), base gait and ten gains "
             "tuned by CMA-ES on all conditions at once with model randomisation, and **(d0)** "
-            "its base gait with every gain 0; **(e)** helper D's PPO policy trained with "
+            "its base gait with every gain 0; **(e)** the PPO policy trained with "
             "randomisation.",
             "",
             "Metrics: **fall rate** = fraction of episodes ending in a fall, with its 95 % "
