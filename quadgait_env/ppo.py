@@ -16,6 +16,8 @@ black-box methods, whose unit of work is a whole episode (:mod:`quadgait_env.par
 Command line: ``python -m quadgait_env.ppo --velocity 0.3 --out runs/ppo`` (``--velocity 0.0125
 0.6`` for the conditioned policy): SB3 progress bar, TensorBoard logs in ``runs/ppo/tensorboard``,
 the policy in ``runs/ppo/policy.zip`` + ``policy.vecnormalize.pkl`` (:func:`load`).
+``python -m quadgait_env.ppo --env QuadCPG-v0 --out DIR …`` dispatches to
+:mod:`quadgait_env.ppo_cpg` (closed-loop CPG modulation at 50 Hz, issue 11 item 4).
 
 Needs ``stable-baselines3`` (``pip install "quadgait-env[rl]"``).
 """
@@ -23,7 +25,8 @@ Needs ``stable-baselines3`` (``pip install "quadgait-env[rl]"``).
 from __future__ import annotations
 
 import numbers
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,7 +41,7 @@ try:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+    from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 except ImportError as exc:  # pragma: no cover - exercised only without the rl extra
     if __name__ == "__main__":
         raise SystemExit(f"{_NEEDS_RL} ({exc})") from None
@@ -62,6 +65,22 @@ PPO_DEFAULTS: dict[str, Any] = {
     "gae_lambda": 0.95,
     "policy_kwargs": {"net_arch": [64, 64]},
 }
+
+
+@contextmanager
+def limited_torch_threads(n: int | None) -> Iterator[None]:
+    """Sets torch's thread count for the block and restores it afterwards (None: unchanged).
+
+    One thread is what training uses by default: the small MLPs gain nothing from more, and
+    extra threads compete with the Rust batch for the cores (on 2 busy cores training ran
+    several times slower)."""
+    threads = torch.get_num_threads()
+    if n is not None:
+        torch.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
 
 
 def map_actions(actions: np.ndarray, velocity: np.ndarray, action_params: Sequence[str]):
@@ -107,6 +126,78 @@ class FeasibleActions(VecEnvWrapper):
         obs, rewards, dones, infos = self.venv.step_wait()
         self._velocity = obs[:, 0].copy()
         return obs, rewards, dones, infos
+
+
+class MixedVecEnv(VecEnv):
+    """SB3 ``VecEnv`` concatenating vector envs (e.g. native batches of different keywords;
+    :func:`quadgait_env.ppo_cpg.make_training_env`).
+
+    Sub-env ``i`` overall is sub-env ``i - offset_k`` of part ``k``; ``seed(s)`` seeds it with
+    ``s + i``, so the bits depend on the seed alone. Parts are stepped one after the other
+    (each runs its sub-envs in parallel in Rust).
+    """
+
+    def __init__(self, parts: list[VecEnv]) -> None:
+        self.parts = list(parts)
+        first = self.parts[0]
+        for p in self.parts[1:]:
+            if p.observation_space != first.observation_space or (
+                p.action_space != first.action_space
+            ):
+                raise ValueError("parts = ... is invalid: their spaces differ")
+        self.offsets = np.cumsum([0] + [p.num_envs for p in self.parts])
+        super().__init__(int(self.offsets[-1]), first.observation_space, first.action_space)
+
+    def reset(self) -> np.ndarray:
+        for k, p in enumerate(self.parts):
+            if self._seeds[0] is not None:
+                p.seed(int(self._seeds[0]) + int(self.offsets[k]))
+        obs = np.concatenate([p.reset() for p in self.parts])
+        self._reset_seeds()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions).reshape(self.num_envs, -1)
+        for k, p in enumerate(self.parts):
+            p.step_async(actions[self.offsets[k] : self.offsets[k + 1]])
+
+    def step_wait(self):
+        out = [p.step_wait() for p in self.parts]
+        obs = np.concatenate([o[0] for o in out])
+        rewards = np.concatenate([o[1] for o in out])
+        dones = np.concatenate([o[2] for o in out])
+        return obs, rewards, dones, [info for o in out for info in o[3]]
+
+    def close(self) -> None:
+        for p in self.parts:
+            p.close()
+
+    def _split(self, indices) -> list[tuple[VecEnv, list[int]]]:
+        if indices is None:
+            indices = range(self.num_envs)
+        elif isinstance(indices, int):
+            indices = [indices]
+        pairs = []
+        for i in indices:
+            k = int(np.searchsorted(self.offsets, i, side="right")) - 1
+            pairs.append((self.parts[k], [i - int(self.offsets[k])]))
+        return pairs
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [p.get_attr(attr_name, j)[0] for p, j in self._split(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for p, j in self._split(indices):
+            p.set_attr(attr_name, value, j)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+        return [
+            p.env_method(method_name, *method_args, indices=j, **method_kwargs)[0]
+            for p, j in self._split(indices)
+        ]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [p.env_is_wrapped(wrapper_class, j)[0] for p, j in self._split(indices)]
 
 
 def policy_fitness(
@@ -222,11 +313,16 @@ class PPOResult:
         self.normalizer.save(f"{path}.vecnormalize.pkl")
 
 
-def load(path: str | Path, **env_kwargs: Any) -> tuple[PPO, VecNormalize]:
-    """Loads a policy saved by :meth:`PPOResult.save` (``env_kwargs`` rebuild the env the
-    normaliser wraps; only its action/observation spaces matter)."""
+def load(
+    path: str | Path, *, normalizer_path: str | Path | None = None, **env_kwargs: Any
+) -> tuple[PPO, VecNormalize]:
+    """Loads a policy saved by :meth:`PPOResult.save`: ``path.zip`` and the normaliser
+    ``normalizer_path`` (default ``path.vecnormalize.pkl``), frozen. ``env_kwargs`` (with
+    ``env_id`` for another env than ``QuadTrot-v0``) rebuild the env the normaliser wraps; only
+    its action/observation spaces matter."""
     venv = make_vec_env(1, **env_kwargs)
-    normalizer = VecNormalize.load(f"{path}.vecnormalize.pkl", venv)
+    normalizer_path = f"{path}.vecnormalize.pkl" if normalizer_path is None else normalizer_path
+    normalizer = VecNormalize.load(str(normalizer_path), venv)
     normalizer.training = False
     normalizer.norm_reward = False
     return PPO.load(f"{path}.zip", device="cpu"), normalizer
@@ -269,9 +365,7 @@ def train(
     ppo_kwargs : dict, optional
         Overrides of :data:`PPO_DEFAULTS`.
     torch_threads : int or None
-        Torch threads while training (restored afterwards; None = leave torch's setting). One
-        by default: the small MLP gains nothing from more, and extra threads compete with the
-        Rust batch for the cores (on 2 busy cores training ran several times slower).
+        Torch threads while training (:func:`limited_torch_threads`; None = leave torch's setting).
     **env_kwargs
         Other ``QuadTrot-v0`` keywords (``fitness``, ``action_params`` …).
 
@@ -313,13 +407,8 @@ def train(
         **kwargs,
     )
     trace = _Trace(normalizer, eval_velocities, env_kwargs, dt)
-    threads = torch.get_num_threads()
-    if torch_threads is not None:
-        torch.set_num_threads(int(torch_threads))
-    try:
+    with limited_torch_threads(torch_threads):
         model.learn(total_timesteps=steps, callback=trace, progress_bar=progress_bar)
-    finally:
-        torch.set_num_threads(threads)
     normalizer.training = False
     normalizer.norm_reward = False
     trace.record()
@@ -337,7 +426,16 @@ def train(
 def main(argv: list[str] | None = None) -> int:
     import argparse
     import json
+    import sys
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--env", choices=("QuadTrot-v0", "QuadCPG-v0"), default="QuadTrot-v0")
+    env, rest = pre.parse_known_args(argv)
+    if env.env == "QuadCPG-v0":
+        from quadgait_env.ppo_cpg import main as cpg_main
+
+        return cpg_main(rest)
     parser = argparse.ArgumentParser(
         description=(
             "Train PPO (Stable-Baselines3) on QuadTrot-v0 through the native Rust batch and "
@@ -345,6 +443,12 @@ def main(argv: list[str] | None = None) -> int:
             "pip install 'quadgait-env[rl]'."
         ),
         formatter_class=HelpFormatter,
+    )
+    parser.add_argument(
+        "--env",
+        choices=("QuadTrot-v0", "QuadCPG-v0"),
+        default="QuadTrot-v0",
+        help="The env; QuadCPG-v0 has its own options (--env QuadCPG-v0 --help).",
     )
     parser.add_argument(
         "--velocity",
