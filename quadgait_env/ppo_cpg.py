@@ -87,13 +87,13 @@ RANDOMIZED_CONDITIONS: tuple[tuple[str, int, dict[str, Any]], ...] = (
     ("rough_2cm", 3, {"terrain": "rough", "terrain_rms": 0.02}),
     ("rough_4cm", 3, {"terrain": "rough", "terrain_rms": 0.04}),
     ("slope", 3, {"terrain": "slope", "terrain_angle": 0.1}),
-    ("push", 3, {"push_force": 150.0, "push_duration": 0.2, "push_interval": (1.0, 4.0)}),
+    ("push", 3, {"push_force": 300.0, "push_duration": 0.2, "push_interval": (1.0, 4.0)}),
 )
 
 #: Model randomisation of every sub-env of the randomised batch (factors drawn per reset).
 MODEL_RANDOMIZATION: dict[str, Any] = {
     "randomize_trunk_mass": (0.9, 1.1),
-    "randomize_friction": (0.7, 1.3),
+    "randomize_friction": (0.6, 1.0),  # above 1 needs a larger friction_epsilon
     "randomize_servo_gain": (0.8, 1.25),
     "randomize_contact_stiffness": (0.7, 1.4),
     "observation_noise": 0.01,
@@ -277,7 +277,7 @@ class _Run(BaseCallback):
         self.t0 = time.perf_counter()
         unit = "steps" if "timesteps" in budget else "s"
         self.bar = tqdm(total=budget.get("timesteps") or budget["seconds"], unit=unit)
-        self.bar.update(int(state.get("timesteps", 0)) if unit == "steps" else self.offset)
+        self.bar.update(int(state.get("timesteps", 0)) if unit == "steps" else int(self.offset))
 
     def elapsed(self) -> float:
         return self.offset + time.perf_counter() - self.t0
@@ -294,7 +294,7 @@ class _Run(BaseCallback):
             self.checkpoint()
         if "seconds" in self.budget:
             self.stop = now >= self.budget["seconds"]
-            self.bar.n = min(now, self.budget["seconds"])
+            self.bar.n = int(min(now, self.budget["seconds"]))
             self.bar.refresh()
 
     def _row(self, now: float, steps: int, final: bool) -> None:
