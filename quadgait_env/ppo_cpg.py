@@ -53,17 +53,23 @@ from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
 
 ENV_ID = "QuadCPG-v0"
 
-#: Sub-envs of the native batch: 16 on 2 cores keeps the Rust batch busy while torch runs.
-NUM_ENVS = 16
+#: Sub-envs of the native batch. 64 rather than 16: a rollout then holds 64 commands instead of
+#: 16 (episodes are 20 s, one command each), and each Python step moves 4x the samples (2.6k
+#: vs 1.0k control steps per wall second in the sweep, load 6-11).
+NUM_ENVS = 64
 
-#: PPO settings (SB3 keywords; ``net_arch``/``log_std_init`` go to ``policy_kwargs``).
-#: Rollouts of n_steps x NUM_ENVS = 4096 control steps (82 s simulated); gamma 0.99 at 50 Hz
-#: is a 2 s horizon. SWEEP: chosen by the sweep in docs/results/ppo_cpg/sweep.csv.
+#: PPO settings (SB3 keywords; ``net_arch``/``log_std_init`` go to ``policy_kwargs``): the
+#: winner of the sweep in docs/results/ppo_cpg/ (sweep.csv, sweep.md; 6 settings x 7 wall
+#: minutes on 2 shared cores, scored by :func:`evaluate`'s median |v_mean - v_cmd| over 20
+#: seeded episodes): 0.067 m/s with no falls, against 0.099 (lr 3e-4, 5 epochs, 16 envs x
+#: 256 steps), 0.110 (lr 1e-3 there), 0.106 (64 envs, lr 3e-4, 5 epochs), and worse with
+#: more exploration noise (log_std_init 0, or gSDE). Rollouts of 64 x 64 = 4096 control steps
+#: (82 s simulated); gamma 0.99 at 50 Hz is a 2 s horizon.
 PPO_DEFAULTS: dict[str, Any] = {
-    "n_steps": 256,
+    "n_steps": 64,
     "batch_size": 1024,
-    "n_epochs": 5,
-    "learning_rate": 3e-4,
+    "n_epochs": 10,
+    "learning_rate": 1e-3,
     "gamma": 0.99,
     "gae_lambda": 0.95,
     "clip_range": 0.2,
@@ -74,7 +80,7 @@ PPO_DEFAULTS: dict[str, Any] = {
 _POLICY_KEYS = ("net_arch", "log_std_init", "ortho_init")
 _PPO_KEYS = (
     *"n_steps batch_size n_epochs learning_rate gamma gae_lambda clip_range ent_coef".split(),
-    *"vf_coef max_grad_norm target_kl".split(),
+    *"vf_coef max_grad_norm target_kl use_sde sde_sample_freq".split(),
     *_POLICY_KEYS,
 )
 
