@@ -8,7 +8,7 @@ Each run's ``curve.csv`` rows get a ``setting`` column (NAME) and the run's PPO 
 (``config.json``); the figure shows, against wall time, the training return (SB3's
 ``ep_rew_mean``) and the velocity-tracking error: the training episodes' mean |v̄ − v_cmd|
 (stochastic policy, dashed) and the periodic deterministic evaluation's median (solid), with
-the criterion's 0.05 m/s line.
+the criterion's 0.05 m/s line, and a dot for the final 20-episode evaluation.
 """
 
 from __future__ import annotations
@@ -26,7 +26,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from quadgait_env.results import write_atomic  # noqa: E402
 
-SETTINGS = ("n_steps", "num_envs", "learning_rate", "gamma", "net_arch", "log_std_init")
+SETTINGS = (
+    *"num_envs n_steps batch_size n_epochs learning_rate gamma net_arch log_std_init".split(),
+    "use_sde",
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,9 +46,11 @@ def main(argv: list[str] | None = None) -> int:
         setting = {**config["ppo"], "num_envs": config["num_envs"]}
         with open(Path(folder) / "curve.csv", newline="") as f:
             curve = list(csv.DictReader(f))
-        curves[name] = curve
+        final = Path(folder) / "evaluation.json"
+        curves[name] = (curve, json.loads(final.read_text()) if final.exists() else None)
         for r in curve:
-            rows.append({"setting": name, **{k: json.dumps(setting[k]) for k in SETTINGS}, **r})
+            values = {k: json.dumps(setting.get(k, False)) for k in SETTINGS}
+            rows.append({"setting": name, **values, **r})
     buf = io.StringIO()
     w = csv.DictWriter(buf, list(rows[0]), lineterminator="\n")
     w.writeheader()
@@ -53,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     write_atomic(args.csv, buf.getvalue())
 
     fig, (ax_r, ax_e) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    for k, (name, curve) in enumerate(curves.items()):
+    for k, (name, (curve, final)) in enumerate(curves.items()):
         color = f"C{k}"
 
         def column(key, curve=curve):
@@ -63,12 +68,16 @@ def main(argv: list[str] | None = None) -> int:
         ax_r.plot(*column("ep_rew_mean"), color=color, label=name)
         ax_e.plot(*column("eval_median_abs_error"), color=color, label=f"{name} (eval median)")
         ax_e.plot(*column("train_abs_error"), color=color, ls="--", lw=0.8)
+        if final is not None:  # the final 20-episode evaluation
+            end = float(curve[-1]["wall_seconds"]) / 60
+            ax_e.plot([end], [final["median_abs_error"]], "o", color=color, ms=6)
     ax_r.set(xlabel="wall time (min)", ylabel="training return (ep_rew_mean)")
     ax_e.axhline(0.05, color="k", lw=0.8, ls=":", label="criterion 0.05 m/s")
     ax_e.set(xlabel="wall time (min)", ylabel="|v̄ − v_cmd| (m/s)", yscale="log")
     ax_r.legend(fontsize=8)
     ax_e.legend(fontsize=7)
-    fig.suptitle(args.title + " (dashed: training episodes, stochastic policy)", fontsize=10)
+    legend = " (eval: 8 episodes; dots: final 20; dashed: training episodes, stochastic)"
+    fig.suptitle(args.title + legend, fontsize=10)
     Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.figure, dpi=110)
     return 0
