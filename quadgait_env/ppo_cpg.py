@@ -86,8 +86,8 @@ _PPO_KEYS = (
 
 #: Conditions of the randomised batch: (name, weight, QuadCPG-v0 keywords). Sub-envs are
 #: shared out by weight (largest remainder, at least one each); rough grounds get the
-#: terrain_seed 1000 + 10 * seed + k (k the condition's index), so no rough sub-batch shares
-#: the ground of another or of a benchmark at terrain_seed 0.
+#: terrain_seed 900_000 + 10 * seed + k (k the condition's index), so no rough sub-batch shares
+#: the ground of another or of an evaluation (training.robustness uses seeds below 10_000).
 RANDOMIZED_CONDITIONS: tuple[tuple[str, int, dict[str, Any]], ...] = (
     ("flat", 4, {}),
     ("rough_2cm", 3, {"terrain": "rough", "terrain_rms": 0.02}),
@@ -128,7 +128,7 @@ def randomized_parts(num_envs: int, seed: int) -> list[tuple[str, int, dict[str,
     for k, ((name, _, kw), count) in enumerate(zip(RANDOMIZED_CONDITIONS, counts, strict=True)):
         kw = {**MODEL_RANDOMIZATION, **kw}
         if kw.get("terrain") == "rough":
-            kw["terrain_seed"] = 1000 + 10 * seed + k
+            kw["terrain_seed"] = 900_000 + 10 * seed + k
         parts.append((name, int(count), kw))
     return parts
 

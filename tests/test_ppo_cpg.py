@@ -85,7 +85,7 @@ def test_randomized_batch_is_its_native_parts_side_by_side():
     assert [c for _, c, _ in parts] == [4, 3, 3, 3, 3]
     assert [c for _, c, _ in ppo_cpg.randomized_parts(5, seed=0)] == [1] * 5
     rough = [kw["terrain_seed"] for _, _, kw in parts if kw.get("terrain") == "rough"]
-    assert rough == [1021, 1022]
+    assert rough == [900_021, 900_022]
     mixed = ppo_cpg.make_training_env(5, seed=0, randomize=True, episode_duration=1.0)
     singles = [
         make_vec_env(c, env_id="QuadCPG-v0", **{**kw, "episode_duration": 1.0})
