@@ -24,7 +24,11 @@ Needs ``stable-baselines3`` (``pip install "quadgait-env[rl]"``).
 
 from __future__ import annotations
 
+import ast
+import json
 import numbers
+import os
+import shutil
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -49,7 +53,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the rl e
 
 from quadgait_env.envs.quadtrot import QuadTrotEnv, make_config  # noqa: E402 (after the rl-extra check)
 from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402 (after the rl-extra check)
-from quadgait_env.results import HelpFormatter  # noqa: E402 (after the rl-extra check)
+from quadgait_env.results import HelpFormatter, write_atomic  # noqa: E402 (after the rl-extra check)
 from quadgait_env.spec import FITNESSES, denormalize, feasible_action_box  # noqa: E402 (after the rl-extra check)
 
 #: PPO settings (SB3 keywords) used unless overridden; rollouts of ``n_steps`` x ``num_envs``
@@ -198,6 +202,55 @@ class MixedVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [p.env_is_wrapped(wrapper_class, j)[0] for p, j in self._split(indices)]
+
+
+def save_pair(folder: Path, model: PPO, normalizer: VecNormalize) -> None:
+    """Writes ``policy.zip`` and ``vecnormalize.pkl`` into ``folder``, each through a temporary
+    file renamed over it."""
+    tmp = folder / ".tmp-save"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    model.save(tmp / "policy.zip")
+    normalizer.save(str(tmp / "vecnormalize.pkl"))
+    for name in ("policy.zip", "vecnormalize.pkl"):
+        os.replace(tmp / name, folder / name)
+    tmp.rmdir()
+
+
+def write_checkpoint(
+    root: Path, model: PPO, normalizer: VecNormalize, state: dict[str, Any], keep: int = 2
+) -> None:
+    """Writes ``root/<timesteps>/`` (:func:`save_pair` + ``state.json``) into a temporary folder
+    renamed into place, so an interrupted run leaves whole checkpoints only; points
+    ``root/latest.json`` at it and keeps the newest ``keep``."""
+    name = f"{int(model.num_timesteps):012d}"
+    tmp = root / f".tmp-{name}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    save_pair(tmp, model, normalizer)
+    write_atomic(tmp / "state.json", json.dumps(state))
+    shutil.rmtree(root / name, ignore_errors=True)
+    os.replace(tmp, root / name)
+    write_atomic(root / "latest.json", json.dumps({"checkpoint": name}))
+    for old in sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())[:-keep]:
+        shutil.rmtree(old)
+
+
+def json_keywords(kw: dict[str, Any]) -> dict[str, Any]:
+    """Keywords read back from JSON: lists (ranges) as tuples."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in kw.items()}
+
+
+def parse_keyword(text: str, what: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` -> (key, Python literal or the text itself)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.isidentifier():
+        raise ValueError(f"{what} = {text!r} is invalid: expected KEY=VALUE")
+    try:
+        parsed = ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        parsed = value
+    return key, parsed
 
 
 def policy_fitness(

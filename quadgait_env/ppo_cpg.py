@@ -19,18 +19,18 @@ end ``policy.zip`` + ``vecnormalize.pkl`` (:func:`load_policy`) and ``evaluation
 
 Command line: ``python -m quadgait_env.ppo --env QuadCPG-v0 --out runs/cpg --minutes 30
 [--randomize] [--resume] [KEY=VALUE …]`` (``KEY=VALUE`` are ``QuadCPG-v0`` keywords, e.g.
-``command_velocity=0.3``; ``--ppo KEY=VALUE`` overrides :data:`PPO_DEFAULTS`).
+``command_velocity=0.3``; ``--ppo KEY=VALUE`` overrides :data:`PPO_DEFAULTS`);
+``python -m quadgait_env.ppo --env QuadCPG-v0 --evaluate RUN [--episodes 20] [--seed 10000]
+[--json FILE] [KEY=VALUE …]`` evaluates a trained run (:func:`evaluate`).
 """
 
 from __future__ import annotations
 
-import ast
 import csv
 import io
 import json
 import math
 import os
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,8 +46,12 @@ from quadgait_env.ppo import (
     MixedVecEnv,
     VecEnv,
     VecNormalize,
+    json_keywords,
     limited_torch_threads,
     load,
+    parse_keyword,
+    save_pair,
+    write_checkpoint,
 )
 from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
 
@@ -176,7 +180,7 @@ def load_policy(folder: str | os.PathLike[str]) -> Policy:
     if not config_path.exists():
         config_path = folder.parent.parent / "config.json"  # a checkpoint folder
     config = json.loads(config_path.read_text())
-    kw = _tuples(config["env_kwargs"])
+    kw = json_keywords(config["env_kwargs"])
     model, normalizer = load(
         folder / "policy", normalizer_path=folder / "vecnormalize.pkl", env_id=ENV_ID, **kw
     )
@@ -254,19 +258,6 @@ def _csv(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
-def _save_pair(folder: Path, model: PPO, normalizer: VecNormalize) -> None:
-    """Writes ``policy.zip`` and ``vecnormalize.pkl`` into ``folder``, each through a temporary
-    file renamed over it."""
-    tmp = folder / ".tmp-save"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    model.save(tmp / "policy.zip")
-    normalizer.save(str(tmp / "vecnormalize.pkl"))
-    for name in ("policy.zip", "vecnormalize.pkl"):
-        os.replace(tmp / name, folder / name)
-    tmp.rmdir()
-
-
 class _Run(BaseCallback):
     """Budget, learning curve, periodic evaluation, checkpoints and the progress bar."""
 
@@ -338,27 +329,10 @@ class _Run(BaseCallback):
         return not self.stop
 
     def checkpoint(self) -> None:
-        """Writes ``checkpoints/<timesteps>/`` whole (a temporary folder, then renamed), points
-        ``checkpoints/latest.json`` at it, and keeps the newest two."""
-        root = self.out / "checkpoints"
-        steps = int(self.model.num_timesteps)
-        name = f"{steps:012d}"
-        tmp = root / f".tmp-{name}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
-        _save_pair(tmp, self.model, self.model.get_env())
-        state = {"timesteps": steps, "episodes": self.episodes, "wall_seconds": self.elapsed()}
-        write_atomic(tmp / "state.json", json.dumps({**state, "curve": self.rows}))
-        shutil.rmtree(root / name, ignore_errors=True)
-        os.replace(tmp, root / name)
-        write_atomic(root / "latest.json", json.dumps({"checkpoint": name}))
-        for old in sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())[:-2]:
-            shutil.rmtree(old)
-
-
-def _tuples(kw: dict[str, Any]) -> dict[str, Any]:
-    """Keywords read back from JSON: lists (ranges) as tuples."""
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in kw.items()}
+        """Writes ``checkpoints/<timesteps>/`` (:func:`quadgait_env.ppo.write_checkpoint`)."""
+        state = {"timesteps": int(self.model.num_timesteps), "episodes": self.episodes}
+        state.update({"wall_seconds": self.elapsed(), "curve": self.rows})
+        write_checkpoint(self.out / "checkpoints", self.model, self.model.get_env(), state)
 
 
 def _run_config(seed, num_envs, randomize, ppo_kwargs, env_kwargs) -> dict[str, Any]:
@@ -392,10 +366,10 @@ def _resumed_config(out: Path, seed, num_envs, randomize, ppo_kwargs, env_kwargs
     if not (out / "checkpoints" / "latest.json").exists():
         raise ValueError(f"resume = True is invalid: {str(out)!r} has no checkpoint")
     config = json.loads((out / "config.json").read_text())
-    config["env_kwargs"] = _tuples(config["env_kwargs"])
+    config["env_kwargs"] = json_keywords(config["env_kwargs"])
     given = {"seed": seed, "num_envs": num_envs, "randomize": randomize}
     given.update({"ppo": {**config["ppo"], **(ppo_kwargs or {})}})
-    given.update({"env_kwargs": _tuples({**config["env_kwargs"], **env_kwargs})})
+    given.update({"env_kwargs": json_keywords({**config["env_kwargs"], **env_kwargs})})
     for k, v in given.items():
         if v is not None and json.dumps(v) != json.dumps(config[k]):
             raise ValueError(f"{k} = {v!r} is invalid: the run being resumed has {config[k]!r}")
@@ -521,7 +495,7 @@ def train(
         )
         run.record(final=True)
         run.bar.close()
-        _save_pair(out, model, normalizer)
+        save_pair(out, model, normalizer)
         evaluation = None
         if final_episodes:
             evaluation = evaluate(load_policy(out), episodes=final_episodes)
@@ -536,21 +510,40 @@ def train(
     }
 
 
-def _keyword(text: str, what: str) -> tuple[str, Any]:
-    """``KEY=VALUE`` -> (key, Python literal or the text itself)."""
-    key, sep, value = text.partition("=")
-    if not sep or not key.isidentifier():
-        raise ValueError(f"{what} = {text!r} is invalid: expected KEY=VALUE")
+def _evaluate_main(argv: list[str]) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(
+        prog="python -m quadgait_env.ppo --env QuadCPG-v0 --evaluate",
+        description="Evaluate a trained run folder (ppo_cpg.evaluate); prints JSON.",
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--evaluate", required=True, metavar="RUN", help="The run folder.")
+    parser.add_argument("--episodes", type=int, default=20, help="Seeded episodes.")
+    parser.add_argument("--seed", type=int, default=10_000, help="Seed of episode 0.")
+    parser.add_argument("--json", help="Also write the full result (per episode) here.")
+    parser.add_argument("keywords", nargs="*", metavar="KEY=VALUE", help="QuadCPG-v0 keywords.")
+    args = parser.parse_args(argv)
     try:
-        parsed = ast.literal_eval(value)
-    except (ValueError, SyntaxError):
-        parsed = value
-    return key, parsed
+        kw = dict(parse_keyword(t, "keyword") for t in args.keywords)
+        ev = evaluate(load_policy(args.evaluate), episodes=args.episodes, seed=args.seed, **kw)
+    except (ValueError, FileNotFoundError) as exc:
+        parser.error(str(exc))
+    if args.json:
+        write_atomic(args.json, json.dumps({"seed": args.seed, "keywords": kw, **ev}, indent=1))
+    print(json.dumps({k: v for k, v in ev.items() if k != "episodes"}))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line (``python -m quadgait_env.ppo --env QuadCPG-v0 --help``), or with
+    ``--evaluate RUN`` the evaluation of a trained run."""
     import argparse
+    import sys
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if any(a == "--evaluate" or a.startswith("--evaluate=") for a in argv):
+        return _evaluate_main(argv)
     parser = argparse.ArgumentParser(
         prog="python -m quadgait_env.ppo --env QuadCPG-v0",
         description=(
@@ -589,8 +582,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     try:
-        env_kwargs = dict(_keyword(t, "keyword") for t in args.keywords)
-        ppo_kwargs = dict(_keyword(t, "--ppo") for t in args.ppo)
+        env_kwargs = dict(parse_keyword(t, "keyword") for t in args.keywords)
+        ppo_kwargs = dict(parse_keyword(t, "--ppo") for t in args.ppo)
         result = train(
             args.out,
             timesteps=args.timesteps,

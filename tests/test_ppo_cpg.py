@@ -64,6 +64,12 @@ def test_cli_trains_checkpoints_resumes_loads_and_evaluates(tmp_path, capsys):
     assert ev["walks"] == (
         ev["falls"] == 0 and ev["median_abs_error"] <= ppo_cpg.CRITERION["max_median_abs_error"]
     )
+    # The --evaluate command line gives the same numbers.
+    args = ["--env", "QuadCPG-v0", "--evaluate", str(out), "--episodes", "3"]
+    assert ppo.main([*args, "--json", str(tmp_path / "ev.json")]) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert printed == {k: v for k, v in ev.items() if k != "episodes"}
+    assert json.loads((tmp_path / "ev.json").read_text())["episodes"] == ev["episodes"]
     # A checkpoint loads as a policy too.
     assert ppo_cpg.load_policy(out / "checkpoints" / kept[0]).config["seed"] == 0
 
