@@ -84,7 +84,7 @@ PPO_DEFAULTS: dict[str, Any] = {
 _POLICY_KEYS = ("net_arch", "log_std_init", "ortho_init")
 _PPO_KEYS = (
     *"n_steps batch_size n_epochs learning_rate gamma gae_lambda clip_range ent_coef".split(),
-    *"vf_coef max_grad_norm target_kl use_sde sde_sample_freq".split(),
+    *"vf_coef max_grad_norm target_kl use_sde sde_sample_freq lr_decay".split(),
     *_POLICY_KEYS,
 )
 
@@ -258,6 +258,18 @@ def _csv(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
+class BudgetDecay:
+    """Learning rate ``lr0 * fraction``, ``fraction`` the part of the budget (wall time or
+    timesteps) still left, set by the run's callback at each rollout start (``--ppo
+    lr_decay=True``: linear decay to 0 over the budget)."""
+
+    def __init__(self, lr0: float) -> None:
+        self.lr0, self.fraction = float(lr0), 1.0
+
+    def __call__(self, _progress_remaining: float) -> float:
+        return self.lr0 * self.fraction
+
+
 class _Run(BaseCallback):
     """Budget, learning curve, periodic evaluation, checkpoints and the progress bar."""
 
@@ -289,6 +301,10 @@ class _Run(BaseCallback):
         if final or now - self.last_checkpoint >= self.settings["checkpoint_seconds"]:
             self.last_checkpoint = now
             self.checkpoint()
+        if isinstance(self.model.learning_rate, BudgetDecay):
+            b = self.budget
+            used = now / b["seconds"] if "seconds" in b else steps / b["timesteps"]
+            self.model.learning_rate.fraction = max(0.0, 1.0 - used)
         if "seconds" in self.budget:
             self.stop = now >= self.budget["seconds"]
             self.bar.n = int(min(now, self.budget["seconds"]))
@@ -462,10 +478,14 @@ def train(
         config["num_envs"], config["seed"], config["randomize"], num_threads, **config["env_kwargs"]
     )
     policy_kwargs = {k: ppo_kw.pop(k) for k in _POLICY_KEYS if k in ppo_kw}
+    if ppo_kw.pop("lr_decay", False):
+        ppo_kw["learning_rate"] = BudgetDecay(ppo_kw["learning_rate"])
     if resume:
         normalizer = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
         normalizer.training, normalizer.norm_reward = True, True
         model = PPO.load(ckpt / "policy.zip", env=normalizer, device="cpu")
+        model.learning_rate = ppo_kw["learning_rate"]  # one object shared with the schedule
+        model._setup_lr_schedule()
         model.set_random_seed(config["seed"] + model.num_timesteps)
     else:
         normalizer = VecNormalize(venv, gamma=ppo_kw["gamma"])

@@ -86,6 +86,16 @@ def test_same_seed_same_policy(tmp_path):
         np.testing.assert_array_equal(a, b)
 
 
+def test_lr_decay_reaches_zero_at_the_end_of_the_budget(tmp_path):
+    settings = {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "lr_decay": True}
+    kw = {"episode_duration": 1.0, "final_episodes": 0, "eval_episodes": 0}
+    ppo_cpg.train(tmp_path / "run", timesteps=256, num_envs=2, ppo_kwargs=settings, **kw)
+    model = ppo_cpg.load_policy(tmp_path / "run").model
+    assert isinstance(model.learning_rate, ppo_cpg.BudgetDecay)
+    assert model.learning_rate.lr0 == 1e-3 and model.learning_rate.fraction == 0.0
+    assert model.lr_schedule(1.0) == 0.0
+
+
 def test_randomized_batch_is_its_native_parts_side_by_side():
     parts = ppo_cpg.randomized_parts(16, seed=2)
     assert [c for _, c, _ in parts] == [4, 3, 3, 3, 3]
