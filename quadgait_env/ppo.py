@@ -25,6 +25,8 @@ Needs ``stable-baselines3`` (``pip install "quadgait-env[rl]"``).
 from __future__ import annotations
 
 import ast
+import csv
+import io
 import json
 import numbers
 import os
@@ -251,6 +253,27 @@ def parse_keyword(text: str, what: str) -> tuple[str, Any]:
     except (ValueError, SyntaxError):
         parsed = value
     return key, parsed
+
+
+class BudgetDecay:
+    """Learning rate ``lr0 * fraction``, ``fraction`` the part of the budget (wall time or
+    timesteps) still left, set by the run's callback at each rollout start (linear decay
+    to 0 over the budget: ``quadgait_env.ppo_cpg``'s ``lr_decay``)."""
+
+    def __init__(self, lr0: float) -> None:
+        self.lr0, self.fraction = float(lr0), 1.0
+
+    def __call__(self, _progress_remaining: float) -> float:
+        return self.lr0 * self.fraction
+
+
+def rows_csv(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
+    """CSV text of ``rows`` (missing values empty)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, list(columns), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
 
 
 def policy_fitness(

@@ -26,8 +26,6 @@ Command line: ``python -m quadgait_env.ppo --env QuadCPG-v0 --out runs/cpg --min
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
@@ -43,6 +41,7 @@ from quadgait_env.envs.sb3 import make_vec_env
 from quadgait_env.ppo import (
     PPO,
     BaseCallback,
+    BudgetDecay,
     MixedVecEnv,
     VecEnv,
     VecNormalize,
@@ -50,6 +49,7 @@ from quadgait_env.ppo import (
     limited_torch_threads,
     load,
     parse_keyword,
+    rows_csv,
     save_pair,
     write_checkpoint,
 )
@@ -62,18 +62,22 @@ ENV_ID = "QuadCPG-v0"
 #: vs 1.0k control steps per wall second in the sweep, load 6-11).
 NUM_ENVS = 64
 
-#: PPO settings (SB3 keywords; ``net_arch``/``log_std_init`` go to ``policy_kwargs``): the
-#: winner of the sweep in docs/results/ppo_cpg/ (sweep.csv, sweep.md; 6 settings x 7 wall
-#: minutes on 2 shared cores, scored by :func:`evaluate`'s median |v_mean - v_cmd| over 20
-#: seeded episodes): 0.067 m/s with no falls, against 0.099 (lr 3e-4, 5 epochs, 16 envs x
-#: 256 steps), 0.110 (lr 1e-3 there), 0.106 (64 envs, lr 3e-4, 5 epochs), and worse with
-#: more exploration noise (log_std_init 0, or gSDE). Rollouts of 64 x 64 = 4096 control steps
-#: (82 s simulated); gamma 0.99 at 50 Hz is a 2 s horizon.
+#: PPO settings (SB3 keywords; ``net_arch``/``log_std_init`` go to ``policy_kwargs``;
+#: ``lr_decay``: :class:`quadgait_env.ppo.BudgetDecay`). The sweep's winner (docs/results/ppo_cpg/
+#: sweep.md, sweep.csv: 6 settings x 7 wall minutes on 2 shared cores, scored by
+#: :func:`evaluate`'s median |v_mean - v_cmd| over 20 seeded episodes): 0.067 m/s with no
+#: falls, against 0.099 (lr 3e-4, 5 epochs, 16 envs x 256 steps), 0.110 (lr 1e-3 there),
+#: 0.106 (64 envs, lr 3e-4, 5 epochs), 0.187 (log_std_init 0) and 0.352 (gSDE). Plus linear
+#: lr decay over the budget, added after the sweep: the winner's 30-min run at constant lr
+#: peaked at ~9 min and drifted back to 0.069 m/s (docs/results/ppo_cpg/flat), with decay it
+#: ended at 0.030 m/s, 0.025 on held-out seeds (docs/results/ppo_cpg/flat_decay). Rollouts of
+#: 64 x 64 = 4096 control steps (82 s simulated); gamma 0.99 at 50 Hz is a 2 s horizon.
 PPO_DEFAULTS: dict[str, Any] = {
     "n_steps": 64,
     "batch_size": 1024,
     "n_epochs": 10,
     "learning_rate": 1e-3,
+    "lr_decay": True,
     "gamma": 0.99,
     "gae_lambda": 0.95,
     "clip_range": 0.2,
@@ -250,26 +254,6 @@ CURVE_COLUMNS = (
 )
 
 
-def _csv(rows: list[dict[str, Any]]) -> str:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, CURVE_COLUMNS, lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    return buf.getvalue()
-
-
-class BudgetDecay:
-    """Learning rate ``lr0 * fraction``, ``fraction`` the part of the budget (wall time or
-    timesteps) still left, set by the run's callback at each rollout start (``--ppo
-    lr_decay=True``: linear decay to 0 over the budget)."""
-
-    def __init__(self, lr0: float) -> None:
-        self.lr0, self.fraction = float(lr0), 1.0
-
-    def __call__(self, _progress_remaining: float) -> float:
-        return self.lr0 * self.fraction
-
-
 class _Run(BaseCallback):
     """Budget, learning curve, periodic evaluation, checkpoints and the progress bar."""
 
@@ -329,7 +313,7 @@ class _Run(BaseCallback):
             row["eval_median_cost_of_transport"] = ev["median_cost_of_transport"]
         row["load1"] = round(os.getloadavg()[0], 2)
         self.rows.append(row)
-        write_atomic(self.out / "curve.csv", _csv(self.rows))
+        write_atomic(self.out / "curve.csv", rows_csv(self.rows, CURVE_COLUMNS))
 
     def _on_rollout_start(self) -> None:
         self.record()

@@ -87,7 +87,8 @@ def test_same_seed_same_policy(tmp_path):
 
 
 def test_lr_decay_reaches_zero_at_the_end_of_the_budget(tmp_path):
-    settings = {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "lr_decay": True}
+    assert ppo_cpg.PPO_DEFAULTS["lr_decay"] is True
+    settings = {"n_steps": 64, "batch_size": 64, "n_epochs": 1}
     kw = {"episode_duration": 1.0, "final_episodes": 0, "eval_episodes": 0}
     ppo_cpg.train(tmp_path / "run", timesteps=256, num_envs=2, ppo_kwargs=settings, **kw)
     model = ppo_cpg.load_policy(tmp_path / "run").model
