@@ -553,7 +553,8 @@ def main(argv: list[str] | None = None) -> int:
         description=(
             "Train PPO (Stable-Baselines3) on QuadCPG-v0 through the native Rust batch, with "
             "VecNormalize, TensorBoard, checkpoints (--resume) and a final evaluation on flat "
-            "ground. Needs the 'rl' extra: pip install 'quadgait-env[rl]'."
+            "ground. '--evaluate RUN [--episodes N --seed S KEY=VALUE ...]' scores a trained run "
+            "instead. Needs the 'rl' extra: pip install 'quadgait-env[rl]'."
         ),
         formatter_class=HelpFormatter,
     )
