@@ -15,6 +15,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error::Error;
+use crate::physics::model::Model;
+use crate::physics::state::{Data, State};
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{Camera, Renderer};
 use crate::task::action::Units;
@@ -125,6 +127,32 @@ pub fn add_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> PyResult<()> {
 }
 
 /// One environment (see `quadgait_env.QuadTrotEnv`).
+/// An RGB frame `(height, width, 3)` uint8 of the robot of `model`/`data` on the model's
+/// terrain, from a camera following the trunk of `state` (the headless software renderer);
+/// `renderer` is (re)made at `size = (width, height)` pixels when it has another size. Shared
+/// by the `QuadTrot-v0` and `QuadCPG-v0` handles.
+pub(crate) fn render_frame<'py>(
+    py: Python<'py>,
+    renderer: &mut Option<Renderer>,
+    (width, height): (usize, usize),
+    model: &Model,
+    data: &Data,
+    state: &State,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    if renderer
+        .as_ref()
+        .is_none_or(|r| r.width() != width || r.height() != height)
+    {
+        *renderer =
+            Some(Renderer::new(width, height).map_err(|e| PyValueError::new_err(e.to_string()))?);
+    }
+    let renderer = renderer.as_mut().expect("created above");
+    let p = state.base_position;
+    let camera = Camera::follow_robot(&model.terrain, [p.x, p.y, p.z]);
+    let frame = py.detach(|| renderer.render_model(&camera, model, data).to_vec());
+    PyArray1::from_vec(py, frame).reshape([height, width, 3])
+}
+
 #[pyclass(module = "quadgait_env._core")]
 pub struct EnvCoreHandle {
     inner: EnvCore,
@@ -228,21 +256,8 @@ impl EnvCoreHandle {
         width: usize,
         height: usize,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        if self
-            .renderer
-            .as_ref()
-            .is_none_or(|r| r.width() != width || r.height() != height)
-        {
-            self.renderer = Some(
-                Renderer::new(width, height).map_err(|e| PyValueError::new_err(e.to_string()))?,
-            );
-        }
-        let renderer = self.renderer.as_mut().expect("created above");
-        let (model, data) = (self.inner.model(), self.inner.data());
-        let p = self.inner.state().base_position;
-        let camera = Camera::follow_robot(&model.terrain, [p.x, p.y, p.z]);
-        let frame = py.detach(|| renderer.render_model(&camera, model, data).to_vec());
-        PyArray1::from_vec(py, frame).reshape([height, width, 3])
+        let (model, data, state) = (self.inner.model(), self.inner.data(), self.inner.state());
+        render_frame(py, &mut self.renderer, (width, height), model, data, state)
     }
 
     /// An independent copy, mid-episode included (`copy.deepcopy`).

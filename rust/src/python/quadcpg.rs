@@ -13,9 +13,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::python::convert::{finite_vector_arg, to_py_err};
-use crate::python::env::keyword_values;
+use crate::python::env::{keyword_values, render_frame};
 use crate::python::spec::keyword_list;
-use crate::render::{Camera, Renderer};
+use crate::render::Renderer;
 use crate::task::quadcpg::batch::{new_batch, CpgBatch};
 use crate::task::quadcpg::env::{CpgStep, CpgSummary, QuadCpgEnv};
 use crate::task::quadcpg::{action, observation, spec, QuadCpgConfig};
@@ -231,21 +231,8 @@ impl QuadCpgHandle {
         width: usize,
         height: usize,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        if self
-            .renderer
-            .as_ref()
-            .is_none_or(|r| r.width() != width || r.height() != height)
-        {
-            self.renderer = Some(
-                Renderer::new(width, height).map_err(|e| PyValueError::new_err(e.to_string()))?,
-            );
-        }
-        let renderer = self.renderer.as_mut().expect("created above");
-        let (model, data) = (self.inner.model(), self.inner.data());
-        let p = self.inner.state().base_position;
-        let camera = Camera::follow_robot(&model.terrain, [p.x, p.y, p.z]);
-        let frame = py.detach(|| renderer.render_model(&camera, model, data).to_vec());
-        PyArray1::from_vec(py, frame).reshape([height, width, 3])
+        let (model, data, state) = (self.inner.model(), self.inner.data(), self.inner.state());
+        render_frame(py, &mut self.renderer, (width, height), model, data, state)
     }
 
     /// An independent copy, mid-episode included (`copy.deepcopy`).
