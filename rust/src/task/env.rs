@@ -24,7 +24,7 @@
 //!   F(t_fall))` makes up the difference, so the rewards still telescope to exactly minus
 //!   the score.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
@@ -202,14 +202,7 @@ impl EnvCore {
             &c.randomization,
             c.push,
             &mut self.rng,
-            |rng| {
-                let (lo, hi) = c.target_velocity;
-                if hi > lo {
-                    rng.random_range(lo..=hi)
-                } else {
-                    lo
-                }
-            },
+            |rng| crate::task::start::draw_in(rng, c.target_velocity),
         );
         let state = start.state;
         self.target_velocity = target_velocity;
@@ -288,22 +281,7 @@ impl EnvCore {
     }
 
     fn step_in(&mut self, action: &[f64], units: Units) -> Result<StepResult, Error> {
-        let dim = self.config.action_dim();
-        if action.len() != dim {
-            return Err(Error::invalid(
-                "action",
-                format!("an array of length {}", action.len()),
-                &format!("shape ({dim},)"),
-            ));
-        }
-        crate::error::check_finite("action", action)?;
-        if self.done {
-            return Err(Error::invalid(
-                "step",
-                "called after the episode ended",
-                "reset() first",
-            ));
-        }
+        crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         let (params, offsets) = self.action_to_cpg(action, units);
         self.walker.set_params(params)?;
         self.actions.extend_from_slice(action);

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::error::Error;
 use crate::physics::model::Model;
 use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
@@ -65,4 +66,39 @@ pub fn settle_contacts(model: &Model, state: &mut State, data: &mut Data) {
     crate::physics::dynamics::forward_kinematics(model, state, data);
     crate::physics::contact::apply_contacts(model, state, data);
     state.contact = data.contact_next;
+}
+
+/// A value drawn uniformly from `[lo, hi]` with `rng`, or `lo` without a draw when the range is
+/// a single value (a fixed command: the generator then advances only for ranged commands).
+pub fn draw_in<R: Rng>(rng: &mut R, (lo, hi): (f64, f64)) -> f64 {
+    if hi > lo {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    }
+}
+
+/// The checks every env's step makes before anything changes: `action` has `dim` entries, all
+/// finite, and the episode has not ended (`done`).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `action` (wrong length, NaN or inf) or `step` (after the
+/// episode ended).
+pub fn check_step(action: &[f64], dim: usize, done: bool) -> Result<(), Error> {
+    if action.len() != dim {
+        return Err(Error::invalid(
+            "action",
+            format!("an array of length {}", action.len()),
+            &format!("shape ({dim},)"),
+        ));
+    }
+    crate::error::check_finite("action", action)?;
+    if done {
+        return Err(Error::invalid(
+            "step",
+            "called after the episode ended",
+            "reset() first",
+        ));
+    }
+    Ok(())
 }

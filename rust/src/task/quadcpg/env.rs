@@ -9,7 +9,7 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
@@ -271,15 +271,8 @@ impl QuadCpgEnv {
             c.push,
             &mut self.rng,
             |rng| {
-                let draw = |rng: &mut ChaCha8Rng, (lo, hi): (f64, f64)| {
-                    if hi > lo {
-                        rng.random_range(lo..=hi)
-                    } else {
-                        lo
-                    }
-                };
-                let v = draw(rng, c.command_velocity);
-                (v, draw(rng, c.command_yaw_rate))
+                let v = crate::task::start::draw_in(rng, c.command_velocity);
+                (v, crate::task::start::draw_in(rng, c.command_yaw_rate))
             },
         );
         self.state = start.state;
@@ -320,22 +313,7 @@ impl QuadCpgEnv {
     /// [`Error::InvalidParameter`] naming `action` (wrong length, NaN or inf) or `step` (after
     /// the episode ended); the state is then unchanged.
     pub fn step(&mut self, action: &[f64]) -> Result<CpgStep, Error> {
-        let k = self.config.action_dim();
-        if action.len() != k {
-            return Err(Error::invalid(
-                "action",
-                format!("an array of length {}", action.len()),
-                &format!("shape ({k},)"),
-            ));
-        }
-        crate::error::check_finite("action", action)?;
-        if self.done {
-            return Err(Error::invalid(
-                "step",
-                "called after the episode ended",
-                "reset() first",
-            ));
-        }
+        crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         self.apply(action)?;
         for (p, a) in self.previous_action.iter_mut().zip(action) {
             *p = a.clamp(-1.0, 1.0);
