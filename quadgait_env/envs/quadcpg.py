@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from quadgait_env import _core, spec
-from quadgait_env.envs.quadtrot import NativeEnv, _indent, check_actions, check_render, core_seed
+from quadgait_env.envs.quadtrot import NativeEnv, _indent, check_render
 
 #: The observation's blocks in order, ``[(name, size)]``, at the defaults (12 actions, no
 #: privileged blocks); ``env.unwrapped.observation_layout`` gives an instance's.
@@ -210,39 +210,11 @@ class QuadCPGEnv(NativeEnv):
             np.array(c["observation_low"]), np.array(c["observation_high"]), dtype=np.float64
         )
         self.observation_layout = [(name, int(n)) for name, n in c["observation_layout"]]
-        self.dt = c["control_interval"]
-        fps = 1.0 / self.dt
-        self.metadata = {
-            **type(self).metadata,
-            "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 * fps else fps,
-        }
-        self._figure = None
-        self._seeded = False
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The validated configuration (physical units) with the derived sizes and bounds."""
-        return dict(self._config)
+        self._set_interval(c["control_interval"])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        if seed is not None or not self._seeded:
-            # The Rust core owns the episode's randomness, seeded from Gymnasium's generator
-            # (the derivation of QuadTrot-v0 and of the vector batch).
-            obs = self._core.reset(core_seed(self.np_random))
-            self._seeded = True
-        else:
-            obs = self._core.reset(None)
-        if self.render_mode == "human":
-            self.render()
+        obs = self._reset_core(seed)
         return obs, {"command_velocity": float(obs[0]), "command_yaw_rate": float(obs[1])}
-
-    def step(self, action):
-        a = check_actions(action, self.action_space.shape)
-        obs, reward, terminated, truncated, info = self._core.step(a)
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, terminated, truncated, info
 
 
 QuadCPGEnv.__doc__ = QuadCPGEnv.__doc__.replace(

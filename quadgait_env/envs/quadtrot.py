@@ -100,6 +100,45 @@ class NativeEnv(gym.Env):
     _title = "quadgait"
     _figure: Any = None
 
+    def _set_interval(self, dt: float) -> None:
+        """Sets ``self.dt`` (s, one env step) and ``render_fps = 1/dt`` (one frame per step,
+        so a recorded video plays in real time); no figure yet, the core not yet seeded."""
+        self.dt = dt
+        fps = 1.0 / dt
+        self.metadata = {
+            **type(self).metadata,
+            "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 * fps else fps,
+        }
+        self._figure = None
+        self._seeded = False
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The validated configuration (physical units), with the derived sizes and bounds."""
+        return dict(self._config)
+
+    def _reset_core(self, seed: int | None) -> np.ndarray:
+        """Gymnasium's reset of the generator, then the core's: the Rust core owns the
+        episode's randomness and is seeded from Gymnasium's generator (itself seeded by
+        ``seed``, or from OS entropy the first time; the derivation of the vector batches
+        too). Returns the first observation (and renders it in ``"human"`` mode)."""
+        super().reset(seed=seed)
+        if seed is not None or not self._seeded:
+            obs = self._core.reset(core_seed(self.np_random))
+            self._seeded = True
+        else:
+            obs = self._core.reset(None)
+        if self.render_mode == "human":
+            self.render()
+        return obs
+
+    def step(self, action):
+        a = check_actions(action, self.action_space.shape)
+        obs, reward, terminated, truncated, info = self._core.step(a)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, truncated, info
+
     def render(self):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
@@ -307,39 +346,11 @@ class QuadTrotEnv(NativeEnv):
         self.action_space = action_space(self._config["action_dim"])
         self.observation_space = observation_space()
         self.observation_structure = dict(OBSERVATION_STRUCTURE)
-        self.dt = self._config["decision_steps"] * self._config["dt"]
-        fps = 1.0 / self.dt  # one frame per decision: a recorded video plays in real time
-        self.metadata = {
-            **type(self).metadata,
-            "render_fps": round(fps) if abs(fps - round(fps)) < 1e-9 * fps else fps,
-        }
-        self._figure = None
-        self._seeded = False
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The validated configuration (physical units)."""
-        return dict(self._config)
+        self._set_interval(self._config["decision_steps"] * self._config["dt"])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        if seed is not None or not self._seeded:
-            # The Rust core owns the episode's randomness; it is seeded from Gymnasium's
-            # generator (itself seeded by `seed`, or from OS entropy the first time).
-            obs = self._core.reset(core_seed(self.np_random))
-            self._seeded = True
-        else:
-            obs = self._core.reset(None)
-        if self.render_mode == "human":
-            self.render()
+        obs = self._reset_core(seed)
         return obs, {"target_velocity": float(obs[0])}
-
-    def step(self, action):
-        a = check_actions(action, self.action_space.shape)
-        obs, reward, terminated, truncated, info = self._core.step(a)
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, terminated, truncated, info
 
     def __getstate__(self):
         # The episode in progress is pickled as its record (the generator at its reset and
