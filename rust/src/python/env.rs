@@ -20,7 +20,7 @@ use crate::physics::state::{Data, State};
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{Camera, Renderer};
 use crate::task::action::Units;
-use crate::task::batch::{evaluate as evaluate_batch, Batch};
+use crate::task::batch::{evaluate as evaluate_batch, Batch, BatchEnv};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
 use crate::task::spec::{self, Keyword, Kind, Value};
@@ -127,6 +127,39 @@ pub fn add_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> PyResult<()> {
 }
 
 /// One environment (see `quadgait_env.QuadTrotEnv`).
+/// A handle's `reset`: the env reset with `seed` (or continuing its generator), its
+/// observation written into `obs` and returned. Shared by the `QuadTrot-v0` and `QuadCPG-v0`
+/// handles.
+pub(crate) fn reset_env<'py, E: BatchEnv>(
+    py: Python<'py>,
+    env: &mut E,
+    obs: &mut [f64],
+    seed: Option<u64>,
+) -> Bound<'py, PyArray1<f64>> {
+    match seed {
+        Some(s) => env.reset(s),
+        None => env.reset_with_rng(),
+    }
+    env.observation(obs);
+    PyArray1::from_slice(py, obs)
+}
+
+/// The core of a handle's `step`: `action` read as [`BatchEnv::action_dim`] finite numbers
+/// (`ValueError` naming `action` otherwise, nothing simulated), the step run with the GIL
+/// released, the new observation written into `obs`. Returns the step's result, the
+/// observation as an array, and whether the step ended the episode.
+pub(crate) fn step_env<'py, E: BatchEnv>(
+    py: Python<'py>,
+    env: &mut E,
+    obs: &mut [f64],
+    action: &Bound<'py, PyAny>,
+) -> PyResult<(E::Step, Bound<'py, PyArray1<f64>>, bool)> {
+    let a = finite_vector_arg(action, "action", env.action_dim())?;
+    let r = py.detach(|| env.step(&a)).map_err(to_py_err)?;
+    env.observation(obs);
+    Ok((r, PyArray1::from_slice(py, obs), E::ended(&r)))
+}
+
 /// An RGB frame `(height, width, 3)` uint8 of the robot of `model`/`data` on the model's
 /// terrain, from a camera following the trunk of `state` (the headless software renderer);
 /// `renderer` is (re)made at `size = (width, height)` pixels when it has another size. Shared
@@ -177,12 +210,7 @@ impl EnvCoreHandle {
     /// Resets with `seed` (or continuing the generator) and returns the observation.
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
-        match seed {
-            Some(s) => self.inner.reset(s),
-            None => self.inner.reset_with_rng(),
-        }
-        self.inner.observation(&mut self.obs);
-        PyArray1::from_slice(py, &self.obs)
+        reset_env(py, &mut self.inner, &mut self.obs, seed)
     }
 
     /// One decision step: `(obs, reward, terminated, truncated, info)`.
@@ -198,22 +226,12 @@ impl EnvCoreHandle {
         bool,
         Bound<'py, PyDict>,
     )> {
-        let dim = self.inner.config().action_dim();
-        let a = finite_vector_arg(action, "action", dim)?;
-        let inner = &mut self.inner;
-        let r = py.detach(|| inner.step(&a)).map_err(to_py_err)?;
-        self.inner.observation(&mut self.obs);
+        let (r, obs, ended) = step_env(py, &mut self.inner, &mut self.obs, action)?;
         let info = step_info(py, &r)?;
-        if r.terminated || r.truncated {
+        if ended {
             add_summary(&info, &self.inner.summary())?;
         }
-        Ok((
-            PyArray1::from_slice(py, &self.obs),
-            r.reward,
-            r.terminated,
-            r.truncated,
-            info,
-        ))
+        Ok((obs, r.reward, r.terminated, r.truncated, info))
     }
 
     /// The episode summary so far.

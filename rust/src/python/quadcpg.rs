@@ -12,8 +12,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::python::convert::{finite_vector_arg, to_py_err};
-use crate::python::env::{keyword_values, render_frame};
+use crate::python::convert::to_py_err;
+use crate::python::env::{keyword_values, render_frame, reset_env, step_env};
 use crate::python::spec::keyword_list;
 use crate::render::Renderer;
 use crate::task::quadcpg::batch::{new_batch, CpgBatch};
@@ -156,12 +156,7 @@ impl QuadCpgHandle {
     /// Resets with `seed` (or continuing the generator) and returns the observation.
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
-        match seed {
-            Some(s) => self.inner.reset(s),
-            None => self.inner.reset_with_rng(),
-        }
-        self.inner.observation(&mut self.obs);
-        PyArray1::from_slice(py, &self.obs)
+        reset_env(py, &mut self.inner, &mut self.obs, seed)
     }
 
     /// One control step: `(obs, reward, terminated, truncated, info)`.
@@ -177,11 +172,7 @@ impl QuadCpgHandle {
         bool,
         Bound<'py, PyDict>,
     )> {
-        let k = self.inner.config().action_dim();
-        let a = finite_vector_arg(action, "action", k)?;
-        let inner = &mut self.inner;
-        let r = py.detach(|| inner.step(&a)).map_err(to_py_err)?;
-        self.inner.observation(&mut self.obs);
+        let (r, obs, ended) = step_env(py, &mut self.inner, &mut self.obs, action)?;
         let info = PyDict::new(py);
         for (key, value) in STEP_INFO_KEYS.iter().zip(terms(&r)) {
             if *key == "fell" {
@@ -191,16 +182,10 @@ impl QuadCpgHandle {
             }
         }
         info.set_item("diverged", r.diverged)?;
-        if r.terminated || r.truncated {
+        if ended {
             add_summary(&info, &self.inner.summary())?;
         }
-        Ok((
-            PyArray1::from_slice(py, &self.obs),
-            r.reward,
-            r.terminated,
-            r.truncated,
-            info,
-        ))
+        Ok((obs, r.reward, r.terminated, r.truncated, info))
     }
 
     /// The episode summary so far (the `episode_*` keys).
