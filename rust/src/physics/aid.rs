@@ -40,11 +40,22 @@ fn guard_cos(c: f64) -> f64 {
 /// `Eᵀ τ = −u`, so the spring stores exactly `½ K (α² + β² + γ²)` and the damper dissipates
 /// `B (α̇² + β̇² + γ̇²)`. (For small angles τ ≈ −u about the trunk's x, y, z axes.)
 pub fn apply_aid(model: &Model, state: &State, data: &mut Data) {
+    apply_aid_to(
+        model,
+        state,
+        &mut data.external_force[0],
+        &mut data.aid_torque,
+    );
+}
+
+/// [`apply_aid`] on the trunk's external wrench `trunk` (base coordinates), recording the
+/// torques in `aid_torque`.
+pub fn apply_aid_to(model: &Model, state: &State, trunk: &mut Force, aid_torque: &mut [f64; 3]) {
     let k = model.params.aid.stiffness;
     let b = model.params.aid.damping;
     let (angles, rates) = trunk_angles_and_rates(state);
     let u: [f64; 3] = std::array::from_fn(|i| k * angles[i] + b * rates[i]);
-    data.aid_torque = u;
+    *aid_torque = u;
     let (sb, cb) = angles[1].sin_cos();
     let (sg, cg) = angles[2].sin_cos();
     let tz = -u[2];
@@ -52,7 +63,7 @@ pub fn apply_aid(model: &Model, state: &State, data: &mut Data) {
     let q = -u[1];
     let tau_world = Vec3::new(cg * p - sg * q, sg * p + cg * q, tz);
     let tau_base = state.base_orientation.inverse_transform_vector(&tau_world);
-    data.external_force[0] += Force {
+    *trunk += Force {
         ang: tau_base,
         lin: Vec3::zeros(),
     };

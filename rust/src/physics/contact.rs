@@ -1,10 +1,12 @@
 //! Penalty ground contact (thesis §3.3, eqs. 3.17–3.19) on the model's contact points, on the
 //! plane z = 0 or on a height-field [`Terrain`].
 
-use crate::physics::model::{ContactParams, Model, N_CONTACTS};
+use crate::physics::coefficients::{Coefficients, ContactCoefficients};
+use crate::physics::model::{Model, N_CONTACTS};
+use crate::physics::real::Real;
 use crate::physics::spatial::{Force, Vec3};
 use crate::physics::state::{ContactMemory, Data, State};
-use crate::physics::terrain::{Surface, Terrain};
+use crate::physics::terrain::{HeightField, Terrain};
 
 /// Computes the ground reaction on every contact point and adds it to the bodies' external
 /// wrenches. Needs [`crate::physics::dynamics::forward_kinematics`]. On the plane, for a point
@@ -26,147 +28,211 @@ use crate::physics::terrain::{Surface, Terrain};
 /// Writes `data.contact_position`, `data.contact_force` (world, N) and the updated touchdown
 /// memory into `data.contact_next` (which the integrator commits only if the step succeeds).
 pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
-    let c = &model.params.contact;
+    apply_contacts_at(model, &state.contact, data);
+}
+
+/// [`apply_contacts`] at any scalar type, from the contact memory `memory` (the state's).
+/// Branch-free across lanes: a point's force is computed in every lane where any lane
+/// touches, and selected per lane (zero, memory released, where that lane does not touch).
+#[inline(always)]
+pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
+    coefficients: &M,
+    memory: &ContactMemory<T>,
+    data: &mut Data<T>,
+) {
+    let model = coefficients.structure();
+    let c = coefficients.contact();
+    let cone = model.params.contact.friction_cone;
     let field = match &model.terrain {
         Terrain::Plane => None,
         Terrain::Field(f) => Some(&**f),
     };
     for i in 0..N_CONTACTS {
         let b = model.contact_body[i];
-        let r = &model.contact_point[i];
+        let r = coefficients.contact_point(i);
         let placement = &data.world_placement[b];
-        let p = placement.point(r);
+        let p = placement.point(&r);
         data.contact_position[i] = p;
-        let touching = match field {
-            None => p.z <= 0.0,
-            Some(f) => p.z <= f.local_max_height(p.x, p.y),
+        let (touching, ground) = match field {
+            None => (p.z.le(T::ZERO), Ground::LEVEL),
+            Some(f) => Ground::under(f, &p),
         };
-        let surface = match field {
-            Some(f) if touching => f.surface(p.x, p.y),
-            _ => Surface {
-                height: 0.0,
-                dx: 0.0,
-                dy: 0.0,
-            },
-        };
-        if !touching || p.z > surface.height {
-            data.contact_next.active[i] = false;
-            data.contact_next.anchor[i] = state.contact.anchor[i];
-            data.contact_next.anchor_height[i] = state.contact.anchor_height[i];
+        let contact = touching & !p.z.gt(ground.height);
+        let next = &mut data.contact_next;
+        if !T::any(contact) {
+            next.active[i] = contact;
+            next.anchor[i] = memory.anchor[i];
+            next.anchor_height[i] = memory.anchor_height[i];
             data.contact_force[i] = Vec3::zeros();
             continue;
         }
         let twist = &data.velocity[b];
-        let vel = placement.rot * (twist.lin + twist.ang.cross(r));
-        let f = match field {
-            None if !c.friction_cone => {
-                plane_force(c, &state.contact, &mut data.contact_next, i, &p, &vel)
-            }
-            _ => surface_force(
-                c,
-                &surface,
-                &state.contact,
-                &mut data.contact_next,
-                i,
-                &p,
-                &vel,
-            ),
+        let vel = placement.rot * (twist.lin + twist.ang.cross(&r));
+        let (f, anchor, anchor_z) = if field.is_none() && !cone {
+            plane_force(&c, memory, i, &p, &vel)
+        } else {
+            surface_force(&c, cone, &ground, memory, i, &p, &vel)
         };
-        data.contact_force[i] = f;
+        next.active[i] = contact;
+        next.anchor[i] = [0, 1].map(|k| T::select(contact, anchor[k], memory.anchor[i][k]));
+        next.anchor_height[i] = T::select(contact, anchor_z, memory.anchor_height[i]);
+        data.contact_force[i] = select3(contact, &f, &Vec3::zeros());
         let f_body = placement.rot.tr_mul(&f);
-        data.external_force[b] += Force {
-            ang: r.cross(&f_body),
-            lin: f_body,
+        let pushed = data.external_force[b]
+            + Force {
+                ang: r.cross(&f_body),
+                lin: f_body,
+            };
+        let e = &mut data.external_force[b];
+        *e = Force {
+            ang: select3(contact, &pushed.ang, &e.ang),
+            lin: select3(contact, &pushed.lin, &e.lin),
         };
     }
 }
 
-/// Eqs. 3.17–3.19 on the plane z = 0 exactly as the thesis states them (no cone).
-#[inline]
-fn plane_force(
-    c: &ContactParams,
-    memory: &ContactMemory,
-    next: &mut ContactMemory,
-    i: usize,
-    p: &Vec3,
-    vel: &Vec3,
-) -> Vec3 {
-    let fz = (-c.stiffness * p.z - c.damping * vel.z).max(0.0);
-    let anchor = if memory.active[i] {
-        memory.anchor[i]
-    } else {
-        [p.x, p.y]
-    };
-    next.active[i] = true;
-    next.anchor[i] = anchor;
-    next.anchor_height[i] = 0.0;
-    let speed = (vel.x * vel.x + vel.y * vel.y).sqrt();
-    let scale = fz * c.friction / (speed + c.friction_epsilon);
+/// Per lane, `a` where `m`, else `b`.
+#[inline(always)]
+fn select3<T: Real>(m: T::Mask, a: &Vec3<T>, b: &Vec3<T>) -> Vec3<T> {
     Vec3::new(
-        -scale * vel.x - c.slip_stiffness * (p.x - anchor[0]),
-        -scale * vel.y - c.slip_stiffness * (p.y - anchor[1]),
-        fz,
+        T::select(m, a.x, b.x),
+        T::select(m, a.y, b.y),
+        T::select(m, a.z, b.z),
     )
 }
 
-/// Eqs. 3.17–3.19 along the normal and in the tangent plane of `surface` (height and gradient
-/// under `p`; level at 0 for the plane), with the Coulomb cap if
-/// [`ContactParams::friction_cone`].
-#[inline]
-fn surface_force(
-    c: &ContactParams,
-    surface: &Surface,
-    memory: &ContactMemory,
-    next: &mut ContactMemory,
-    i: usize,
-    p: &Vec3,
-    vel: &Vec3,
-) -> Vec3 {
-    let nz = 1.0 / (1.0 + surface.dx * surface.dx + surface.dy * surface.dy).sqrt();
-    let n = Vec3::new(-surface.dx * nz, -surface.dy * nz, nz);
-    let depth = (surface.height - p.z) * nz;
-    let vn = vel.x * n.x + vel.y * n.y + vel.z * n.z;
-    let fn_ = (c.stiffness * depth - c.damping * vn).max(0.0);
-    let (anchor, anchor_z) = if memory.active[i] {
-        (memory.anchor[i], memory.anchor_height[i])
-    } else {
-        ([p.x, p.y], surface.height)
+/// The ground under a contact point: height h (m) and gradient (h_x, h_y) at its (x, y).
+#[derive(Clone, Copy, Debug)]
+struct Ground<T: Real> {
+    height: T,
+    dx: T,
+    dy: T,
+}
+
+impl<T: Real> Ground<T> {
+    /// The plane z = 0.
+    const LEVEL: Ground<T> = Ground {
+        height: T::ZERO,
+        dx: T::ZERO,
+        dy: T::ZERO,
     };
-    let vt = vel - vn * n;
+
+    /// Per lane: whether `p` is at or below the field's local maximum, and the surface under
+    /// it there (level at 0 elsewhere, unused).
+    #[inline(always)]
+    fn under(field: &HeightField, p: &Vec3<T>) -> (T::Mask, Ground<T>) {
+        let mut touching = T::mask_splat(false);
+        let mut g: Ground<T> = Ground::LEVEL;
+        for l in 0..T::LANES {
+            let (x, y, z) = (p.x.lane(l), p.y.lane(l), p.z.lane(l));
+            if z <= field.local_max_height(x, y) {
+                let s = field.surface(x, y);
+                g.height.set_lane(l, s.height);
+                g.dx.set_lane(l, s.dx);
+                g.dy.set_lane(l, s.dy);
+                touching = touching | lane_mask::<T>(l);
+            }
+        }
+        (touching, g)
+    }
+}
+
+/// The mask true in lane `l` only.
+#[inline(always)]
+fn lane_mask<T: Real>(l: usize) -> T::Mask {
+    let mut one = T::ZERO;
+    one.set_lane(l, 1.0);
+    T::ZERO.lt(one)
+}
+
+/// Eqs. 3.17–3.19 on the plane z = 0 exactly as the thesis states them (no cone); returns the
+/// force (world, N) and the anchor to latch (x̂, ŷ) and its height.
+#[inline(always)]
+fn plane_force<T: Real>(
+    c: &ContactCoefficients<T>,
+    memory: &ContactMemory<T>,
+    i: usize,
+    p: &Vec3<T>,
+    vel: &Vec3<T>,
+) -> (Vec3<T>, [T; 2], T) {
+    let fz = (-c.stiffness * p.z - c.damping * vel.z).max(T::ZERO);
+    let was = memory.active[i];
+    let anchor = [
+        T::select(was, memory.anchor[i][0], p.x),
+        T::select(was, memory.anchor[i][1], p.y),
+    ];
+    let speed = (vel.x * vel.x + vel.y * vel.y).sqrt();
+    let scale = fz * c.friction / (speed + c.friction_epsilon);
+    let f = Vec3::new(
+        -scale * vel.x - c.slip_stiffness * (p.x - anchor[0]),
+        -scale * vel.y - c.slip_stiffness * (p.y - anchor[1]),
+        fz,
+    );
+    (f, anchor, T::ZERO)
+}
+
+/// Eqs. 3.17–3.19 along the normal and in the tangent plane of `ground` (height and gradient
+/// under `p`; level at 0 for the plane), with the Coulomb cap if `cone`
+/// ([`crate::physics::model::ContactParams::friction_cone`]); returns the force (world, N)
+/// and the anchor to latch (x̂, ŷ) and its height ẑ.
+#[inline(always)]
+fn surface_force<T: Real>(
+    c: &ContactCoefficients<T>,
+    cone: bool,
+    ground: &Ground<T>,
+    memory: &ContactMemory<T>,
+    i: usize,
+    p: &Vec3<T>,
+    vel: &Vec3<T>,
+) -> (Vec3<T>, [T; 2], T) {
+    let nz = T::ONE / (T::ONE + ground.dx * ground.dx + ground.dy * ground.dy).sqrt();
+    let n = Vec3::new(-ground.dx * nz, -ground.dy * nz, nz);
+    let depth = (ground.height - p.z) * nz;
+    let vn = vel.x * n.x + vel.y * n.y + vel.z * n.z;
+    let fn_ = (c.stiffness * depth - c.damping * vn).max(T::ZERO);
+    let was = memory.active[i];
+    let anchor = [
+        T::select(was, memory.anchor[i][0], p.x),
+        T::select(was, memory.anchor[i][1], p.y),
+    ];
+    let anchor_z = T::select(was, memory.anchor_height[i], ground.height);
+    let vt = vel - n * vn;
     let d = Vec3::new(p.x - anchor[0], p.y - anchor[1], p.z - anchor_z);
     let dn = d.x * n.x + d.y * n.y + d.z * n.z;
-    let dt = d - dn * n;
+    let dt = d - n * dn;
     let speed = (vt.x * vt.x + vt.y * vt.y + vt.z * vt.z).sqrt();
     let scale = fn_ * c.friction / (speed + c.friction_epsilon);
-    let mut ft = Vec3::new(
+    let ft = Vec3::new(
         -scale * vt.x - c.slip_stiffness * dt.x,
         -scale * vt.y - c.slip_stiffness * dt.y,
         -scale * vt.z - c.slip_stiffness * dt.z,
     );
-    let (mut anchor, mut anchor_z) = (anchor, anchor_z);
-    if c.friction_cone && c.slip_stiffness > 0.0 {
-        let limit = c.friction * fn_;
-        let norm = ft.norm();
-        if norm > limit {
-            // Cap the total tangential force at the cone and move the anchor so that the
-            // spring supplies exactly the capped force minus the viscous part.
-            ft *= limit / norm;
-            let spring = ft + scale * vt;
-            let a = p + spring / c.slip_stiffness;
-            // Latch it on the surface: move it along n onto the tangent plane at (x, y), so
-            // that its tangential offset stays exactly −spring / K_xy (the plane differs from
-            // the surface by the curvature times the offset², ≲ μ f_n / K_xy ≈ 1 mm).
-            let lambda =
-                nz * (surface.height + surface.dx * (a.x - p.x) + surface.dy * (a.y - p.y) - a.z);
-            let a = a + lambda * n;
-            anchor = [a.x, a.y];
-            anchor_z = a.z;
-        }
+    if !cone {
+        return (n * fn_ + ft, anchor, anchor_z);
     }
-    next.active[i] = true;
-    next.anchor[i] = anchor;
-    next.anchor_height[i] = anchor_z;
-    fn_ * n + ft
+    let limit = c.friction * fn_;
+    let norm = ft.dot(&ft).sqrt();
+    let capped = T::ZERO.lt(c.slip_stiffness) & norm.gt(limit);
+    if !T::any(capped) {
+        return (n * fn_ + ft, anchor, anchor_z);
+    }
+    // Cap the total tangential force at the cone and move the anchor so that the spring
+    // supplies exactly the capped force minus the viscous part.
+    let ft_cap = ft * (limit / norm);
+    let spring = ft_cap + vt * scale;
+    let a = p + spring / c.slip_stiffness;
+    // Latch it on the surface: move it along n onto the tangent plane at (x, y), so that its
+    // tangential offset stays exactly −spring / K_xy (the plane differs from the surface by
+    // the curvature times the offset², ≲ μ f_n / K_xy ≈ 1 mm).
+    let lambda = nz * (ground.height + ground.dx * (a.x - p.x) + ground.dy * (a.y - p.y) - a.z);
+    let a = a + n * lambda;
+    let ft = select3(capped, &ft_cap, &ft);
+    let anchor = [
+        T::select(capped, a.x, anchor[0]),
+        T::select(capped, a.y, anchor[1]),
+    ];
+    let anchor_z = T::select(capped, a.z, anchor_z);
+    (n * fn_ + ft, anchor, anchor_z)
 }
 
 /// Re-derives every anchor's ground height ẑ = h(x̂, ŷ) from the model's terrain (after a

@@ -13,10 +13,12 @@
 //! free-floating tree, it only adds `R_Bᵀ g` to the base's linear spatial acceleration; the ABA
 //! is therefore run without gravity and gravity added to the base acceleration at the end.
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::Error;
+use crate::physics::coefficients::Coefficients;
 use crate::physics::model::{Model, N_BODIES, N_DOF, N_JOINTS};
+use crate::physics::real::Real;
 use crate::physics::spatial::{
     AxisRotation, Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3,
 };
@@ -28,9 +30,40 @@ pub fn gravity_world(model: &Model) -> Vec3 {
     Vec3::new(0.0, 0.0, -model.params.integrator.gravity)
 }
 
+/// The configuration and velocity the kinematics needs, at scalar type `T` (one environment,
+/// or one per lane): the base placement `world_R_base` and position (m, world), the base twist
+/// `(ω_B, v_B)` (rad/s, m/s, base frame), and the joint angles (rad) and rates (rad/s).
+#[derive(Clone, Copy, Debug)]
+pub struct Configuration<T: Real = f64> {
+    /// `world_R_base` and the base origin in the world, m.
+    pub base: Placement<T>,
+    /// Base twist in base coordinates.
+    pub base_twist: Motion<T>,
+    /// Joint angles, rad (simulator joint order).
+    pub q: [T; N_JOINTS],
+    /// Joint rates, rad/s.
+    pub qd: [T; N_JOINTS],
+}
+
+impl Configuration {
+    /// The configuration of `state`.
+    #[inline]
+    pub fn of(state: &State) -> Configuration {
+        Configuration {
+            base: Placement {
+                rot: *state.base_orientation.to_rotation_matrix().matrix(),
+                trans: state.base_position,
+            },
+            base_twist: state.base_twist(),
+            q: state.joint_positions,
+            qd: state.joint_velocities,
+        }
+    }
+}
+
 /// Motion subspace (joint twist per unit rate) of joint `j` in its child frame.
-#[inline]
-fn joint_motion(model: &Model, j: usize, rate: f64) -> Motion {
+#[inline(always)]
+fn joint_motion<T: Real>(model: &Model, j: usize, rate: T) -> Motion<T> {
     let mut m = Motion::ZERO;
     m.ang[model.joint_axis[j]] = rate;
     m
@@ -39,19 +72,27 @@ fn joint_motion(model: &Model, j: usize, rate: f64) -> Motion {
 /// First ABA pass: body placements (parent and world), body twists and the velocity-product
 /// accelerations `c_i`. Also resets the external forces to zero.
 pub fn forward_kinematics(model: &Model, state: &State, data: &mut Data) {
-    data.world_placement[0] = Placement {
-        rot: *state.base_orientation.to_rotation_matrix().matrix(),
-        trans: state.base_position,
-    };
-    data.velocity[0] = state.base_twist();
+    forward_kinematics_at(model, &Configuration::of(state), data);
+}
+
+/// [`forward_kinematics`] of a [`Configuration`], at any scalar type.
+#[inline(always)]
+pub fn forward_kinematics_at<T: Real, M: Coefficients<T>>(
+    coefficients: &M,
+    config: &Configuration<T>,
+    data: &mut Data<T>,
+) {
+    let model = coefficients.structure();
+    data.world_placement[0] = config.base;
+    data.velocity[0] = config.base_twist;
     data.bias_acceleration[0] = Motion::ZERO;
     data.external_force[0] = Force::ZERO;
     for i in 1..N_BODIES {
         let j = i - 1;
         let p = model.parent[i];
         let x = JointPlacement {
-            rot: AxisRotation::new(model.joint_axis[j], state.joint_positions[j]),
-            trans: model.joint_origin[j],
+            rot: AxisRotation::new(model.joint_axis[j], config.q[j]),
+            trans: coefficients.joint_origin(j),
             kind: model.joint_offset_kind[j],
         };
         data.joint_placement[i] = x;
@@ -60,7 +101,7 @@ pub fn forward_kinematics(model: &Model, state: &State, data: &mut Data) {
             rot: x.rot.right_multiply(&parent.rot),
             trans: parent.trans + parent.rot * x.trans,
         };
-        let vj = joint_motion(model, j, state.joint_velocities[j]);
+        let vj = joint_motion(model, j, config.qd[j]);
         let v = x.inv_act_motion(&data.velocity[p]) + vj;
         data.velocity[i] = v;
         data.bias_acceleration[i] = v.cross_motion(&vj);
@@ -80,8 +121,25 @@ pub fn aba_from_kinematics(
     tau: &[f64; N_JOINTS],
     time: f64,
 ) -> Result<(), Error> {
+    if aba_at(model, data, tau) {
+        Ok(())
+    } else {
+        Err(Error::Diverged { time })
+    }
+}
+
+/// [`aba_from_kinematics`] at any scalar type; returns, per lane, whether the base's
+/// articulated inertia was positive definite (where not, that lane's accelerations are
+/// meaningless).
+#[inline(always)]
+pub fn aba_at<T: Real, M: Coefficients<T>>(
+    coefficients: &M,
+    data: &mut Data<T>,
+    tau: &[T; N_JOINTS],
+) -> T::Mask {
+    let model = coefficients.structure();
     for i in 0..N_BODIES {
-        let inertia = &model.inertia[i];
+        let inertia = coefficients.inertia(i);
         let v = data.velocity[i];
         data.articulated_inertia[i] = *inertia;
         data.bias_force[i] = v.cross_force(&inertia.mul_motion(&v)) - data.external_force[i];
@@ -96,7 +154,7 @@ pub fn aba_from_kinematics(
         };
         let d = u_col.ang[k];
         let u = tau[j] - data.bias_force[i].ang[k];
-        let inv_d = 1.0 / d;
+        let inv_d = T::ONE / d;
         let projected = SpatialInertia {
             a: ia.a - u_col.ang * u_col.ang.transpose() * inv_d,
             b: ia.b - u_col.ang * u_col.lin.transpose() * inv_d,
@@ -116,15 +174,18 @@ pub fn aba_from_kinematics(
         data.bias_force[p] += pa_parent;
     }
     let base = &data.articulated_inertia[0];
-    let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&base.a);
-    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&base.b);
-    m.fixed_view_mut::<3, 3>(3, 0)
-        .copy_from(&base.b.transpose());
-    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&base.c);
+    let mut m = [[T::ZERO; 6]; 6];
+    for r in 0..3 {
+        for c in 0..3 {
+            m[r][c] = base.a[(r, c)];
+            m[r][c + 3] = base.b[(r, c)];
+            m[r + 3][c] = base.b[(c, r)];
+            m[r + 3][c + 3] = base.c[(r, c)];
+        }
+    }
     let pb = &data.bias_force[0];
-    let rhs = -Vector6::new(pb.ang.x, pb.ang.y, pb.ang.z, pb.lin.x, pb.lin.y, pb.lin.z);
-    let sol = m.cholesky().ok_or(Error::Diverged { time })?.solve(&rhs);
+    let mut sol = [pb.ang.x, pb.ang.y, pb.ang.z, pb.lin.x, pb.lin.y, pb.lin.z].map(|x| -x);
+    let ok = cholesky_solve(&mut m, &mut sol);
     let a0 = Motion {
         ang: Vec3::new(sol[0], sol[1], sol[2]),
         lin: Vec3::new(sol[3], sol[4], sol[5]),
@@ -142,12 +203,55 @@ pub fn aba_from_kinematics(
         data.acceleration[i] = a;
         data.joint_acceleration[j] = qdd;
     }
-    let g_base = data.world_placement[0].rot.tr_mul(&gravity_world(model));
+    let g = coefficients.gravity();
+    let g_base = data.world_placement[0]
+        .rot
+        .tr_mul(&Vec3::new(T::ZERO, T::ZERO, -g));
     data.base_acceleration = Motion {
         ang: a0.ang,
         lin: a0.lin + g_base,
     };
-    Ok(())
+    ok
+}
+
+/// Solves `M x = b` for the symmetric 6×6 `m` (row-major; its lower triangle is read and
+/// overwritten with the Cholesky factor `L`, `M = L Lᵀ`) in place of `b`; returns, per lane,
+/// whether `M` was positive definite. The operations and their order are exactly those of
+/// nalgebra's `Cholesky::new` and `solve` (column-wise `axpy` updates, then forward and back
+/// substitution), so the `f64` result is bit-identical to nalgebra's.
+#[inline(always)]
+fn cholesky_solve<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> T::Mask {
+    let mut ok = T::mask_splat(true);
+    for j in 0..6 {
+        for k in 0..j {
+            let factor = -m[j][k];
+            for i in j..6 {
+                m[i][j] = factor * m[i][k] + m[i][j];
+            }
+        }
+        let diag = m[j][j];
+        ok = ok & T::ZERO.lt(diag);
+        let denom = diag.sqrt();
+        m[j][j] = denom;
+        for row in m.iter_mut().skip(j + 1) {
+            row[j] /= denom;
+        }
+    }
+    for i in 0..6 {
+        let coeff = b[i] / m[i][i];
+        b[i] = coeff;
+        for k in i + 1..6 {
+            b[k] = -coeff * m[k][i] + b[k];
+        }
+    }
+    for i in (0..6).rev() {
+        let mut dot = T::ZERO;
+        for k in i + 1..6 {
+            dot += m[k][i] * b[k];
+        }
+        b[i] = (b[i] - dot) / m[i][i];
+    }
+    ok
 }
 
 /// Accelerations of the 22 DoF with gravity and no contact, in the layout

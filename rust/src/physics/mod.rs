@@ -4,10 +4,12 @@
 //! (eq. 5.3), one integrator [`step`] and the [`stability`] bounds on its time step, and the [`urdf`] export.
 
 pub mod aid;
+pub mod coefficients;
 pub mod contact;
 pub mod dynamics;
 pub mod model;
 pub mod perturb;
+pub mod real;
 pub mod servo;
 pub mod spatial;
 pub mod stability;

@@ -1,7 +1,9 @@
 //! Joint actuation: a PD position servo per joint with a torque limit, passive joint friction
 //! and joint-limit stops.
 
+use crate::physics::coefficients::Coefficients;
 use crate::physics::model::{Model, N_JOINTS};
+use crate::physics::real::Real;
 use crate::physics::state::{Data, State};
 
 /// Computes the joint torques (N·m) applied to the dynamics and records the actuator part.
@@ -18,28 +20,50 @@ pub fn joint_torques(
     servos_on: bool,
     data: &mut Data,
 ) -> [f64; N_JOINTS] {
-    let s = &model.params.servo;
-    let mut tau = [0.0; N_JOINTS];
+    joint_torques_at(
+        model,
+        &state.joint_positions,
+        &state.joint_velocities,
+        reference,
+        servos_on,
+        data,
+    )
+}
+
+/// [`joint_torques`] at any scalar type, from the joint angles `q` (rad) and rates `qd`
+/// (rad/s); `servos_on` per lane.
+#[inline(always)]
+pub fn joint_torques_at<T: Real, M: Coefficients<T>>(
+    coefficients: &M,
+    q: &[T; N_JOINTS],
+    qd: &[T; N_JOINTS],
+    reference: &[T; N_JOINTS],
+    servos_on: T::Mask,
+    data: &mut Data<T>,
+) -> [T; N_JOINTS] {
+    let (joint_damping, limit_stiffness, limit_damping) = coefficients.joint_passive();
+    let mut tau = [T::ZERO; N_JOINTS];
     for j in 0..N_JOINTS {
-        let kind = Model::joint_kind(j);
-        let q = state.joint_positions[j];
-        let qd = state.joint_velocities[j];
-        let servo = if servos_on {
-            let lim = s.torque_limit[kind];
-            (s.kp[kind] * (reference[j] - q) - s.kd[kind] * qd).clamp(-lim, lim)
-        } else {
-            0.0
-        };
+        let (kp, kd, lim) = coefficients.servo_gains(Model::joint_kind(j));
+        let (q, qd) = (q[j], qd[j]);
+        let servo = T::select(
+            servos_on,
+            (kp * (reference[j] - q) - kd * qd).clamp(-lim, lim),
+            T::ZERO,
+        );
         data.joint_torque[j] = servo;
         data.joint_power[j] = servo * qd;
-        let stop = if q < model.joint_lower[j] {
-            (s.limit_stiffness * (model.joint_lower[j] - q) - s.limit_damping * qd).max(0.0)
-        } else if q > model.joint_upper[j] {
-            (s.limit_stiffness * (model.joint_upper[j] - q) - s.limit_damping * qd).min(0.0)
-        } else {
-            0.0
-        };
-        tau[j] = servo - s.joint_damping * qd + stop;
+        let (lower, upper) = coefficients.joint_limits(j);
+        let stop = T::select(
+            q.lt(lower),
+            (limit_stiffness * (lower - q) - limit_damping * qd).max(T::ZERO),
+            T::select(
+                q.gt(upper),
+                (limit_stiffness * (upper - q) - limit_damping * qd).min(T::ZERO),
+                T::ZERO,
+            ),
+        );
+        tau[j] = servo - joint_damping * qd + stop;
     }
     tau
 }

@@ -9,45 +9,48 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// 3-vector of `f64` (m, m/s, rad/s, N, N·m depending on use; each use says which).
-pub type Vec3 = Vector3<f64>;
-/// 3×3 matrix of `f64`.
-pub type Mat3 = Matrix3<f64>;
+use crate::physics::real::Real;
+
+/// 3-vector of `f64` or of lanes (m, m/s, rad/s, N, N·m depending on use; each use says which).
+pub type Vec3<T = f64> = Vector3<T>;
+/// 3×3 matrix of `f64` or of lanes.
+pub type Mat3<T = f64> = Matrix3<T>;
 
 /// Skew-symmetric cross-product matrix: `skew(a) * b == a × b`.
 #[inline]
-pub fn skew(a: &Vec3) -> Mat3 {
-    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+pub fn skew<T: Real>(a: &Vec3<T>) -> Mat3<T> {
+    let z = T::ZERO;
+    Mat3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
 }
 
 /// A spatial motion vector (twist or spatial acceleration) in body coordinates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Motion {
+pub struct Motion<T: Real = f64> {
     /// Angular part (rad/s, or rad/s² for accelerations).
-    pub ang: Vec3,
+    pub ang: Vec3<T>,
     /// Linear part: velocity of the frame origin (m/s), or its spatial acceleration (m/s²).
-    pub lin: Vec3,
+    pub lin: Vec3<T>,
 }
 
 /// A spatial force vector (wrench) in body coordinates.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Force {
+pub struct Force<T: Real = f64> {
     /// Moment about the frame origin (N·m).
-    pub ang: Vec3,
+    pub ang: Vec3<T>,
     /// Force (N).
-    pub lin: Vec3,
+    pub lin: Vec3<T>,
 }
 
-impl Motion {
+impl<T: Real> Motion<T> {
     /// The zero twist.
-    pub const ZERO: Motion = Motion {
-        ang: Vec3::new(0.0, 0.0, 0.0),
-        lin: Vec3::new(0.0, 0.0, 0.0),
+    pub const ZERO: Motion<T> = Motion {
+        ang: Vec3::new(T::ZERO, T::ZERO, T::ZERO),
+        lin: Vec3::new(T::ZERO, T::ZERO, T::ZERO),
     };
 
     /// Motion cross product `self ×ₘ m` (Featherstone eq. 2.31).
-    #[inline]
-    pub fn cross_motion(&self, m: &Motion) -> Motion {
+    #[inline(always)]
+    pub fn cross_motion(&self, m: &Motion<T>) -> Motion<T> {
         Motion {
             ang: self.ang.cross(&m.ang),
             lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
@@ -55,8 +58,8 @@ impl Motion {
     }
 
     /// Force cross product `self ×* f` (Featherstone eq. 2.32).
-    #[inline]
-    pub fn cross_force(&self, f: &Force) -> Force {
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force<T>) -> Force<T> {
         Force {
             ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
             lin: self.ang.cross(&f.lin),
@@ -64,16 +67,16 @@ impl Motion {
     }
 
     /// Power pairing `self · f` (W when `self` is a twist and `f` a wrench).
-    #[inline]
-    pub fn dot(&self, f: &Force) -> f64 {
+    #[inline(always)]
+    pub fn dot(&self, f: &Force<T>) -> T {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
     }
 }
 
-impl std::ops::Add for Motion {
-    type Output = Motion;
-    #[inline]
-    fn add(self, o: Motion) -> Motion {
+impl<T: Real> std::ops::Add for Motion<T> {
+    type Output = Motion<T>;
+    #[inline(always)]
+    fn add(self, o: Motion<T>) -> Motion<T> {
         Motion {
             ang: self.ang + o.ang,
             lin: self.lin + o.lin,
@@ -81,10 +84,10 @@ impl std::ops::Add for Motion {
     }
 }
 
-impl std::ops::Add for Force {
-    type Output = Force;
-    #[inline]
-    fn add(self, o: Force) -> Force {
+impl<T: Real> std::ops::Add for Force<T> {
+    type Output = Force<T>;
+    #[inline(always)]
+    fn add(self, o: Force<T>) -> Force<T> {
         Force {
             ang: self.ang + o.ang,
             lin: self.lin + o.lin,
@@ -92,10 +95,10 @@ impl std::ops::Add for Force {
     }
 }
 
-impl std::ops::Sub for Force {
-    type Output = Force;
-    #[inline]
-    fn sub(self, o: Force) -> Force {
+impl<T: Real> std::ops::Sub for Force<T> {
+    type Output = Force<T>;
+    #[inline(always)]
+    fn sub(self, o: Force<T>) -> Force<T> {
         Force {
             ang: self.ang - o.ang,
             lin: self.lin - o.lin,
@@ -103,19 +106,19 @@ impl std::ops::Sub for Force {
     }
 }
 
-impl std::ops::AddAssign for Force {
-    #[inline]
-    fn add_assign(&mut self, o: Force) {
+impl<T: Real> std::ops::AddAssign for Force<T> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Force<T>) {
         self.ang += o.ang;
         self.lin += o.lin;
     }
 }
 
-impl Force {
+impl<T: Real> Force<T> {
     /// The zero wrench.
-    pub const ZERO: Force = Force {
-        ang: Vec3::new(0.0, 0.0, 0.0),
-        lin: Vec3::new(0.0, 0.0, 0.0),
+    pub const ZERO: Force<T> = Force {
+        ang: Vec3::new(T::ZERO, T::ZERO, T::ZERO),
+        lin: Vec3::new(T::ZERO, T::ZERO, T::ZERO),
     };
 }
 
@@ -123,16 +126,16 @@ impl Force {
 ///
 /// `rot` is `parent_R_child` and `trans` is the child origin in parent coordinates (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Placement {
+pub struct Placement<T: Real = f64> {
     /// Rotation from child to parent coordinates.
-    pub rot: Mat3,
+    pub rot: Mat3<T>,
     /// Child frame origin expressed in the parent frame (m).
-    pub trans: Vec3,
+    pub trans: Vec3<T>,
 }
 
-impl Placement {
+impl<T: Real> Placement<T> {
     /// The identity placement.
-    pub fn identity() -> Placement {
+    pub fn identity() -> Placement<T> {
         Placement {
             rot: Mat3::identity(),
             trans: Vec3::zeros(),
@@ -141,8 +144,8 @@ impl Placement {
 
     /// Composition `self ∘ child`: the placement of a grandchild given its placement `child`
     /// in this placement's child frame.
-    #[inline]
-    pub fn compose(&self, child: &Placement) -> Placement {
+    #[inline(always)]
+    pub fn compose(&self, child: &Placement<T>) -> Placement<T> {
         Placement {
             rot: self.rot * child.rot,
             trans: self.trans + self.rot * child.trans,
@@ -150,14 +153,14 @@ impl Placement {
     }
 
     /// Maps a point from child to parent coordinates (m).
-    #[inline]
-    pub fn point(&self, p: &Vec3) -> Vec3 {
+    #[inline(always)]
+    pub fn point(&self, p: &Vec3<T>) -> Vec3<T> {
         self.rot * p + self.trans
     }
 
     /// Motion vector from child to parent coordinates.
-    #[inline]
-    pub fn act_motion(&self, m: &Motion) -> Motion {
+    #[inline(always)]
+    pub fn act_motion(&self, m: &Motion<T>) -> Motion<T> {
         let ang = self.rot * m.ang;
         Motion {
             ang,
@@ -166,8 +169,8 @@ impl Placement {
     }
 
     /// Motion vector from parent to child coordinates.
-    #[inline]
-    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &Motion<T>) -> Motion<T> {
         Motion {
             ang: self.rot.tr_mul(&m.ang),
             lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
@@ -175,8 +178,8 @@ impl Placement {
     }
 
     /// Force vector from child to parent coordinates.
-    #[inline]
-    pub fn act_force(&self, f: &Force) -> Force {
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force<T>) -> Force<T> {
         let lin = self.rot * f.lin;
         Force {
             ang: self.rot * f.ang + self.trans.cross(&lin),
@@ -191,25 +194,16 @@ impl Placement {
 /// Used both for rigid-body inertias and for articulated-body inertias (Featherstone §7.2).
 /// Units: A in kg·m², B in kg·m, C in kg.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SpatialInertia {
+pub struct SpatialInertia<T: Real = f64> {
     /// Angular–angular block (kg·m²), symmetric.
-    pub a: Mat3,
+    pub a: Mat3<T>,
     /// Angular–linear block (kg·m).
-    pub b: Mat3,
+    pub b: Mat3<T>,
     /// Linear–linear block (kg), symmetric.
-    pub c: Mat3,
+    pub c: Mat3<T>,
 }
 
 impl SpatialInertia {
-    /// The zero inertia (a massless body).
-    pub fn zero() -> SpatialInertia {
-        SpatialInertia {
-            a: Mat3::zeros(),
-            b: Mat3::zeros(),
-            c: Mat3::zeros(),
-        }
-    }
-
     /// Rigid-body inertia of mass `mass` (kg) with centre of mass `com` (m, body frame) and
     /// rotational inertia `inertia_com` about the centre of mass (kg·m², body axes)
     /// (Featherstone eq. 2.63).
@@ -221,10 +215,21 @@ impl SpatialInertia {
             c: mass * Mat3::identity(),
         }
     }
+}
+
+impl<T: Real> SpatialInertia<T> {
+    /// The zero inertia (a massless body).
+    pub fn zero() -> SpatialInertia<T> {
+        SpatialInertia {
+            a: Mat3::zeros(),
+            b: Mat3::zeros(),
+            c: Mat3::zeros(),
+        }
+    }
 
     /// Momentum `I m` of a twist `m`.
-    #[inline]
-    pub fn mul_motion(&self, m: &Motion) -> Force {
+    #[inline(always)]
+    pub fn mul_motion(&self, m: &Motion<T>) -> Force<T> {
         Force {
             ang: self.a * m.ang + self.b * m.lin,
             lin: self.b.tr_mul(&m.ang) + self.c * m.lin,
@@ -233,8 +238,8 @@ impl SpatialInertia {
 
     /// Expresses this inertia, given in a child frame, in the parent frame of `x`:
     /// `X* I X*ᵀ` with `X*` the child-to-parent force transform.
-    #[inline]
-    pub fn to_parent(&self, x: &Placement) -> SpatialInertia {
+    #[inline(always)]
+    pub fn to_parent(&self, x: &Placement<T>) -> SpatialInertia<T> {
         let r = &x.rot;
         let a = r * self.a * r.transpose();
         let b = r * self.b * r.transpose();
@@ -250,9 +255,9 @@ impl SpatialInertia {
     }
 }
 
-impl std::ops::AddAssign for SpatialInertia {
-    #[inline]
-    fn add_assign(&mut self, o: SpatialInertia) {
+impl<T: Real> std::ops::AddAssign for SpatialInertia<T> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: SpatialInertia<T>) {
         self.a += o.a;
         self.b += o.b;
         self.c += o.c;
@@ -263,17 +268,17 @@ impl std::ops::AddAssign for SpatialInertia {
 /// forming the 3×3 matrix: only the two coordinates orthogonal to the axis mix. This is the
 /// hot path of the articulated-body algorithm.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AxisRotation {
+pub struct AxisRotation<T: Real = f64> {
     /// Rotation axis: 0 = x, 1 = y, 2 = z.
     pub axis: usize,
     /// cos of the angle.
-    pub cos: f64,
+    pub cos: T,
     /// sin of the angle.
-    pub sin: f64,
+    pub sin: T,
 }
 
 #[inline(always)]
-fn rot_vec<const I: usize, const J: usize>(c: f64, s: f64, v: &Vec3) -> Vec3 {
+fn rot_vec<T: Real, const I: usize, const J: usize>(c: T, s: T, v: &Vec3<T>) -> Vec3<T> {
     let mut o = *v;
     o[I] = c * v[I] - s * v[J];
     o[J] = s * v[I] + c * v[J];
@@ -281,7 +286,7 @@ fn rot_vec<const I: usize, const J: usize>(c: f64, s: f64, v: &Vec3) -> Vec3 {
 }
 
 #[inline(always)]
-fn sandwich<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
+fn sandwich<T: Real, const I: usize, const J: usize>(c: T, s: T, m: &Mat3<T>) -> Mat3<T> {
     let mut r = *m;
     for col in 0..3 {
         let (a, b) = (m[(I, col)], m[(J, col)]);
@@ -298,7 +303,7 @@ fn sandwich<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
 }
 
 #[inline(always)]
-fn right_mul<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
+fn right_mul<T: Real, const I: usize, const J: usize>(c: T, s: T, m: &Mat3<T>) -> Mat3<T> {
     let mut r = *m;
     for row in 0..3 {
         let (a, b) = (m[(row, I)], m[(row, J)]);
@@ -308,60 +313,60 @@ fn right_mul<const I: usize, const J: usize>(c: f64, s: f64, m: &Mat3) -> Mat3 {
     r
 }
 
-impl AxisRotation {
+impl<T: Real> AxisRotation<T> {
     /// Rotation by `angle` (rad) about `axis`.
-    #[inline]
-    pub fn new(axis: usize, angle: f64) -> AxisRotation {
+    #[inline(always)]
+    pub fn new(axis: usize, angle: T) -> AxisRotation<T> {
         let (sin, cos) = angle.sin_cos();
         AxisRotation { axis, cos, sin }
     }
 
     /// `R v`.
-    #[inline]
-    pub fn apply(&self, v: &Vec3) -> Vec3 {
+    #[inline(always)]
+    pub fn apply(&self, v: &Vec3<T>) -> Vec3<T> {
         let (c, s) = (self.cos, self.sin);
         match self.axis {
-            0 => rot_vec::<1, 2>(c, s, v),
-            1 => rot_vec::<2, 0>(c, s, v),
-            _ => rot_vec::<0, 1>(c, s, v),
+            0 => rot_vec::<T, 1, 2>(c, s, v),
+            1 => rot_vec::<T, 2, 0>(c, s, v),
+            _ => rot_vec::<T, 0, 1>(c, s, v),
         }
     }
 
     /// `Rᵀ v`.
-    #[inline]
-    pub fn apply_transpose(&self, v: &Vec3) -> Vec3 {
+    #[inline(always)]
+    pub fn apply_transpose(&self, v: &Vec3<T>) -> Vec3<T> {
         let (c, s) = (self.cos, -self.sin);
         match self.axis {
-            0 => rot_vec::<1, 2>(c, s, v),
-            1 => rot_vec::<2, 0>(c, s, v),
-            _ => rot_vec::<0, 1>(c, s, v),
+            0 => rot_vec::<T, 1, 2>(c, s, v),
+            1 => rot_vec::<T, 2, 0>(c, s, v),
+            _ => rot_vec::<T, 0, 1>(c, s, v),
         }
     }
 
     /// `R M Rᵀ`.
-    #[inline]
-    pub fn sandwich(&self, m: &Mat3) -> Mat3 {
+    #[inline(always)]
+    pub fn sandwich(&self, m: &Mat3<T>) -> Mat3<T> {
         let (c, s) = (self.cos, self.sin);
         match self.axis {
-            0 => sandwich::<1, 2>(c, s, m),
-            1 => sandwich::<2, 0>(c, s, m),
-            _ => sandwich::<0, 1>(c, s, m),
+            0 => sandwich::<T, 1, 2>(c, s, m),
+            1 => sandwich::<T, 2, 0>(c, s, m),
+            _ => sandwich::<T, 0, 1>(c, s, m),
         }
     }
 
     /// `M R` (composing a parent rotation with this joint rotation).
-    #[inline]
-    pub fn right_multiply(&self, m: &Mat3) -> Mat3 {
+    #[inline(always)]
+    pub fn right_multiply(&self, m: &Mat3<T>) -> Mat3<T> {
         let (c, s) = (self.cos, self.sin);
         match self.axis {
-            0 => right_mul::<1, 2>(c, s, m),
-            1 => right_mul::<2, 0>(c, s, m),
-            _ => right_mul::<0, 1>(c, s, m),
+            0 => right_mul::<T, 1, 2>(c, s, m),
+            1 => right_mul::<T, 2, 0>(c, s, m),
+            _ => right_mul::<T, 0, 1>(c, s, m),
         }
     }
 
     /// The rotation as a matrix.
-    pub fn matrix(&self) -> Mat3 {
+    pub fn matrix(&self) -> Mat3<T> {
         self.right_multiply(&Mat3::identity())
     }
 }
@@ -395,41 +400,41 @@ impl OffsetKind {
 /// The placement of a body in its parent across a revolute joint: `p_parent = R p_child + t`
 /// with `R` a rotation about one axis and `t` the joint origin in the parent (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct JointPlacement {
+pub struct JointPlacement<T: Real = f64> {
     /// Joint rotation.
-    pub rot: AxisRotation,
+    pub rot: AxisRotation<T>,
     /// Joint origin in the parent frame, m.
-    pub trans: Vec3,
+    pub trans: Vec3<T>,
     /// Shape of `trans`.
     pub kind: OffsetKind,
 }
 
-impl Default for JointPlacement {
+impl<T: Real> Default for JointPlacement<T> {
     fn default() -> Self {
         JointPlacement {
-            rot: AxisRotation::new(0, 0.0),
+            rot: AxisRotation::new(0, T::ZERO),
             trans: Vec3::zeros(),
             kind: OffsetKind::Zero,
         }
     }
 }
 
-impl JointPlacement {
+impl<T: Real> JointPlacement<T> {
     /// `t × x`.
     #[inline(always)]
-    fn t_cross(&self, x: &Vec3) -> Vec3 {
+    fn t_cross(&self, x: &Vec3<T>) -> Vec3<T> {
         match self.kind {
             OffsetKind::Zero => Vec3::zeros(),
             OffsetKind::AlongZ => {
                 let z = self.trans.z;
-                Vec3::new(-z * x.y, z * x.x, 0.0)
+                Vec3::new(-z * x.y, z * x.x, T::ZERO)
             }
             OffsetKind::General => self.trans.cross(x),
         }
     }
 
     /// As a general [`Placement`].
-    pub fn placement(&self) -> Placement {
+    pub fn placement(&self) -> Placement<T> {
         Placement {
             rot: self.rot.matrix(),
             trans: self.trans,
@@ -437,8 +442,8 @@ impl JointPlacement {
     }
 
     /// Motion vector from parent to child coordinates.
-    #[inline]
-    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &Motion<T>) -> Motion<T> {
         Motion {
             ang: self.rot.apply_transpose(&m.ang),
             lin: self.rot.apply_transpose(&(m.lin - self.t_cross(&m.ang))),
@@ -446,8 +451,8 @@ impl JointPlacement {
     }
 
     /// Force vector from child to parent coordinates.
-    #[inline]
-    pub fn act_force(&self, f: &Force) -> Force {
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force<T>) -> Force<T> {
         let lin = self.rot.apply(&f.lin);
         Force {
             ang: self.rot.apply(&f.ang) + self.t_cross(&lin),
@@ -457,8 +462,8 @@ impl JointPlacement {
 
     /// Expresses a spatial inertia given in the child frame in the parent frame
     /// (`X* I X*ᵀ`, see [`SpatialInertia::to_parent`]).
-    #[inline]
-    pub fn inertia_to_parent(&self, i: &SpatialInertia) -> SpatialInertia {
+    #[inline(always)]
+    pub fn inertia_to_parent(&self, i: &SpatialInertia<T>) -> SpatialInertia<T> {
         let a = self.rot.sandwich(&i.a);
         let b = self.rot.sandwich(&i.b);
         let c = self.rot.sandwich(&i.c);

@@ -6,29 +6,31 @@ use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::error::{check_finite, Error};
 use crate::physics::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
+use crate::physics::real::Real;
 use crate::physics::spatial::{Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3};
 
 /// Contact memory of eq. 3.19: for each contact point, whether it touched the ground at the
 /// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).
+/// `T` = `f64` for one environment, [`crate::physics::real::Lanes`] for a lock-step batch.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactMemory {
+pub struct ContactMemory<T: Real = f64> {
     /// Whether each point was in contact (z ≤ 0, or z ≤ h(x, y) on a height field) after the
     /// previous step.
-    pub active: [bool; N_CONTACTS],
+    pub active: [T::Mask; N_CONTACTS],
     /// Touchdown point (x̂, ŷ) of each point, world frame, m; meaningful while `active`.
-    pub anchor: [[f64; 2]; N_CONTACTS],
+    pub anchor: [[T; 2]; N_CONTACTS],
     /// Ground height ẑ = h(x̂, ŷ) under each anchor, m (0 on the plane): the anchor is
     /// latched on the surface. A cache of the terrain at `anchor`, recomputed when a state is
     /// set from outside ([`crate::physics::contact::latch_anchor_heights`]).
-    pub anchor_height: [f64; N_CONTACTS],
+    pub anchor_height: [T; N_CONTACTS],
 }
 
-impl Default for ContactMemory {
+impl<T: Real> Default for ContactMemory<T> {
     fn default() -> Self {
         ContactMemory {
-            active: [false; N_CONTACTS],
-            anchor: [[0.0; 2]; N_CONTACTS],
-            anchor_height: [0.0; N_CONTACTS],
+            active: [T::mask_splat(false); N_CONTACTS],
+            anchor: [[T::ZERO; 2]; N_CONTACTS],
+            anchor_height: [T::ZERO; N_CONTACTS],
         }
     }
 }
@@ -157,51 +159,52 @@ impl State {
 }
 
 /// Scratch and per-step outputs of the dynamics (Pinocchio's `Data`), sized once for the fixed
-/// topology. Every field is in the frame its doc names.
+/// topology. Every field is in the frame its doc names. `T` = `f64` for one environment,
+/// [`crate::physics::real::Lanes`] for a lock-step batch (one environment per lane).
 #[derive(Clone, Debug)]
-pub struct Data {
+pub struct Data<T: Real = f64> {
     /// Placement of each body in its parent, `parent_from_child` (index = body; entry 0 unused).
-    pub joint_placement: [JointPlacement; N_BODIES],
+    pub joint_placement: [JointPlacement<T>; N_BODIES],
     /// Placement of each body in the world, `world_from_body`.
-    pub world_placement: [Placement; N_BODIES],
+    pub world_placement: [Placement<T>; N_BODIES],
     /// Twist of each body in its own coordinates.
-    pub velocity: [Motion; N_BODIES],
+    pub velocity: [Motion<T>; N_BODIES],
     /// Velocity-product acceleration `c_i = v_i × S q̇` of each body, body coordinates.
-    pub bias_acceleration: [Motion; N_BODIES],
+    pub bias_acceleration: [Motion<T>; N_BODIES],
     /// Articulated-body inertia of each body, body coordinates.
-    pub articulated_inertia: [SpatialInertia; N_BODIES],
+    pub articulated_inertia: [SpatialInertia<T>; N_BODIES],
     /// Articulated bias force of each body, body coordinates.
-    pub bias_force: [Force; N_BODIES],
+    pub bias_force: [Force<T>; N_BODIES],
     /// `U = I^A S` of each body's parent joint.
-    pub u_column: [Force; N_BODIES],
+    pub u_column: [Force<T>; N_BODIES],
     /// `D = Sᵀ I^A S` of each body's parent joint.
-    pub d: [f64; N_BODIES],
+    pub d: [T; N_BODIES],
     /// `u = τ − Sᵀ p^A` of each body's parent joint.
-    pub u: [f64; N_BODIES],
+    pub u: [T; N_BODIES],
     /// Spatial acceleration of each body, body coordinates, excluding gravity.
-    pub acceleration: [Motion; N_BODIES],
+    pub acceleration: [Motion<T>; N_BODIES],
     /// External wrench on each body (contacts, walking aid), body coordinates.
-    pub external_force: [Force; N_BODIES],
+    pub external_force: [Force<T>; N_BODIES],
     /// Contact memory after the step being computed (committed to the state on success).
-    pub contact_next: ContactMemory,
+    pub contact_next: ContactMemory<T>,
     /// Ground reaction force on each contact point, world frame, N (zero when not touching).
-    pub contact_force: [Vec3; N_CONTACTS],
+    pub contact_force: [Vec3<T>; N_CONTACTS],
     /// Position of each contact point, world frame, m.
-    pub contact_position: [Vec3; N_CONTACTS],
+    pub contact_position: [Vec3<T>; N_CONTACTS],
     /// Actuator (servo) torque of each joint, N·m, after clipping.
-    pub joint_torque: [f64; N_JOINTS],
+    pub joint_torque: [T; N_JOINTS],
     /// Actuator mechanical power `τ q̇` of each joint, W.
-    pub joint_power: [f64; N_JOINTS],
+    pub joint_power: [T; N_JOINTS],
     /// Walking-aid torques `(u_roll, u_pitch, u_yaw)` of eq. 5.3, N·m (zero when off).
-    pub aid_torque: [f64; 3],
+    pub aid_torque: [T; 3],
     /// Base acceleration: time derivative of the base twist in body coordinates, including
     /// gravity.
-    pub base_acceleration: Motion,
+    pub base_acceleration: Motion<T>,
     /// Joint accelerations, rad/s².
-    pub joint_acceleration: [f64; N_JOINTS],
+    pub joint_acceleration: [T; N_JOINTS],
 }
 
-impl Default for Data {
+impl<T: Real> Default for Data<T> {
     fn default() -> Self {
         Data {
             joint_placement: [JointPlacement::default(); N_BODIES],
@@ -211,18 +214,18 @@ impl Default for Data {
             articulated_inertia: [SpatialInertia::zero(); N_BODIES],
             bias_force: [Force::ZERO; N_BODIES],
             u_column: [Force::ZERO; N_BODIES],
-            d: [0.0; N_BODIES],
-            u: [0.0; N_BODIES],
+            d: [T::ZERO; N_BODIES],
+            u: [T::ZERO; N_BODIES],
             acceleration: [Motion::ZERO; N_BODIES],
             external_force: [Force::ZERO; N_BODIES],
             contact_next: ContactMemory::default(),
             contact_force: [Vec3::zeros(); N_CONTACTS],
             contact_position: [Vec3::zeros(); N_CONTACTS],
-            joint_torque: [0.0; N_JOINTS],
-            joint_power: [0.0; N_JOINTS],
-            aid_torque: [0.0; 3],
+            joint_torque: [T::ZERO; N_JOINTS],
+            joint_power: [T::ZERO; N_JOINTS],
+            aid_torque: [T::ZERO; 3],
             base_acceleration: Motion::ZERO,
-            joint_acceleration: [0.0; N_JOINTS],
+            joint_acceleration: [T::ZERO; N_JOINTS],
         }
     }
 }

@@ -4,12 +4,12 @@
 use nalgebra::UnitQuaternion;
 
 use crate::error::Error;
-use crate::physics::aid::apply_aid;
-use crate::physics::contact::apply_contacts;
-use crate::physics::dynamics::{aba_from_kinematics, forward_kinematics};
+use crate::physics::aid::apply_aid_to;
+use crate::physics::contact::{apply_contacts, apply_contacts_at};
+use crate::physics::dynamics::{aba_at, forward_kinematics, forward_kinematics_at, Configuration};
 use crate::physics::model::{Model, N_JOINTS};
-use crate::physics::servo::joint_torques;
-use crate::physics::spatial::Vec3;
+use crate::physics::servo::joint_torques_at;
+use crate::physics::spatial::{Force, Mat3, Vec3};
 use crate::physics::state::{Data, State};
 
 /// What drives the robot during a step.
@@ -87,25 +87,59 @@ pub fn step(
     data: &mut Data,
     controls: &Controls,
 ) -> Result<(), Error> {
-    forward_kinematics(model, state, data);
-    apply_contacts(model, state, data);
-    if controls.push_force != Vec3::zeros() {
-        // At the trunk's centre of mass, so no moment; body coordinates like every wrench.
-        data.external_force[0].lin += data.world_placement[0].rot.tr_mul(&controls.push_force);
-    }
-    if controls.aid {
-        apply_aid(model, state, data);
-    } else {
-        data.aid_torque = [0.0; 3];
-    }
-    let tau = joint_torques(
+    let config = Configuration::of(state);
+    forward_kinematics_at(model, &config, data);
+    apply_contacts_at(model, &state.contact, data);
+    let rot = data.world_placement[0].rot;
+    apply_trunk_controls(
         model,
         state,
+        controls,
+        &rot,
+        &mut data.external_force[0],
+        &mut data.aid_torque,
+    );
+    let tau = joint_torques_at(
+        model,
+        &config.q,
+        &config.qd,
         &controls.joint_reference,
         controls.servos,
         data,
     );
-    aba_from_kinematics(model, data, &tau, state.time)?;
+    if !aba_at(model, data, &tau) {
+        return Err(Error::Diverged { time: state.time });
+    }
+    integrate(model, state, data)
+}
+
+/// Adds the push (`controls.push_force`, world, at the trunk's centre of mass) and, if on,
+/// the walking aid (eq. 5.3) to the trunk's external wrench `trunk` (base coordinates;
+/// `world_r_base` is the base orientation), and records the aid torques in `aid_torque`
+/// (zero when off).
+pub fn apply_trunk_controls(
+    model: &Model,
+    state: &State,
+    controls: &Controls,
+    world_r_base: &Mat3,
+    trunk: &mut Force,
+    aid_torque: &mut [f64; 3],
+) {
+    if controls.push_force != Vec3::zeros() {
+        // At the trunk's centre of mass, so no moment; body coordinates like every wrench.
+        trunk.lin += world_r_base.tr_mul(&controls.push_force);
+    }
+    if controls.aid {
+        apply_aid_to(model, state, trunk, aid_torque);
+    } else {
+        *aid_torque = [0.0; 3];
+    }
+}
+
+/// The integration half of [`step`]: from the accelerations in `data` (after the dynamics),
+/// semi-implicit Euler as documented there, committing `data.contact_next`. On a non-finite
+/// or out-of-bound result the state is left unchanged and [`Error::Diverged`] returned.
+pub fn integrate(model: &Model, state: &mut State, data: &Data) -> Result<(), Error> {
     let dt = model.dt();
     let acc = &data.base_acceleration;
     let lin = state.base_linear_velocity + dt * acc.lin;
