@@ -7,6 +7,7 @@ pub mod aid;
 pub mod coefficients;
 pub mod contact;
 pub mod dynamics;
+pub mod lanes;
 pub mod model;
 pub mod perturb;
 pub mod real;

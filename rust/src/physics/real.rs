@@ -164,10 +164,25 @@ impl Real for f64 {
 #[repr(transparent)]
 pub struct Lanes<const W: usize>(pub [f64; W]);
 
-/// Per-lane truth values.
+/// Per-lane truth values, as all-ones (true) or all-zeros (false) 64-bit words, so that
+/// comparisons and [`Real::select`] compile to vector compares and bitwise blends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(transparent)]
-pub struct LaneMask<const W: usize>(pub [bool; W]);
+pub struct LaneMask<const W: usize>(pub [u64; W]);
+
+impl<const W: usize> LaneMask<W> {
+    /// The mask with lane `i` set to `b[i]`.
+    #[inline(always)]
+    pub fn from_bools(b: [bool; W]) -> LaneMask<W> {
+        LaneMask(b.map(|x| if x { u64::MAX } else { 0 }))
+    }
+
+    /// Whether lane `i` holds.
+    #[inline(always)]
+    pub fn get(self, i: usize) -> bool {
+        self.0[i] != 0
+    }
+}
 
 macro_rules! lane_binop {
     ($tr:ident, $f:ident, $atr:ident, $af:ident, $op:tt) => {
@@ -225,7 +240,11 @@ impl<const W: usize> BitAnd for LaneMask<W> {
     type Output = LaneMask<W>;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
-        LaneMask(std::array::from_fn(|i| self.0[i] & o.0[i]))
+        let mut r = self.0;
+        for i in 0..W {
+            r[i] &= o.0[i];
+        }
+        LaneMask(r)
     }
 }
 
@@ -233,7 +252,11 @@ impl<const W: usize> BitOr for LaneMask<W> {
     type Output = LaneMask<W>;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
-        LaneMask(std::array::from_fn(|i| self.0[i] | o.0[i]))
+        let mut r = self.0;
+        for i in 0..W {
+            r[i] |= o.0[i];
+        }
+        LaneMask(r)
     }
 }
 
@@ -257,7 +280,11 @@ impl<const W: usize> Lanes<W> {
 
     #[inline(always)]
     fn compare(self, o: Self, f: impl Fn(f64, f64) -> bool) -> LaneMask<W> {
-        LaneMask(std::array::from_fn(|i| f(self.0[i], o.0[i])))
+        let mut r = [0u64; W];
+        for i in 0..W {
+            r[i] = if f(self.0[i], o.0[i]) { u64::MAX } else { 0 };
+        }
+        LaneMask(r)
     }
 }
 
@@ -323,23 +350,21 @@ impl<const W: usize> Real for Lanes<W> {
     fn select(m: LaneMask<W>, a: Self, b: Self) -> Self {
         let mut r = b.0;
         for i in 0..W {
-            if m.0[i] {
-                r[i] = a.0[i];
-            }
+            r[i] = f64::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]));
         }
         Lanes(r)
     }
     #[inline(always)]
     fn mask_splat(b: bool) -> LaneMask<W> {
-        LaneMask([b; W])
+        LaneMask([if b { u64::MAX } else { 0 }; W])
     }
     #[inline(always)]
     fn any(m: LaneMask<W>) -> bool {
-        m.0.iter().any(|b| *b)
+        m.0.iter().fold(0, |a, b| a | b) != 0
     }
     #[inline(always)]
     fn mask_lane(m: LaneMask<W>, i: usize) -> bool {
-        m.0[i]
+        m.get(i)
     }
 }
 
