@@ -10,6 +10,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::error::Error;
+use crate::physics::lanes::Backend;
 use crate::task::action::Units;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
@@ -54,6 +55,15 @@ pub trait BatchEnv: Clone + Send {
     fn ended(step: &Self::Step) -> bool;
     /// The result an autoreset step reports (it did nothing), after `previous`.
     fn autoreset_step(&self, previous: &Self::Step) -> Self::Step;
+    /// One step of each `(env, action)` of a group of at most [`Backend::width`]: by default
+    /// one after another; `QuadTrot-v0` runs the group in lock-step SIMD lanes
+    /// ([`crate::task::lanes`]), with the same bits.
+    fn step_group(
+        envs: &mut [(&mut Self, &[f64])],
+        _backend: Backend,
+    ) -> Result<Vec<Self::Step>, Error> {
+        envs.iter_mut().map(|(e, a)| e.step(a)).collect()
+    }
 }
 
 impl BatchEnv for EnvCore {
@@ -90,6 +100,12 @@ impl BatchEnv for EnvCore {
             ..StepResult::zero()
         }
     }
+    fn step_group(
+        envs: &mut [(&mut EnvCore, &[f64])],
+        backend: Backend,
+    ) -> Result<Vec<StepResult>, Error> {
+        crate::task::lanes::step_envs(envs, backend)
+    }
 }
 
 /// A batch of environments with Gymnasium's NEXT_STEP autoreset: the step after a
@@ -99,6 +115,7 @@ pub struct Batch<E: BatchEnv = EnvCore> {
     envs: Vec<E>,
     pending_reset: Vec<bool>,
     pool: rayon::ThreadPool,
+    backend: Backend,
     obs_dim: usize,
     /// Observations, row-major (n, observation_dim).
     pub observations: Vec<f64>,
@@ -141,6 +158,7 @@ impl<E: BatchEnv> Batch<E> {
             envs,
             pending_reset: vec![false; n],
             pool: thread_pool(threads)?,
+            backend: crate::physics::lanes::backend()?,
             obs_dim,
             observations: vec![0.0; n * obs_dim],
             results: vec![initial; n],
@@ -229,6 +247,8 @@ impl<E: BatchEnv> Batch<E> {
         }
         crate::error::check_finite("actions", actions)?;
         let d = self.obs_dim;
+        let w = self.backend.width();
+        let backend = self.backend;
         let obs = &mut self.observations;
         let results = &mut self.results;
         let summaries = &mut self.summaries;
@@ -236,28 +256,40 @@ impl<E: BatchEnv> Batch<E> {
         let pending = &mut self.pending_reset;
         self.pool.install(|| {
             self.envs
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(d))
-                .zip(actions.par_chunks(dim))
-                .zip(results.par_iter_mut())
-                .zip(summaries.par_iter_mut())
-                .zip(was_reset.par_iter_mut())
-                .zip(pending.par_iter_mut())
-                .try_for_each(|((((((env, o), a), r), s), reset), p)| {
-                    if *p {
-                        env.reset_with_rng();
-                        *r = env.autoreset_step(r);
-                        *reset = true;
-                        *p = false;
-                    } else {
-                        *r = env.step(a)?;
-                        *reset = false;
-                        if E::ended(r) {
-                            *s = env.summary();
-                            *p = true;
+                .par_chunks_mut(w)
+                .zip(obs.par_chunks_mut(d * w))
+                .zip(actions.par_chunks(dim * w))
+                .zip(results.par_chunks_mut(w))
+                .zip(summaries.par_chunks_mut(w))
+                .zip(was_reset.par_chunks_mut(w))
+                .zip(pending.par_chunks_mut(w))
+                .try_for_each(|((((((envs, o), a), r), s), reset), p)| {
+                    let mut stepping = Vec::with_capacity(envs.len());
+                    let mut index = Vec::with_capacity(envs.len());
+                    for (k, env) in envs.iter_mut().enumerate() {
+                        if p[k] {
+                            env.reset_with_rng();
+                            r[k] = env.autoreset_step(&r[k]);
+                            reset[k] = true;
+                            p[k] = false;
+                        } else {
+                            stepping.push((env, &a[k * dim..(k + 1) * dim]));
+                            index.push(k);
                         }
                     }
-                    env.observation(o);
+                    let steps = E::step_group(&mut stepping, backend)?;
+                    drop(stepping);
+                    for (k, step) in index.into_iter().zip(steps) {
+                        r[k] = step;
+                        reset[k] = false;
+                        if E::ended(&step) {
+                            s[k] = envs[k].summary();
+                            p[k] = true;
+                        }
+                    }
+                    for (k, env) in envs.iter().enumerate() {
+                        env.observation(&mut o[k * d..(k + 1) * d]);
+                    }
                     Ok(())
                 })
         })
@@ -288,6 +320,18 @@ pub fn evaluate(
     let model = Arc::new(config.build_model()?);
     let template = EnvCore::new(Arc::new(config), model)?;
     let pool = thread_pool(threads)?;
+    if let Backend::Lanes(isa) = crate::physics::lanes::backend()? {
+        return crate::task::lanes::evaluate_lanes(
+            &template,
+            actions,
+            seeds,
+            units,
+            cancel,
+            isa,
+            Backend::Lanes(isa).width(),
+            &pool,
+        );
+    }
     pool.install(|| {
         actions
             .par_chunks(dim)

@@ -28,12 +28,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
-use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
+use crate::gait::closed_loop::{FallCriterion, Walker};
 use crate::gait::cpg::CpgParams;
 use crate::gait::pose::standing_state;
+use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
 use crate::physics::perturb::{standard_normal, PushSchedule, Pusher};
 use crate::physics::state::{Data, State};
+use crate::physics::step::Controls;
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 pub use crate::task::config::EnvConfig;
 use crate::task::fitness::{Fitness, FitnessAccumulator};
@@ -80,6 +82,20 @@ pub struct EnvCore {
     base_model: std::sync::Arc<Model>,
     pusher: Pusher,
     obs_noise: [f64; crate::task::observation::OBS_DIM],
+    /// The decision in progress ([`EnvCore::begin_decision`] to [`EnvCore::finish_decision`]).
+    decision: Decision,
+    /// The controls of the physics step in progress ([`EnvCore::next_lane`]).
+    controls: Controls,
+}
+
+/// Where a decision's physics stands.
+#[derive(Clone, Copy, Debug, Default)]
+struct Decision {
+    /// Trunk x (m) and episode time (s) when it began.
+    x0: f64,
+    t0: f64,
+    /// Physics steps still to run (0: the decision's physics is over).
+    remaining: usize,
 }
 
 impl EnvCore {
@@ -140,6 +156,8 @@ impl EnvCore {
             base_model: model.clone(),
             pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
             obs_noise: [0.0; crate::task::observation::OBS_DIM],
+            decision: Decision::default(),
+            controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
         };
         env.reset(0);
         Ok(env)
@@ -281,6 +299,19 @@ impl EnvCore {
     }
 
     fn step_in(&mut self, action: &[f64], units: Units) -> Result<StepResult, Error> {
+        self.begin_decision(action, units)?;
+        while let Some(lane) = self.next_lane() {
+            let stepped = crate::physics::step::step(lane.model, lane.state, lane.data, lane.controls);
+            self.after_physics(stepped);
+        }
+        Ok(self.finish_decision())
+    }
+
+    /// Starts a decision with `action` in `units` (checked; on error nothing changes): the
+    /// first part of [`EnvCore::step`], which [`EnvCore::next_lane`],
+    /// [`EnvCore::after_physics`] and [`EnvCore::finish_decision`] complete. A lock-step batch
+    /// ([`crate::task::lanes`]) interleaves these for several environments.
+    pub fn begin_decision(&mut self, action: &[f64], units: Units) -> Result<(), Error> {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         let (params, offsets) = self.action_to_cpg(action, units);
         self.walker.set_params(params)?;
@@ -293,44 +324,68 @@ impl EnvCore {
                 .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
         }
         self.step_size = params.step_size;
-        let dt = self.model.dt();
-        let aid = self.config.virtual_aid;
-        let (x0, t0) = (self.state.base_position.x, self.acc.time);
+        self.decision = Decision {
+            x0: self.state.base_position.x,
+            t0: self.acc.time,
+            remaining: self.config.decision_steps,
+        };
+        Ok(())
+    }
+
+    /// The next physics step of the decision in progress, as a lane (its controls drawn:
+    /// the CPG's references and the push), or `None` when the decision's physics is over.
+    pub fn next_lane(&mut self) -> Option<Lane<'_>> {
+        if self.decision.remaining == 0 {
+            return None;
+        }
+        self.controls = Controls::holding(self.walker.joint_reference(), self.config.virtual_aid);
+        if self.config.push.is_on() {
+            self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
+        }
+        Some(Lane {
+            model: &self.model,
+            state: &mut self.state,
+            data: &mut self.data,
+            controls: &self.controls,
+        })
+    }
+
+    /// Completes the physics step of [`EnvCore::next_lane`] whose outcome is `stepped`:
+    /// advances the CPG, accumulates the fitness and applies the fall test.
+    pub fn after_physics(&mut self, stepped: Result<(), Error>) {
+        if stepped.is_err() {
+            self.diverged = true;
+            self.decision.remaining = 0;
+            return;
+        }
+        self.walker.cpg.step(self.model.dt());
+        self.walker.update_references(&self.model);
+        self.acc.add_step(self.model.dt(), &self.data, &self.state);
+        if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
+            self.fell = true;
+            self.decision.remaining = 0;
+            return;
+        }
+        self.decision.remaining -= 1;
+    }
+
+    /// Whether the decision in progress has physics steps left.
+    pub fn decision_pending(&self) -> bool {
+        self.decision.remaining > 0
+    }
+
+    /// The model in use (shared; a randomised reset replaces it).
+    pub fn model_arc(&self) -> &std::sync::Arc<Model> {
+        &self.model
+    }
+
+    /// Ends the decision whose physics is over and returns its step result.
+    pub fn finish_decision(&mut self) -> StepResult {
+        let Decision { x0, t0, .. } = self.decision;
         let mut result = StepResult {
-            step_size: params.step_size,
+            step_size: self.step_size,
             ..StepResult::zero()
         };
-        let pushes = self.config.push.is_on();
-        for _ in 0..self.config.decision_steps {
-            let stepped = if pushes {
-                let push = self.pusher.force_at(self.state.time, &mut self.rng);
-                crate::task::perturbation_spec::pushed_walk_step(
-                    &self.model,
-                    &mut self.state,
-                    &mut self.data,
-                    &mut self.walker,
-                    aid,
-                    push,
-                )
-            } else {
-                walk_step(
-                    &self.model,
-                    &mut self.state,
-                    &mut self.data,
-                    &mut self.walker,
-                    aid,
-                )
-            };
-            if stepped.is_err() {
-                self.diverged = true;
-                break;
-            }
-            self.acc.add_step(dt, &self.data, &self.state);
-            if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
-                self.fell = true;
-                break;
-            }
-        }
         self.decisions += 1;
         self.draw_observation_noise();
         let c = &self.config;
@@ -362,7 +417,7 @@ impl EnvCore {
             result.x_velocity = (result.x_position - x0) / elapsed;
         }
         self.done = result.terminated || result.truncated;
-        Ok(result)
+        result
     }
 
     /// What reproduces the episode so far: the generator as it was at the episode's reset and

@@ -10,6 +10,7 @@ pub mod batch;
 pub mod config;
 pub mod env;
 pub mod fitness;
+pub mod lanes;
 pub mod observation;
 pub mod outcome;
 pub mod perturbation_spec;

@@ -1,0 +1,260 @@
+//! `QuadTrot-v0` environments stepped in lock-step SIMD lanes ([`crate::physics::lanes`]): the
+//! batch fitness evaluation ([`crate::task::batch::evaluate`]) and the native vector env's
+//! step ([`crate::task::batch::Batch::step`]) run groups of `W` environments, one per lane,
+//! each physics step of the group one [`step_lanes`] call. Every environment keeps its own
+//! state, generator and model, and the lanes give the scalar step's bits, so the results are
+//! those of the environments stepped alone, whatever the grouping, the width or the threads.
+//!
+//! Environments of one group need not be at the same point: a lane whose decision's physics
+//! ended (its decision interval done, a fall, a divergence) is idle (masked) until the group's
+//! others finish theirs; in [`evaluate`] a lane whose episode ended takes the next episode of
+//! the queue at once.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::error::Error;
+use crate::physics::lanes::{step_lanes, Backend, Isa, Lane, LaneModel, LaneScratch};
+use crate::physics::model::Model;
+use crate::task::action::Units;
+use crate::task::env::{EnvCore, EpisodeSummary, StepResult};
+
+/// A group of `W` lanes: the packed models (re-packed when a lane's model changes, e.g. at a
+/// randomised reset) and the scratch.
+struct LaneGroup<const W: usize> {
+    model: LaneModel<W>,
+    packed: [Option<Arc<Model>>; W],
+    scratch: Box<LaneScratch<W>>,
+    isa: Isa,
+}
+
+impl<const W: usize> LaneGroup<W> {
+    fn new(model: &Model, isa: Isa) -> LaneGroup<W> {
+        LaneGroup {
+            model: LaneModel::new(model),
+            packed: std::array::from_fn(|_| None),
+            scratch: LaneScratch::new(),
+            isa,
+        }
+    }
+
+    /// One physics step of every environment of `envs` (at most `W`; `None` = idle lane)
+    /// whose decision has physics left. Returns whether any stepped.
+    fn step(&mut self, envs: &mut [Option<&mut EnvCore>]) -> Result<bool, Error> {
+        for (l, env) in envs.iter().enumerate() {
+            if let Some(env) = env {
+                let model = env.model_arc();
+                if !self.packed[l].as_ref().is_some_and(|p| Arc::ptr_eq(p, model)) {
+                    self.model.set_lane(l, model)?;
+                    self.packed[l] = Some(model.clone());
+                }
+            }
+        }
+        let mut it = envs.iter_mut();
+        let mut lanes: [Option<Lane<'_>>; W] = std::array::from_fn(|_| {
+            it.next()
+                .and_then(|e| e.as_mut())
+                .and_then(|e| e.next_lane())
+        });
+        let any = lanes.iter().any(Option::is_some);
+        if !any {
+            return Ok(false);
+        }
+        let results = step_lanes(&self.model, &mut lanes, &mut self.scratch, self.isa);
+        drop(lanes);
+        for (env, r) in envs.iter_mut().zip(results) {
+            if let (Some(env), Some(r)) = (env, r) {
+                env.after_physics(r);
+            }
+        }
+        Ok(true)
+    }
+}
+
+/// Runs one decision of every `(env, action)` of a group (at most `W`) in lock-step.
+fn decide_group<const W: usize>(
+    group: &mut LaneGroup<W>,
+    envs: &mut [(&mut EnvCore, &[f64])],
+    units: Units,
+) -> Result<Vec<StepResult>, Error> {
+    for (env, action) in envs.iter_mut() {
+        env.begin_decision(action, units)?;
+    }
+    let mut refs: Vec<Option<&mut EnvCore>> = envs.iter_mut().map(|(e, _)| Some(&mut **e)).collect();
+    while group.step(&mut refs)? {}
+    Ok(refs
+        .into_iter()
+        .map(|e| e.expect("every lane is busy").finish_decision())
+        .collect())
+}
+
+/// One decision of each `(env, action)` (normalised actions), in lock-step groups of the
+/// backend's width (one by one for [`Backend::Scalar`]).
+pub fn step_envs(
+    envs: &mut [(&mut EnvCore, &[f64])],
+    backend: Backend,
+) -> Result<Vec<StepResult>, Error> {
+    let Some(first) = envs.first() else {
+        return Ok(Vec::new());
+    };
+    match backend {
+        Backend::Scalar => envs.iter_mut().map(|(e, a)| e.step(a)).collect(),
+        Backend::Lanes(isa) if backend.width() == 8 => {
+            let mut g = LaneGroup::<8>::new(first.0.model(), isa);
+            chunked(envs, 8, |c| decide_group(&mut g, c, Units::Normalized))
+        }
+        Backend::Lanes(isa) => {
+            let mut g = LaneGroup::<4>::new(first.0.model(), isa);
+            chunked(envs, 4, |c| decide_group(&mut g, c, Units::Normalized))
+        }
+    }
+}
+
+fn chunked<T, R>(
+    items: &mut [T],
+    width: usize,
+    mut f: impl FnMut(&mut [T]) -> Result<Vec<R>, Error>,
+) -> Result<Vec<R>, Error> {
+    let mut out = Vec::with_capacity(items.len());
+    for c in items.chunks_mut(width) {
+        out.extend(f(c)?);
+    }
+    Ok(out)
+}
+
+/// The episodes of [`crate::task::batch::evaluate`] on lock-step lanes: `threads` workers each
+/// run one group of `W` lanes over a shared queue of episodes (episode `i`: `template` reset
+/// with `seeds[i]`, `actions` row `i` held), a lane taking the next episode as soon as its own
+/// ends. Results in episode order; the first failing episode's error otherwise.
+pub fn evaluate_lanes(
+    template: &EnvCore,
+    actions: &[f64],
+    seeds: &[u64],
+    units: Units,
+    cancel: &AtomicBool,
+    isa: Isa,
+    width: usize,
+    pool: &rayon::ThreadPool,
+) -> Result<Vec<EpisodeSummary>, Error> {
+    let n = seeds.len();
+    let next = AtomicUsize::new(0);
+    let workers = pool.current_num_threads().clamp(1, n.div_ceil(width).max(1));
+    let job = Job {
+        template,
+        actions,
+        seeds,
+        units,
+        cancel,
+        next: &next,
+    };
+    let parts: Vec<Vec<(usize, Result<EpisodeSummary, Error>)>> = pool.install(|| {
+        (0..workers)
+            .into_par_iter()
+            .map(|_| {
+                if width == 8 {
+                    job.run(&mut LaneGroup::<8>::new(template.model(), isa))
+                } else {
+                    job.run(&mut LaneGroup::<4>::new(template.model(), isa))
+                }
+            })
+            .collect()
+    });
+    let mut out: Vec<Option<Result<EpisodeSummary, Error>>> = (0..n).map(|_| None).collect();
+    for (i, r) in parts.into_iter().flatten() {
+        out[i] = Some(r);
+    }
+    out.into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(interrupted())))
+        .collect()
+}
+
+fn interrupted() -> Error {
+    Error::invalid("evaluate", "interrupted", "no interrupt")
+}
+
+/// The shared queue of [`evaluate_lanes`].
+struct Job<'a> {
+    template: &'a EnvCore,
+    actions: &'a [f64],
+    seeds: &'a [u64],
+    units: Units,
+    cancel: &'a AtomicBool,
+    next: &'a AtomicUsize,
+}
+
+impl Job<'_> {
+    /// Starts the next episode of the queue in `env`; its index, or `None` when the queue
+    /// is empty (or an episode failed to start, whose error is pushed to `out`).
+    fn start(
+        &self,
+        env: &mut EnvCore,
+        out: &mut Vec<(usize, Result<EpisodeSummary, Error>)>,
+    ) -> Option<usize> {
+        loop {
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if i >= self.seeds.len() {
+                return None;
+            }
+            env.reset(self.seeds[i]);
+            match env.begin_decision(self.action(i), self.units) {
+                Ok(()) => return Some(i),
+                Err(e) => out.push((i, Err(e))),
+            }
+        }
+    }
+
+    fn action(&self, i: usize) -> &[f64] {
+        let dim = self.actions.len() / self.seeds.len();
+        &self.actions[i * dim..(i + 1) * dim]
+    }
+
+    fn run<const W: usize>(
+        &self,
+        group: &mut LaneGroup<W>,
+    ) -> Vec<(usize, Result<EpisodeSummary, Error>)> {
+        let mut out = Vec::new();
+        let mut envs: Vec<EnvCore> = (0..W).map(|_| self.template.clone()).collect();
+        let mut jobs: Vec<Option<usize>> = envs
+            .iter_mut()
+            .map(|e| self.start(e, &mut out))
+            .collect();
+        while jobs.iter().any(Option::is_some) {
+            if self.cancel.load(Ordering::Relaxed) {
+                return out;
+            }
+            let stepped = {
+                let mut refs: Vec<Option<&mut EnvCore>> = envs
+                    .iter_mut()
+                    .zip(&jobs)
+                    .map(|(e, j)| j.map(|_| e))
+                    .collect();
+                group.step(&mut refs)
+            };
+            if let Err(e) = stepped {
+                for j in jobs.iter_mut().filter_map(Option::take) {
+                    out.push((j, Err(e.clone())));
+                }
+                return out;
+            }
+            for (env, job) in envs.iter_mut().zip(jobs.iter_mut()) {
+                let Some(i) = *job else { continue };
+                if env.decision_pending() {
+                    continue;
+                }
+                env.finish_decision();
+                if !env.is_done() {
+                    if let Err(e) = env.begin_decision(self.action(i), self.units) {
+                        out.push((i, Err(e)));
+                        *job = self.start(env, &mut out);
+                    }
+                    continue;
+                }
+                out.push((i, Ok(env.summary())));
+                *job = self.start(env, &mut out);
+            }
+        }
+        out
+    }
+}
