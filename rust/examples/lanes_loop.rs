@@ -65,7 +65,6 @@ fn lanes<const W: usize>(
             {
                 r.expect("no divergence");
             }
-            drop(group);
             for (_, w, _) in chunk.iter_mut() {
                 w.cpg.step(model.dt());
                 w.update_references(model);

@@ -225,8 +225,8 @@ fn cholesky_solve<T: Real>(m: &mut [[T; 6]; 6], b: &mut [T; 6]) -> T::Mask {
     for j in 0..6 {
         for k in 0..j {
             let factor = -m[j][k];
-            for i in j..6 {
-                m[i][j] = factor * m[i][k] + m[i][j];
+            for row in m.iter_mut().skip(j) {
+                row[j] = factor * row[k] + row[j];
             }
         }
         let diag = m[j][j];

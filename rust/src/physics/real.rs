@@ -14,6 +14,10 @@
 //! [`Real::select`] picks per lane, so a lane whose foot is in the air and one whose foot is
 //! on the ground go through the same instructions (the masked penalty force of eq. 3.17).
 
+// Lane loops index several arrays by the lane (or joint) number in step: the shape the
+// vectoriser turns into one vector instruction per operation.
+#![allow(clippy::needless_range_loop)]
+
 use std::fmt::Debug;
 use std::ops::{
     Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,

@@ -167,6 +167,17 @@ impl<E: BatchEnv> Batch<E> {
         })
     }
 
+    /// How the sub-envs' physics is stepped (default: `QUADGAIT_SIMD`, see
+    /// [`crate::physics::lanes::backend`]).
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// Sets how the sub-envs' physics is stepped (the results are the same bits either way).
+    pub fn set_backend(&mut self, backend: Backend) {
+        self.backend = backend;
+    }
+
     /// Number of sub-environments.
     pub fn len(&self) -> usize {
         self.envs.len()
@@ -327,8 +338,7 @@ pub fn evaluate(
             seeds,
             units,
             cancel,
-            isa,
-            Backend::Lanes(isa).width(),
+            (isa, Backend::Lanes(isa).width()),
             &pool,
         );
     }

@@ -46,7 +46,10 @@ impl<const W: usize> LaneGroup<W> {
         for (l, env) in envs.iter().enumerate() {
             if let Some(env) = env {
                 let model = env.model_arc();
-                if !self.packed[l].as_ref().is_some_and(|p| Arc::ptr_eq(p, model)) {
+                if !self.packed[l]
+                    .as_ref()
+                    .is_some_and(|p| Arc::ptr_eq(p, model))
+                {
                     self.model.set_lane(l, model)?;
                     self.packed[l] = Some(model.clone());
                 }
@@ -63,7 +66,6 @@ impl<const W: usize> LaneGroup<W> {
             return Ok(false);
         }
         let results = step_lanes(&self.model, &mut lanes, &mut self.scratch, self.isa);
-        drop(lanes);
         for (env, r) in envs.iter_mut().zip(results) {
             if let (Some(env), Some(r)) = (env, r) {
                 env.after_physics(r);
@@ -82,7 +84,8 @@ fn decide_group<const W: usize>(
     for (env, action) in envs.iter_mut() {
         env.begin_decision(action, units)?;
     }
-    let mut refs: Vec<Option<&mut EnvCore>> = envs.iter_mut().map(|(e, _)| Some(&mut **e)).collect();
+    let mut refs: Vec<Option<&mut EnvCore>> =
+        envs.iter_mut().map(|(e, _)| Some(&mut **e)).collect();
     while group.step(&mut refs)? {}
     Ok(refs
         .into_iter()
@@ -127,20 +130,23 @@ fn chunked<T, R>(
 /// The episodes of [`crate::task::batch::evaluate`] on lock-step lanes: `threads` workers each
 /// run one group of `W` lanes over a shared queue of episodes (episode `i`: `template` reset
 /// with `seeds[i]`, `actions` row `i` held), a lane taking the next episode as soon as its own
-/// ends. Results in episode order; the first failing episode's error otherwise.
+/// ends; `lanes` = (instruction set, `W` = 4 or 8). Results in episode order; the first
+/// failing episode's error otherwise.
 pub fn evaluate_lanes(
     template: &EnvCore,
     actions: &[f64],
     seeds: &[u64],
     units: Units,
     cancel: &AtomicBool,
-    isa: Isa,
-    width: usize,
+    lanes: (Isa, usize),
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<EpisodeSummary>, Error> {
+    let (isa, width) = lanes;
     let n = seeds.len();
     let next = AtomicUsize::new(0);
-    let workers = pool.current_num_threads().clamp(1, n.div_ceil(width).max(1));
+    let workers = pool
+        .current_num_threads()
+        .clamp(1, n.div_ceil(width).max(1));
     let job = Job {
         template,
         actions,
@@ -216,10 +222,8 @@ impl Job<'_> {
     ) -> Vec<(usize, Result<EpisodeSummary, Error>)> {
         let mut out = Vec::new();
         let mut envs: Vec<EnvCore> = (0..W).map(|_| self.template.clone()).collect();
-        let mut jobs: Vec<Option<usize>> = envs
-            .iter_mut()
-            .map(|e| self.start(e, &mut out))
-            .collect();
+        let mut jobs: Vec<Option<usize>> =
+            envs.iter_mut().map(|e| self.start(e, &mut out)).collect();
         while jobs.iter().any(Option::is_some) {
             if self.cancel.load(Ordering::Relaxed) {
                 return out;

@@ -30,11 +30,23 @@ impl Isa {
     }
 
     /// The widest available.
-    pub fn detect() -> Isa {
+    pub fn widest() -> Isa {
         [Isa::Avx512, Isa::Avx2]
             .into_iter()
             .find(|i| i.available())
             .unwrap_or(Isa::Baseline)
+    }
+
+    /// The fastest available for the lanes: AVX2 where the CPU has it, else the baseline.
+    /// AVX-512 is not chosen by default: its eight lanes double the working set of a group
+    /// (≈ 80 kB, beyond a 48 kB L1 data cache), and on the Sapphire Rapids machine of
+    /// BENCHMARKS.md `evaluate` ran 0.7× the scalar path with it against 1.3× with AVX2.
+    pub fn detect() -> Isa {
+        if Isa::Avx2.available() {
+            Isa::Avx2
+        } else {
+            Isa::Baseline
+        }
     }
 
     /// Name as in `QUADGAIT_SIMD`.
@@ -74,7 +86,7 @@ impl Backend {
         }
     }
 
-    /// Parses a `QUADGAIT_SIMD` value: `auto` (the widest available), `off`, `baseline`,
+    /// Parses a `QUADGAIT_SIMD` value: `auto` ([`Isa::detect`]), `off`, `baseline`,
     /// `avx2` or `avx512`.
     ///
     /// # Errors
@@ -100,7 +112,7 @@ impl Backend {
                 value,
                 &format!(
                     "an instruction set this CPU has (widest: {})",
-                    Isa::detect().name()
+                    Isa::widest().name()
                 ),
             ));
         }

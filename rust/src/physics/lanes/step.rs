@@ -1,5 +1,9 @@
 //! One lock-step physics step of `W` lanes ([`step_lanes`]).
 
+// Lane loops index several arrays by the lane (or joint) number in step: the shape the
+// vectoriser turns into one vector instruction per operation.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::Error;
 use crate::physics::contact::apply_contacts_at;
 use crate::physics::dynamics::{aba_at, forward_kinematics_at, Configuration};
