@@ -24,6 +24,7 @@ from quadgait_env._core import (
     forward_dynamics,
     mass_matrix,
     robot_urdf,
+    simd_backend,
     simulate,
     simulate_batch,
 )
@@ -73,6 +74,7 @@ __all__ = [
     "forward_dynamics",
     "mass_matrix",
     "robot_urdf",
+    "simd_backend",
     "simulate",
     "simulate_batch",
     "spec",

@@ -1055,6 +1055,16 @@ class QuadCpgBatchHandle:
             ValueError: ``i`` out of range.
         """
 
+def simd_backend() -> tuple[str, int]:
+    """The physics backend of batches and ``evaluate``, and its lanes per group: ``("off", 1)``
+    (scalar) or the SIMD instruction set (``"baseline"``, ``"avx2"``, ``"avx512"``) with 4 or 8
+    lanes, from the environment variable ``QUADGAIT_SIMD`` (``auto`` by default: AVX2 where
+    the CPU has it). Every backend gives the same bits.
+
+    Raises:
+        ValueError: ``QUADGAIT_SIMD`` names no backend, or one this CPU lacks.
+    """
+
 def evaluate(
     config: Mapping[str, Any],
     actions: NDArray[np.float64],

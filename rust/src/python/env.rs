@@ -520,9 +520,23 @@ pub fn evaluate<'py>(
 }
 
 /// Registers the env classes and functions in the native module.
+/// The physics backend batches use: `"off"` (scalar) or the instruction set of the lock-step
+/// SIMD lanes (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable
+/// `QUADGAIT_SIMD` (`auto`, the default, picks AVX2 where the CPU has it). Every backend gives
+/// the same bits.
+///
+/// Raises:
+///     ValueError: `QUADGAIT_SIMD` names no backend, or one this CPU lacks.
+#[pyfunction]
+fn simd_backend() -> PyResult<(&'static str, usize)> {
+    let b = crate::physics::lanes::backend().map_err(to_py_err)?;
+    Ok((b.name(), b.width()))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCoreHandle>()?;
     m.add_class::<BatchHandle>()?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_backend, m)?)?;
     Ok(())
 }

@@ -1,0 +1,59 @@
+"""The lock-step SIMD lanes against the scalar fallback, from Python (issue 13).
+
+``QUADGAIT_SIMD`` is read when a batch or an ``evaluate`` call starts, so each backend runs
+in its own interpreter; the criterion is bit identity (the lanes run the scalar step's own
+code, see ``rust/src/physics/lanes``). Running ``off`` here exercises the fallback that a CPU
+without AVX2 takes.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+import quadgait_env
+
+_PROBE = r"""
+import json, numpy as np, gymnasium as gym, quadgait_env
+from quadgait_env.evaluation import evaluate
+acts = np.random.default_rng(3).uniform(-1, 1, size=(9, 2))
+fit, info = evaluate(acts, seed=5, normalized=True, virtual_aid=False, push_force=900.0,
+                     push_duration=0.2, push_interval=(0.5, 1.5))
+envs = gym.make_vec("QuadTrot-v0", num_envs=5, vectorization_mode="vector_entry_point")
+obs, _ = envs.reset(seed=1)
+trace = [obs.tobytes().hex()]
+for a in np.random.default_rng(4).uniform(-1, 1, size=(35, 5, 2)):
+    obs, r, term, trunc, _ = envs.step(a)
+    trace.append(obs.tobytes().hex() + r.tobytes().hex())
+print(json.dumps({"backend": quadgait_env.simd_backend(), "fit": fit.tobytes().hex(),
+                  "fell": [bool(i["fell"]) for i in info], "trace": trace}))
+"""
+
+
+def _run(backend: str) -> dict:
+    env = dict(os.environ, QUADGAIT_SIMD=backend)
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout)
+
+
+def test_every_backend_gives_the_scalar_bits():
+    scalar = _run("off")
+    assert scalar["backend"] == ["off", 1]
+    assert 0 < sum(scalar["fell"]) < len(scalar["fell"]), "the probe needs falls and finishes"
+    for backend in ("auto", "baseline"):
+        lanes = _run(backend)
+        assert lanes["backend"][0] != "off"
+        assert lanes["fit"] == scalar["fit"], backend
+        assert lanes["trace"] == scalar["trace"], backend
+
+
+def test_an_unknown_backend_is_refused_by_name(monkeypatch):
+    monkeypatch.setenv("QUADGAIT_SIMD", "sse9")
+    with pytest.raises(ValueError, match="QUADGAIT_SIMD.*auto, off"):
+        quadgait_env.simd_backend()
+    with pytest.raises(ValueError, match="QUADGAIT_SIMD"):
+        quadgait_env.evaluate([[0.0, 0.0]], normalized=True)
