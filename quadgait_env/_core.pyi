@@ -76,6 +76,7 @@ __all__ = [
     "mass_matrix",
     "evaluate",
     "robot_urdf",
+    "simd_backend",
     "simulate",
     "simulate_batch",
 ]
