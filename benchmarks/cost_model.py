@@ -155,7 +155,7 @@ def classify(frames, a) -> str:
             return "CPG toe path (toe targets)"
         if "network::Cpg::" in f:
             return "CPG step (eqs. 4.1–4.3)"
-        if f.endswith("gait::ik::leg_ik") or f.endswith("Walker::update_references"):
+        if f.endswith(("gait::ik::leg_ik", "gait::ik::legs_ik", "Walker::update_references")):
             stage = "IK: four leg solves (eqs. 3.1–3.15) + clamp"
     return stage
 

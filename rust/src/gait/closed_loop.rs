@@ -32,7 +32,7 @@
 
 use crate::error::Error;
 use crate::gait::cpg::{Cpg, CpgError, CpgParams, Gait, FOOT_PITCH_TARGET};
-use crate::gait::ik::{leg_fk, leg_ik};
+use crate::gait::ik::{leg_fk, legs_ik};
 use crate::gait::pose::leg_geometry;
 use crate::physics::model::{Model, N_JOINTS, N_LEGS};
 use crate::physics::spatial::Vec3;
@@ -141,11 +141,10 @@ impl Walker {
     }
 
     /// Recomputes the servo references from the CPG's current toe targets (plus the residual
-    /// offsets, if set): per leg, `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15), each angle
-    /// then clipped to the model's joint limits. A leg is flagged in [`Walker::clamped`] when
+    /// offsets, if set): per leg, `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15, the four legs
+    /// solved together by [`legs_ik`]), each angle then clipped to the model's joint limits. A leg is flagged in [`Walker::clamped`] when
     /// its target was outside the IK workspace or an angle had to be clipped.
     pub fn update_references(&mut self, model: &Model) {
-        let geometry = leg_geometry(model);
         self.toe_targets = self.cpg.toe_targets();
         if let Some(offsets) = &self.toe_offsets {
             for (target, offset) in self.toe_targets.iter_mut().zip(offsets) {
@@ -154,8 +153,8 @@ impl Walker {
                 }
             }
         }
-        for (l, target) in self.toe_targets.iter().enumerate() {
-            let sol = leg_ik(&geometry, *target, FOOT_PITCH_TARGET);
+        let solutions = legs_ik(&leg_geometry(model), &self.toe_targets, FOOT_PITCH_TARGET);
+        for (l, sol) in solutions.iter().enumerate() {
             let mut clamped = sol.clamped;
             for (k, &q) in sol.q.iter().enumerate() {
                 let j = 4 * l + k;

@@ -101,6 +101,12 @@ fn norm2(x: f64, y: f64) -> f64 {
     }
 }
 
+/// The solution returned for non-finite input or invalid geometry.
+const SAFE_SOLUTION: IkSolution = IkSolution {
+    q: SAFE_POSTURE,
+    clamped: true,
+};
+
 /// Closed-form leg inverse kinematics, eqs. (3.1)–(3.15).
 ///
 /// `toe` is the toe-tip target in the hip frame H (m) and `mu` the foot pitch
@@ -122,24 +128,99 @@ fn norm2(x: f64, y: f64) -> f64 {
 pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
     let [x, y, z] = toe;
     if !(geom.is_valid() && x.is_finite() && y.is_finite() && z.is_finite() && mu.is_finite()) {
-        return IkSolution {
-            q: SAFE_POSTURE,
-            clamped: true,
+        return SAFE_SOLUTION;
+    }
+    let (q1, rho) = leg_plane(y, z);
+    let pitch = FootPitch::new(mu);
+    let ([q2, q3, q4], clamped) = sagittal(geom, x, rho, &pitch);
+    IkSolution {
+        q: [q1, q2, q3, q4],
+        clamped,
+    }
+}
+
+/// [`leg_ik`] of four toe targets (m, each leg's hip frame, leg order) at one foot pitch
+/// `mu` (rad), bit for bit `toes.map(|t| leg_ik(geom, t, mu))`, with the work shared: the
+/// geometry and `mu` are checked and `mu`'s sine and cosine taken once, and the in-plane
+/// part (eqs. 3.2–3.15, three of the four `atan2`) is solved once per distinct pair
+/// (forward coordinate `x`, leg-plane distance `rho`): it depends on nothing else, and
+/// legs whose oscillators run in phase (the diagonal pairs of the trot, the lateral ones of
+/// the pace, the front and hind ones of the bound) have bit-identical pairs.
+pub fn legs_ik(geom: &LegGeometry, toes: &[[f64; 3]; 4], mu: f64) -> [IkSolution; 4] {
+    let mut out = [SAFE_SOLUTION; 4];
+    if !(geom.is_valid() && mu.is_finite()) {
+        return out;
+    }
+    let pitch = FootPitch::new(mu);
+    // Bits of (x, rho) of each solved leg: equal bits, equal in-plane solution.
+    let mut solved: [Option<(u64, u64)>; 4] = [None; 4];
+    for (l, &[x, y, z]) in toes.iter().enumerate() {
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            continue;
+        }
+        let (q1, rho) = leg_plane(y, z);
+        let key = (x.to_bits(), rho.to_bits());
+        let ([q2, q3, q4], clamped) = match (0..l).find(|&k| solved[k] == Some(key)) {
+            Some(k) => {
+                let [_, q2, q3, q4] = out[k].q;
+                ([q2, q3, q4], out[k].clamped)
+            }
+            None => sagittal(geom, x, rho, &pitch),
+        };
+        solved[l] = Some(key);
+        out[l] = IkSolution {
+            q: [q1, q2, q3, q4],
+            clamped,
         };
     }
-    let (a, b, c) = (geom.thigh, geom.shank, geom.foot);
+    out
+}
 
-    // (3.1): the leg plane contains the hip x axis and the toe; in that plane
-    // the toe sits at (x, -rho).
+/// Eq. (3.1): `q1` and the distance `rho` (m) of the toe from the hip's x axis; in the leg
+/// plane the toe sits at `(x, -rho)`. A toe below the hip axis in the hip's x–z plane
+/// (`y = ±0`, `z < 0`, `rho > 0`) has `q1 = atan2(±0, -z) = ±0` exactly (IEEE 754 §9.2.1,
+/// C Annex F.10.1.4), taken without the libm call.
+#[inline]
+fn leg_plane(y: f64, z: f64) -> (f64, f64) {
     let rho = norm2(y, z);
-    let q1 = if rho > 0.0 { wrap_pi(y.atan2(-z)) } else { 0.0 };
+    let q1 = if rho > 0.0 {
+        if y == 0.0 && z < 0.0 {
+            y
+        } else {
+            wrap_pi(y.atan2(-z))
+        }
+    } else {
+        0.0
+    };
+    (q1, rho)
+}
 
+/// The foot pitch target wrapped to (-pi, pi] (exact; keeps `q4` accurate for `mu` far
+/// outside) with its sine and cosine.
+struct FootPitch {
+    mu: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl FootPitch {
+    #[inline]
+    fn new(mu: f64) -> FootPitch {
+        let mu = wrap_pi(mu);
+        let (sin, cos) = mu.sin_cos();
+        FootPitch { mu, sin, cos }
+    }
+}
+
+/// Eqs. (3.2)–(3.15) in the leg plane for a valid `geom` and a finite toe at `(x, -rho)`:
+/// `[q2, q3, q4]` (rad) and whether the ankle point had to be moved onto the workspace
+/// boundary (see [`leg_ik`]).
+#[inline]
+fn sagittal(geom: &LegGeometry, x: f64, rho: f64, pitch: &FootPitch) -> ([f64; 3], bool) {
+    let (a, b, c) = (geom.thigh, geom.shank, geom.foot);
     // (3.3): ankle point in the leg plane (forward, up coordinates).
-    // Wrapping first (exact) keeps q4 accurate for mu far outside (-pi, pi].
-    let mu = wrap_pi(mu);
-    let (sin_mu, cos_mu) = mu.sin_cos();
-    let ankle_x = x - c * cos_mu;
-    let ankle_z = -rho + c * sin_mu;
+    let ankle_x = x - c * pitch.cos;
+    let ankle_z = -rho + c * pitch.sin;
     let distance = norm2(ankle_x, ankle_z);
 
     let (min_reach, max_reach) = ((a - b).abs(), a + b);
@@ -161,12 +242,8 @@ pub fn leg_ik(geom: &LegGeometry, toe: [f64; 3], mu: f64) -> IkSolution {
     let alpha = (b * sin_q3).atan2(a + b * cos_q3);
     let q2 = wrap_pi(ray - alpha);
     // (3.13)–(3.15) with gamma = mu.
-    let q4 = wrap_pi(mu - q2 - q3);
-
-    IkSolution {
-        q: [q1, q2, q3, q4],
-        clamped,
-    }
+    let q4 = wrap_pi(pitch.mu - q2 - q3);
+    ([q2, q3, q4], clamped)
 }
 
 /// Forward kinematics of the chain in the module docs (the inverse of
@@ -403,6 +480,74 @@ mod tests {
         let broken = LegGeometry { thigh: 0.0, ..GEOM };
         assert!(!broken.is_valid());
         assert!(leg_ik(&broken, [0.1, 0.0, -0.4], 0.0).clamped);
+        assert!(legs_ik(&broken, &[[0.1, 0.0, -0.4]; 4], 0.0)
+            .iter()
+            .all(|s| *s == SAFE_SOLUTION));
         assert!(GEOM.is_valid());
+    }
+
+    fn bits(sol: &IkSolution) -> ([u64; 4], bool) {
+        (sol.q.map(f64::to_bits), sol.clamped)
+    }
+
+    #[test]
+    fn toe_in_the_hip_x_z_plane_gets_libm_atan2_bits_for_q1() {
+        for (y, z) in [(0.0, -0.45), (-0.0, -0.45), (0.0, -1e-300), (-0.0, -1e300)] {
+            let sol = leg_ik(&GEOM, [0.1, y, z], 0.0);
+            let rho = y.hypot(z);
+            let libm = if rho > 0.0 { y.atan2(-z) } else { 0.0 };
+            assert_eq!(sol.q[0].to_bits(), libm.to_bits(), "{y} {z}");
+        }
+        // Above the hip axis the libm path is taken: q1 = ±pi, wrapped to +pi.
+        assert_eq!(leg_ik(&GEOM, [0.1, -0.0, 0.3], 0.0).q[0], PI);
+    }
+
+    #[test]
+    fn legs_ik_is_leg_ik_bit_for_bit_and_shares_only_equal_in_plane_targets() {
+        let mut rng = Rng(11);
+        let special = [0.0, -0.0, 1e-300, 1e300, f64::NAN, f64::INFINITY];
+        let geoms = [GEOM, LegGeometry { foot: 0.0, ..GEOM }];
+        for n in 0..20_000 {
+            let coordinate = |rng: &mut Rng| {
+                if rng.uniform(0.0, 1.0) < 0.03 {
+                    special[(rng.uniform(0.0, 6.0) as usize).min(5)]
+                } else {
+                    rng.uniform(-0.8, 0.8)
+                }
+            };
+            let first = [
+                coordinate(&mut rng),
+                coordinate(&mut rng),
+                coordinate(&mut rng),
+            ];
+            let mut toes = [first; 4];
+            for toe in toes.iter_mut().skip(1) {
+                // Mirrored (same x and rho, q1 negated), swapped y and z (same x and
+                // rho, another q1), a new target, or the same one.
+                *toe = match (rng.uniform(0.0, 4.0) as usize).min(3) {
+                    0 => [first[0], -first[1], first[2]],
+                    1 => [first[0], first[2], first[1]],
+                    2 => [
+                        coordinate(&mut rng),
+                        coordinate(&mut rng),
+                        coordinate(&mut rng),
+                    ],
+                    _ => first,
+                };
+            }
+            let mu = if n % 2 == 0 {
+                0.0
+            } else {
+                rng.uniform(-7.0, 7.0)
+            };
+            let geom = &geoms[n % 2];
+            let together = legs_ik(geom, &toes, mu);
+            for (toe, sol) in toes.iter().zip(&together) {
+                assert_eq!(bits(sol), bits(&leg_ik(geom, *toe, mu)), "{toes:?} {mu}");
+            }
+        }
+        assert!(legs_ik(&GEOM, &[[0.1, 0.0, -0.45]; 4], f64::NAN)
+            .iter()
+            .all(|s| *s == SAFE_SOLUTION));
     }
 }

@@ -3,8 +3,8 @@
 
 use crate::error::{check_range, Error};
 use crate::gait::cpg::{nominal_stance, FOOT_PITCH_TARGET};
-use crate::gait::ik::{leg_ik, LegGeometry, FOOT_HALF_HEIGHT};
-use crate::physics::model::{Model, N_JOINTS, N_LEGS};
+use crate::gait::ik::{legs_ik, LegGeometry, FOOT_HALF_HEIGHT};
+use crate::physics::model::{Model, N_JOINTS};
 use crate::physics::spatial::Vec3;
 use crate::physics::state::State;
 
@@ -30,12 +30,8 @@ pub fn stance_joint_angles(
     check_range("foot_spread", foot_spread, 0.0, 0.2)?;
     let geometry = leg_geometry(model);
     let targets = nominal_stance(stance_height, foot_spread);
-    let mut q = [0.0; N_JOINTS];
-    for (l, target) in targets.iter().enumerate().take(N_LEGS) {
-        let sol = leg_ik(&geometry, *target, FOOT_PITCH_TARGET);
-        q[4 * l..4 * l + 4].copy_from_slice(&sol.q);
-    }
-    Ok(q)
+    let solutions = legs_ik(&geometry, &targets, FOOT_PITCH_TARGET);
+    Ok(std::array::from_fn(|j| solutions[j / 4].q[j % 4]))
 }
 
 /// The standing state: trunk level at the origin of x and y, hips `stance_height` above the

@@ -26,6 +26,7 @@ pub use network::Cpg;
 pub use params::{CpgError, CpgParams};
 
 use crate::gait::ik::{LegGeometry, FOOT_HALF_HEIGHT};
+use crate::math::sin_cos;
 use std::error::Error;
 use std::f64::consts::{PI, TAU};
 use std::fmt;
@@ -180,6 +181,20 @@ pub fn nominal_stance(stance_height: f64, foot_spread: f64) -> [[f64; 3]; 4] {
     std::array::from_fn(|leg| [NOMINAL_TOE_X, SIDE[leg] * foot_spread, z0])
 }
 
+/// [`sin_cos`] of four angles (rad, each in [-pi, pi]), evaluated once per distinct angle
+/// (bitwise): legs whose oscillators run in phase (the pairs of the trot, pace and bound)
+/// share their phase, so their sines and cosines are the same numbers.
+pub(super) fn sin_cos_distinct(angles: [f64; 4]) -> [(f64, f64); 4] {
+    let mut out = [(0.0, 0.0); 4];
+    for i in 0..4 {
+        out[i] = match (0..i).find(|&k| angles[k].to_bits() == angles[i].to_bits()) {
+            Some(k) => out[k],
+            None => sin_cos(angles[i]),
+        };
+    }
+    out
+}
+
 #[cfg(test)]
 pub(crate) mod testing {
     use super::*;
@@ -235,6 +250,25 @@ mod tests {
         assert_eq!("TROT".parse::<Gait>(), Ok(Gait::Trot));
         let err = "gallop".parse::<Gait>().unwrap_err();
         assert!(err.to_string().contains("gallop"));
+    }
+
+    #[test]
+    fn sin_cos_distinct_is_sin_cos_of_each_angle_bit_for_bit() {
+        for angles in [
+            [0.3, 0.3, -2.0, 0.3],
+            [0.0, -0.0, 0.0, -0.0],
+            [1.0, 2.0, 3.0, -3.0],
+            [PI, -PI, PI, 0.5],
+        ] {
+            let together = sin_cos_distinct(angles);
+            for (angle, (s, c)) in angles.iter().zip(together) {
+                let (s_alone, c_alone) = sin_cos(*angle);
+                assert_eq!(
+                    (s.to_bits(), c.to_bits()),
+                    (s_alone.to_bits(), c_alone.to_bits())
+                );
+            }
+        }
     }
 
     #[test]

@@ -4,8 +4,8 @@
 use super::amplitude::Damped;
 use super::modulation::LegModulation;
 use super::params::{check, CpgError, CpgParams};
-use super::{Gait, LOCK_COS, MAX_SUBSTEP, OFFSET_LIMIT, OFFSET_NAMES};
-use crate::math::{sin_cos, wrap_pi, wrap_two_pi};
+use super::{sin_cos_distinct, Gait, LOCK_COS, MAX_SUBSTEP, OFFSET_LIMIT, OFFSET_NAMES};
+use crate::math::{wrap_pi, wrap_two_pi};
 use std::f64::consts::{PI, TAU};
 
 /// The CPG network: four coupled phase oscillators with amplitude states,
@@ -195,14 +195,14 @@ impl Cpg {
     fn error_phasors(&self) -> ([f64; 4], [f64; 4]) {
         let mut sin_e = [0.0; 4];
         let mut cos_e = [0.0; 4];
-        for (i, (&theta, &(sin_o, cos_o))) in self
+        let centred = self
             .theta
+            .map(|theta| if theta >= PI { theta - TAU } else { theta });
+        for (i, (&(sin_t, cos_t), &(sin_o, cos_o))) in sin_cos_distinct(centred)
             .iter()
             .zip(self.offset_phasors.iter())
             .enumerate()
         {
-            let centred = if theta >= PI { theta - TAU } else { theta };
-            let (sin_t, cos_t) = sin_cos(centred);
             sin_e[i] = sin_t * cos_o - cos_t * sin_o;
             cos_e[i] = cos_t * cos_o + sin_t * sin_o;
         }

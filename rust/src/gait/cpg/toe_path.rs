@@ -1,8 +1,7 @@
 //! Toe-tip path of the CPG (thesis eq. (4.3), Figs. 4.5–4.7): each leg's
 //! phase and amplitudes turned into a toe target in its hip frame.
 
-use super::{nominal_stance, Cpg};
-use crate::math::sin_cos;
+use super::{nominal_stance, sin_cos_distinct, Cpg};
 use std::f64::consts::{PI, TAU};
 
 impl Cpg {
@@ -30,15 +29,21 @@ impl Cpg {
         // pi * progress per radian of phase, hoisted out of the leg loop.
         let (swing_scale, stance_scale) = (PI / swing, PI / (TAU - swing));
         let nominal = nominal_stance(self.stance_height.value, self.foot_spread.value);
+        let progress = self.theta.map(|p| {
+            if p < swing {
+                swing_scale * p
+            } else {
+                stance_scale * (p - swing)
+            }
+        });
+        let phasors = sin_cos_distinct(progress);
         std::array::from_fn(|leg| {
             let [x0, y0, z0] = nominal[leg];
-            let p = self.theta[leg];
             let (r_x, r_z) = (self.r_x[leg].value, self.r_z[leg].value);
-            if p < swing {
-                let (sin_s, cos_s) = sin_cos(swing_scale * p);
+            let (sin_s, cos_s) = phasors[leg];
+            if self.theta[leg] < swing {
                 [x0 - r_x * cos_s, y0, z0 + r_z * sin_s]
             } else {
-                let (_, cos_s) = sin_cos(stance_scale * (p - swing));
                 [x0 + r_x * cos_s, y0, z0]
             }
         })
