@@ -2,7 +2,8 @@
 
 ``python benchmarks/cost_model.py --binary target/profiling/examples/cost_model --out DIR``
 (``scripts/cost_model.sh`` builds the driver and runs this). For each run (closed-loop trot of
-``QuadTrot-v0`` on the plane and on rough ground, standing on the bare physics step) it runs
+``QuadTrot-v0`` on the plane and on rough ground, the thesis crawl on the plane, standing on
+the bare physics step) it runs
 ``rust/examples/cost_model.rs`` under ``valgrind --tool=callgrind --dump-instr=yes`` with
 collection only inside the driver's measured function, then attributes every executed
 instruction to a stage:
@@ -21,6 +22,9 @@ instruction to a stage:
   disassembly at each address): add, sub, mul, div, sqrt, min, max and FMA (2 flops per
   lane), scalar or packed with its lane count, i.e. what ``fp_arith_inst_retired.*`` would
   count (this VM exposes no hardware counters).
+
+The walking runs also give the bare physics step's share of ``walk_step`` and of the env step
+by instruction count (issue 13, item 3: closed loop ≥ 90 % of the bare step).
 
 Writes ``DIR/cost_model.md`` (the tables), ``DIR/summary.json`` (every number) and
 ``DIR/<run>.callgrind_annotate.txt`` (callgrind's inclusive per-function summary, truncated).
@@ -44,6 +48,7 @@ SRC = ROOT / "rust" / "src"
 RUNS = {
     "trot_plane": ["trot", "plane"],
     "trot_rough": ["trot", "rough"],
+    "crawl_plane": ["crawl", "plane"],
     "stand_plane": ["stand", "plane"],
 }
 
@@ -99,6 +104,26 @@ STAGES = [
 
 ABA_STAGES = STAGES[:5]
 STEP_STAGES = STAGES[:12]
+# What a closed-loop step adds to the bare physics step (`walk_step`), and the env's own work.
+LOOP_STAGES = STAGES[12:16]
+ENV_STAGE = STAGES[16]
+
+
+def closed_loop_ratio(rows: dict) -> dict:
+    """Instructions per step of the bare physics step (every stage of `step`), of `walk_step`
+    (plus the CPG, toe path, IK and glue) and of the env step (plus the bookkeeping), and
+    the bare step's share of the other two: issue 13's "closed loop ≥ 90 % of the bare
+    step" by instruction count."""
+    bare = sum(r["instructions"] for s, r in rows.items() if s not in LOOP_STAGES + [ENV_STAGE])
+    walk = bare + sum(rows[s]["instructions"] for s in LOOP_STAGES if s in rows)
+    env = walk + (rows[ENV_STAGE]["instructions"] if ENV_STAGE in rows else 0.0)
+    return {
+        "bare": bare,
+        "walk_step": walk,
+        "env_step": env,
+        "of_walk": bare / walk,
+        "of_env": bare / env,
+    }
 
 
 def classify(frames, a) -> str:
@@ -526,6 +551,14 @@ def main() -> None:
         summary[name]["stage_ns"] = times
         md += [f"### {name}", "", summary[name]["driver_output"], ""]
         md += table(rows, times, ghz, analytic)
+        if name.startswith(("trot", "crawl")):
+            r = summary[name]["closed_loop"] = closed_loop_ratio(rows)
+            md += [
+                "",
+                f"Closed loop by instructions: the bare physics step ({r['bare']:,.0f}) is "
+                f"**{100 * r['of_walk']:.1f} %** of `walk_step` ({r['walk_step']:,.0f}) and "
+                f"**{100 * r['of_env']:.1f} %** of the env step ({r['env_step']:,.0f}).",
+            ]
         md += ["", "FP arithmetic instructions executed per step (op × lanes) and libm calls:", ""]
         for stage, r in rows.items():
             mix = ", ".join(f"{k} {v:.0f}" for k, v in sorted(r["fp_mix"].items()))

@@ -1,15 +1,18 @@
 //! Driver of the per-stage cost model (`scripts/cost_model.sh`, issue 13 item 1): runs a steady
-//! closed-loop trot of `QuadTrot-v0`'s Rust core ([`EnvCore::step_physical`], the very code
-//! the Python env, `make_vec` and `evaluate` run) or a standing robot on the bare physics step,
-//! with the measured steps inside one `#[inline(never)]` function (`measured_trot` /
-//! `measured_stand`) so that `valgrind --tool=callgrind --collect-atstart=no
-//! --toggle-collect='*measured_*'` counts exactly those steps and nothing of the start-up or
-//! warm-up. The stages are attributed afterwards from callgrind's per-instruction counts
+//! closed-loop trot (or crawl) of `QuadTrot-v0`'s Rust core ([`EnvCore::step_physical`], the
+//! very code the Python env, `make_vec` and `evaluate` run) or a standing robot on the bare
+//! physics step, with the measured steps inside one `#[inline(never)]` function
+//! (`measured_walk` / `measured_stand`) so that `valgrind --tool=callgrind
+//! --collect-atstart=no --toggle-collect='*measured_*'` counts exactly those steps and nothing
+//! of the start-up or warm-up. The stages are attributed afterwards from callgrind's per-instruction counts
 //! (`--dump-instr=yes`) and the DWARF inline chains of the instructions, so the production
 //! code is measured as compiled (fully inlined), not re-composed here.
 //!
-//! Usage: `cost_model {trot|stand} {plane|rough} STEPS` (STEPS a multiple of the 250-step
-//! decision for `trot`). Prints the active contact points per step (mean, min, max) of the
+//! Usage: `cost_model {trot|crawl|stand} {plane|rough} STEPS` (STEPS a multiple of the
+//! 250-step decision for `trot` and `crawl`). `crawl` is the same env with the thesis crawl
+//! ([`Gait::Walk`], [`CpgParams::CRAWL`], its 0.025 m and 0.96 Hz as the action and the
+//! command `B f` = 0.096 m/s of eq. 5.1): four distinct leg phases, where the trot has two
+//! pairs of legs in phase. Prints the active contact points per step (mean, min, max) of the
 //! measured steps, counted on a bit-identical replica run outside the measured function
 //! (checked against the env's final state).
 //!
@@ -27,6 +30,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use quadgait::gait::closed_loop::walk_step;
+use quadgait::gait::cpg::{CpgParams, Gait};
 use quadgait::gait::pose::standing_state;
 use quadgait::physics::model::{KNEE_POINTS_START, N_CONTACTS, TRUNK_POINTS_START};
 use quadgait::physics::terrain::TerrainSpec;
@@ -40,14 +44,16 @@ pub(crate) const WARMUP_DECISIONS: usize = 12;
 /// The constant action, physical units: the thesis trot of §4.2 (step height 0.05 m, step
 /// frequency 1.6 Hz; the step size follows from eq. 5.1 and the commanded 0.2 m/s).
 pub(crate) const TROT_ACTION: [f64; 2] = [0.05, 1.6];
+/// The constant action of `crawl`, physical units: the thesis crawl of §4.2.
+const CRAWL_ACTION: [f64; 2] = [0.025, 0.96];
 
 #[inline(never)]
-fn measured_trot(env: &mut EnvCore, decisions: usize) -> f64 {
+fn measured_walk(env: &mut EnvCore, action: &[f64; 2], decisions: usize) -> f64 {
     let mut reward = 0.0;
     for _ in 0..decisions {
         reward += env
-            .step_physical(black_box(&TROT_ACTION))
-            .expect("the thesis trot runs")
+            .step_physical(black_box(action))
+            .expect("the thesis gait runs")
             .reward;
     }
     reward
@@ -118,7 +124,7 @@ impl ContactCount {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: cost_model {trot|stand} {plane|rough} STEPS";
+    let usage = "usage: cost_model {trot|crawl|stand} {plane|rough} STEPS";
     let mode = args.get(1).map(String::as_str).expect(usage);
     let terrain = match args.get(2).map(String::as_str) {
         Some("plane") => TerrainSpec::Flat,
@@ -131,20 +137,31 @@ fn main() {
         _ => panic!("{usage}"),
     };
     let steps: usize = args.get(3).and_then(|s| s.parse().ok()).expect(usage);
-    let config = EnvConfig {
+    let mut config = EnvConfig {
         terrain,
         ..EnvConfig::default()
     };
+    if mode == "crawl" {
+        let p = CpgParams::CRAWL;
+        let command = p.step_size * p.step_frequency;
+        config = EnvConfig {
+            gait: Gait::Walk,
+            cpg: p,
+            target_velocity: (command, command),
+            ..config
+        };
+    }
     let model = Arc::new(config.build_model().expect("valid model"));
     match mode {
-        "trot" => trot(config, model, steps),
+        "trot" => walk(config, model, steps, &TROT_ACTION, "trot"),
+        "crawl" => walk(config, model, steps, &CRAWL_ACTION, "crawl"),
         "stand" => stand(&model, steps),
         "time" => timing::run(config, model, steps),
         _ => panic!("{usage}"),
     }
 }
 
-fn trot(config: EnvConfig, model: Arc<Model>, steps: usize) {
+fn walk(config: EnvConfig, model: Arc<Model>, steps: usize, action: &[f64; 2], name: &str) {
     let decision = config.decision_steps;
     assert!(
         steps.is_multiple_of(decision)
@@ -154,11 +171,11 @@ fn trot(config: EnvConfig, model: Arc<Model>, steps: usize) {
     let mut env = EnvCore::new(Arc::new(config), model).expect("valid env");
     env.reset(0);
     for _ in 0..WARMUP_DECISIONS {
-        env.step_physical(&TROT_ACTION).expect("warm-up runs");
+        env.step_physical(action).expect("warm-up runs");
     }
     // The replica: what `EnvCore::step_in` does per decision without pushes (set the CPG
     // parameters, then `walk_step` per physics step), counting contacts after every step.
-    let (params, _) = env.action_to_cpg(&TROT_ACTION, Units::Physical);
+    let (params, _) = env.action_to_cpg(action, Units::Physical);
     let aid = env.config().virtual_aid;
     let (mut state, mut walker, mut data) = (*env.state(), *env.walker(), env.data().clone());
     let mut count = ContactCount::new();
@@ -166,17 +183,17 @@ fn trot(config: EnvConfig, model: Arc<Model>, steps: usize) {
         if k % decision == 0 {
             walker.set_params(params).expect("valid parameters");
         }
-        walk_step(env.model(), &mut state, &mut data, &mut walker, aid).expect("trot runs");
+        walk_step(env.model(), &mut state, &mut data, &mut walker, aid).expect("gait runs");
         count.add(&state);
     }
-    let reward = measured_trot(&mut env, steps / decision);
+    let reward = measured_walk(&mut env, action, steps / decision);
     assert!(
         *env.state() == state,
         "the replica must follow the measured trajectory bit for bit"
     );
     count.report();
     println!(
-        "trot: {steps} measured steps after {WARMUP_DECISIONS} decisions, x = {:.4} m, reward {reward:.6}",
+        "{name}: {steps} measured steps after {WARMUP_DECISIONS} decisions, x = {:.4} m, reward {reward:.6}",
         state.base_position.x
     );
 }

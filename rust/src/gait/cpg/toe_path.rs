@@ -29,14 +29,15 @@ impl Cpg {
         // pi * progress per radian of phase, hoisted out of the leg loop.
         let (swing_scale, stance_scale) = (PI / swing, PI / (TAU - swing));
         let nominal = nominal_stance(self.stance_height.value, self.foot_spread.value);
-        let progress = self.theta.map(|p| {
+        // `pi s` per leg; legs in phase share its sine and cosine.
+        let pi_s = self.theta.map(|p| {
             if p < swing {
                 swing_scale * p
             } else {
                 stance_scale * (p - swing)
             }
         });
-        let phasors = sin_cos_distinct(progress);
+        let phasors = sin_cos_distinct(pi_s);
         std::array::from_fn(|leg| {
             let [x0, y0, z0] = nominal[leg];
             let (r_x, r_z) = (self.r_x[leg].value, self.r_z[leg].value);
