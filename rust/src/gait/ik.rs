@@ -79,7 +79,7 @@ impl LegGeometry {
     }
 }
 
-/// Result of [`leg_ik`].
+/// Result of [`leg_ik`] (one per leg from [`legs_ik`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkSolution {
     /// Joint angles `[q1, q2, q3, q4]` (rad): `q1`, `q2`, `q4` in (-pi, pi],
