@@ -142,8 +142,9 @@ impl Walker {
 
     /// Recomputes the servo references from the CPG's current toe targets (plus the residual
     /// offsets, if set): per leg, `leg_ik(toe_target, mu = 0)` (eqs. 3.1–3.15, the four legs
-    /// solved together by [`legs_ik`]), each angle then clipped to the model's joint limits. A leg is flagged in [`Walker::clamped`] when
-    /// its target was outside the IK workspace or an angle had to be clipped.
+    /// solved together by [`legs_ik`]), each angle then clipped to the model's joint limits.
+    /// A leg is flagged in [`Walker::clamped`] when its target was outside the IK workspace
+    /// or an angle had to be clipped.
     pub fn update_references(&mut self, model: &Model) {
         self.toe_targets = self.cpg.toe_targets();
         if let Some(offsets) = &self.toe_offsets {

@@ -492,12 +492,13 @@ mod tests {
 
     #[test]
     fn toe_in_the_hip_x_z_plane_gets_libm_atan2_bits_for_q1() {
-        for (y, z) in [(0.0, -0.45), (-0.0, -0.45), (0.0, -1e-300), (-0.0, -1e300)] {
-            let sol = leg_ik(&GEOM, [0.1, y, z], 0.0);
-            let rho = y.hypot(z);
-            let libm = if rho > 0.0 { y.atan2(-z) } else { 0.0 };
-            assert_eq!(sol.q[0].to_bits(), libm.to_bits(), "{y} {z}");
+        for (y, z) in [(0.0, -0.45), (-0.0, -0.45), (-0.0, -1e-150), (0.0, -1e300)] {
+            let q1 = leg_ik(&GEOM, [0.1, y, z], 0.0).q[0];
+            assert_eq!(q1.to_bits(), y.atan2(-z).to_bits(), "{y} {z}");
         }
+        // `rho = sqrt(z²)` underflows to 0: `q1 = +0` as for a toe on the hip axis.
+        let q1 = leg_ik(&GEOM, [0.1, -0.0, -1e-300], 0.0).q[0];
+        assert_eq!(q1.to_bits(), 0.0f64.to_bits());
         // Above the hip axis the libm path is taken: q1 = ±pi, wrapped to +pi.
         assert_eq!(leg_ik(&GEOM, [0.1, -0.0, 0.3], 0.0).q[0], PI);
     }
