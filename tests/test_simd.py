@@ -27,6 +27,12 @@ trace = [obs.tobytes().hex()]
 for a in np.random.default_rng(4).uniform(-1, 1, size=(35, 5, 2)):
     obs, r, term, trunc, _ = envs.step(a)
     trace.append(obs.tobytes().hex() + r.tobytes().hex())
+cpg = gym.make_vec("QuadCPG-v0", num_envs=5, vectorization_mode="vector_entry_point",
+                   push_force=900.0, push_duration=0.2, push_interval=(0.5, 1.5))
+obs, _ = cpg.reset(seed=2)
+for a in np.random.default_rng(6).uniform(-1, 1, size=(60, 5, cpg.single_action_space.shape[0])):
+    obs, r, term, trunc, _ = cpg.step(a)
+    trace.append(obs.tobytes().hex() + r.tobytes().hex())
 print(json.dumps({"backend": quadgait_env.simd_backend(), "fit": fit.tobytes().hex(),
                   "fell": [bool(i["fell"]) for i in info], "trace": trace}))
 """

@@ -300,11 +300,7 @@ impl EnvCore {
 
     fn step_in(&mut self, action: &[f64], units: Units) -> Result<StepResult, Error> {
         self.begin_decision(action, units)?;
-        while let Some(lane) = self.next_lane() {
-            let stepped =
-                crate::physics::step::step(lane.model, lane.state, lane.data, lane.controls);
-            self.after_physics(stepped);
-        }
+        crate::task::lanes::run_physics(self);
         Ok(self.finish_decision())
     }
 

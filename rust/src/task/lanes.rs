@@ -1,4 +1,4 @@
-//! `QuadTrot-v0` environments stepped in lock-step SIMD lanes ([`crate::physics::lanes`]): the
+//! `QuadTrot-v0` and `QuadCPG-v0` environments stepped in lock-step SIMD lanes ([`crate::physics::lanes`]): the
 //! batch fitness evaluation ([`crate::task::batch::evaluate`]) and the native vector env's
 //! step ([`crate::task::batch::Batch::step`]) run groups of `W` environments, one per lane,
 //! each physics step of the group one [`step_lanes`] call. Every environment keeps its own
@@ -20,6 +20,63 @@ use crate::physics::lanes::{step_lanes, Backend, Isa, Lane, LaneModel, LaneScrat
 use crate::physics::model::Model;
 use crate::task::action::Units;
 use crate::task::env::{EnvCore, EpisodeSummary, StepResult};
+use crate::task::quadcpg::env::{CpgStep, QuadCpgEnv};
+
+/// An environment whose step interleaves with others' in lock-step lanes: `QuadTrot-v0`'s
+/// [`EnvCore`] and `QuadCPG-v0`'s [`QuadCpgEnv`], whose `step` is exactly `begin`, then
+/// `next_lane` → physics step → `after_physics` until `next_lane` gives `None`, then `finish`.
+pub trait LockStep {
+    /// What a step returns.
+    type Step;
+    /// Starts a step with a normalised `action` (checked; on error nothing changes).
+    fn begin(&mut self, action: &[f64]) -> Result<(), Error>;
+    /// The next physics step as a lane, or `None` when the step's physics is over.
+    fn next_lane(&mut self) -> Option<Lane<'_>>;
+    /// Completes the physics step of `next_lane` whose outcome is `stepped`.
+    fn after_physics(&mut self, stepped: Result<(), Error>);
+    /// Ends the step whose physics is over.
+    fn finish(&mut self) -> Self::Step;
+    /// The model in use.
+    fn model_arc(&self) -> &Arc<Model>;
+}
+
+impl LockStep for EnvCore {
+    type Step = StepResult;
+    fn begin(&mut self, action: &[f64]) -> Result<(), Error> {
+        self.begin_decision(action, Units::Normalized)
+    }
+    fn next_lane(&mut self) -> Option<Lane<'_>> {
+        EnvCore::next_lane(self)
+    }
+    fn after_physics(&mut self, stepped: Result<(), Error>) {
+        EnvCore::after_physics(self, stepped)
+    }
+    fn finish(&mut self) -> StepResult {
+        self.finish_decision()
+    }
+    fn model_arc(&self) -> &Arc<Model> {
+        EnvCore::model_arc(self)
+    }
+}
+
+impl LockStep for QuadCpgEnv {
+    type Step = CpgStep;
+    fn begin(&mut self, action: &[f64]) -> Result<(), Error> {
+        self.begin_step(action)
+    }
+    fn next_lane(&mut self) -> Option<Lane<'_>> {
+        QuadCpgEnv::next_lane(self)
+    }
+    fn after_physics(&mut self, stepped: Result<(), Error>) {
+        QuadCpgEnv::after_physics(self, stepped)
+    }
+    fn finish(&mut self) -> CpgStep {
+        self.finish_step()
+    }
+    fn model_arc(&self) -> &Arc<Model> {
+        QuadCpgEnv::model_arc(self)
+    }
+}
 
 /// A group of `W` lanes: the packed models (re-packed when a lane's model changes, e.g. at a
 /// randomised reset) and the scratch.
@@ -42,7 +99,7 @@ impl<const W: usize> LaneGroup<W> {
 
     /// One physics step of every environment of `envs` (at most `W`; `None` = idle lane)
     /// whose decision has physics left. Returns whether any stepped.
-    fn step(&mut self, envs: &mut [Option<&mut EnvCore>]) -> Result<bool, Error> {
+    fn step<E: LockStep>(&mut self, envs: &mut [Option<&mut E>]) -> Result<bool, Error> {
         for (l, env) in envs.iter().enumerate() {
             if let Some(env) = env {
                 let model = env.model_arc();
@@ -75,43 +132,58 @@ impl<const W: usize> LaneGroup<W> {
     }
 }
 
-/// Runs one decision of every `(env, action)` of a group (at most `W`) in lock-step.
-fn decide_group<const W: usize>(
+/// Runs one step of every `(env, action)` of a group (at most `W`) in lock-step.
+fn decide_group<const W: usize, E: LockStep>(
     group: &mut LaneGroup<W>,
-    envs: &mut [(&mut EnvCore, &[f64])],
-    units: Units,
-) -> Result<Vec<StepResult>, Error> {
+    envs: &mut [(&mut E, &[f64])],
+) -> Result<Vec<E::Step>, Error> {
     for (env, action) in envs.iter_mut() {
-        env.begin_decision(action, units)?;
+        env.begin(action)?;
     }
-    let mut refs: Vec<Option<&mut EnvCore>> =
-        envs.iter_mut().map(|(e, _)| Some(&mut **e)).collect();
+    let mut refs: Vec<Option<&mut E>> = envs.iter_mut().map(|(e, _)| Some(&mut **e)).collect();
     while group.step(&mut refs)? {}
     Ok(refs
         .into_iter()
-        .map(|e| e.expect("every lane is busy").finish_decision())
+        .map(|e| e.expect("every lane is busy").finish())
         .collect())
 }
 
-/// One decision of each `(env, action)` (normalised actions), in lock-step groups of the
-/// backend's width (one by one for [`Backend::Scalar`]).
-pub fn step_envs(
-    envs: &mut [(&mut EnvCore, &[f64])],
+/// One step of each `(env, action)` (normalised actions), in lock-step groups of the
+/// backend's width ([`Backend::Scalar`]: each alone, [`run_physics`]).
+pub fn step_envs<E: LockStep>(
+    envs: &mut [(&mut E, &[f64])],
     backend: Backend,
-) -> Result<Vec<StepResult>, Error> {
+) -> Result<Vec<E::Step>, Error> {
     let Some(first) = envs.first() else {
         return Ok(Vec::new());
     };
+    let model = first.0.model_arc().clone();
     match backend {
-        Backend::Scalar => envs.iter_mut().map(|(e, a)| e.step(a)).collect(),
+        Backend::Scalar => envs
+            .iter_mut()
+            .map(|(env, action)| {
+                env.begin(action)?;
+                run_physics(*env);
+                Ok(env.finish())
+            })
+            .collect(),
         Backend::Lanes(isa) if backend.width() == 8 => {
-            let mut g = LaneGroup::<8>::new(first.0.model(), isa);
-            chunked(envs, 8, |c| decide_group(&mut g, c, Units::Normalized))
+            let mut g = LaneGroup::<8>::new(&model, isa);
+            chunked(envs, 8, |c| decide_group(&mut g, c))
         }
         Backend::Lanes(isa) => {
-            let mut g = LaneGroup::<4>::new(first.0.model(), isa);
-            chunked(envs, 4, |c| decide_group(&mut g, c, Units::Normalized))
+            let mut g = LaneGroup::<4>::new(&model, isa);
+            chunked(envs, 4, |c| decide_group(&mut g, c))
         }
+    }
+}
+
+/// Runs the physics of the step `env` began, alone (the scalar step): what a step does
+/// between `begin` and `finish` outside a lock-step group.
+pub fn run_physics<E: LockStep>(env: &mut E) {
+    while let Some(lane) = env.next_lane() {
+        let stepped = crate::physics::step::step(lane.model, lane.state, lane.data, lane.controls);
+        env.after_physics(stepped);
     }
 }
 

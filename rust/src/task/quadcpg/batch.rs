@@ -55,4 +55,10 @@ impl BatchEnv for QuadCpgEnv {
             ..CpgStep::ZERO
         }
     }
+    fn step_group(
+        envs: &mut [(&mut QuadCpgEnv, &[f64])],
+        backend: crate::physics::lanes::Backend,
+    ) -> Result<Vec<CpgStep>, Error> {
+        crate::task::lanes::step_envs(envs, backend)
+    }
 }

@@ -13,12 +13,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
-use crate::gait::closed_loop::{walk_step, FallCriterion, Walker};
+use crate::gait::closed_loop::{FallCriterion, Walker};
 use crate::gait::cpg::LegModulation;
 use crate::math::wrap_pi;
+use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
 use crate::physics::perturb::{standard_normal, PushSchedule, Pusher};
 use crate::physics::state::{Data, State};
+use crate::physics::step::Controls;
 use crate::task::quadcpg::action::decode;
 use crate::task::quadcpg::reward::{balance_integrand, terms, StepMeasure};
 use crate::task::quadcpg::QuadCpgConfig;
@@ -144,7 +146,38 @@ pub struct QuadCpgEnv {
     energy: f64,
     velocity_error: f64,
     yaw_rate_error: f64,
+    /// The control step in progress ([`QuadCpgEnv::begin_step`] to
+    /// [`QuadCpgEnv::finish_step`]).
+    decision: ControlStep,
+    /// The controls of the physics step in progress ([`QuadCpgEnv::next_lane`]).
+    controls: Controls,
 }
+
+/// What a control step in progress has measured so far.
+#[derive(Clone, Copy, Debug)]
+struct ControlStep {
+    /// Trunk x, y (m) and yaw (rad) when it began.
+    start: [f64; 3],
+    measure: StepMeasure,
+    fell: bool,
+    diverged: bool,
+    /// Physics steps still to run (0: the step's physics is over).
+    remaining: usize,
+}
+
+const NO_STEP: ControlStep = ControlStep {
+    start: [0.0; 3],
+    measure: StepMeasure {
+        elapsed: 0.0,
+        velocity: 0.0,
+        yaw_rate: 0.0,
+        energy: 0.0,
+        balance_integral: 0.0,
+    },
+    fell: false,
+    diverged: false,
+    remaining: 0,
+};
 
 impl QuadCpgEnv {
     /// An environment of a validated configuration on `model` (built from it by
@@ -185,6 +218,8 @@ impl QuadCpgEnv {
             energy: 0.0,
             velocity_error: 0.0,
             yaw_rate_error: 0.0,
+            decision: NO_STEP,
+            controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
             config,
         };
         env.reset(0);
@@ -313,57 +348,93 @@ impl QuadCpgEnv {
     /// [`Error::InvalidParameter`] naming `action` (wrong length, NaN or inf) or `step` (after
     /// the episode ended); the state is then unchanged.
     pub fn step(&mut self, action: &[f64]) -> Result<CpgStep, Error> {
+        self.begin_step(action)?;
+        crate::task::lanes::run_physics(self);
+        Ok(self.finish_step())
+    }
+
+    /// Starts a control step with `action` (checked; on error nothing changes): the first
+    /// part of [`QuadCpgEnv::step`], which [`QuadCpgEnv::next_lane`],
+    /// [`QuadCpgEnv::after_physics`] and [`QuadCpgEnv::finish_step`] complete (interleaved
+    /// across environments by a lock-step batch, [`crate::task::lanes`]).
+    pub fn begin_step(&mut self, action: &[f64]) -> Result<(), Error> {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         self.apply(action)?;
         for (p, a) in self.previous_action.iter_mut().zip(action) {
             *p = a.clamp(-1.0, 1.0);
         }
-        let c = self.config.clone();
-        let dt = self.model.dt();
-        let (x0, y0) = (self.state.base_position.x, self.state.base_position.y);
-        let yaw0 = self.state.roll_pitch_yaw()[2];
-        let mut m = StepMeasure {
-            elapsed: 0.0,
-            velocity: 0.0,
-            yaw_rate: 0.0,
-            energy: 0.0,
-            balance_integral: 0.0,
+        let p = self.state.base_position;
+        self.decision = ControlStep {
+            start: [p.x, p.y, self.state.roll_pitch_yaw()[2]],
+            remaining: self.config.control_steps,
+            ..NO_STEP
         };
-        let (mut fell, mut diverged) = (false, false);
-        for _ in 0..c.control_steps {
-            let stepped = if c.push.is_on() {
-                let push = self.pusher.force_at(self.state.time, &mut self.rng);
-                crate::task::perturbation_spec::pushed_walk_step(
-                    &self.model,
-                    &mut self.state,
-                    &mut self.data,
-                    &mut self.walker,
-                    c.virtual_aid,
-                    push,
-                )
-            } else {
-                walk_step(
-                    &self.model,
-                    &mut self.state,
-                    &mut self.data,
-                    &mut self.walker,
-                    c.virtual_aid,
-                )
-            };
-            if stepped.is_err() {
-                diverged = true;
-                break;
-            }
-            m.elapsed += dt;
-            m.energy += self.data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
-            let [roll, pitch, _] = self.state.roll_pitch_yaw();
-            let w = &self.state.base_angular_velocity;
-            m.balance_integral += balance_integrand(roll, pitch, w.x, w.y) * dt;
-            if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
-                fell = true;
-                break;
-            }
+        Ok(())
+    }
+
+    /// The next physics step of the control step in progress, as a lane (its controls drawn:
+    /// the CPG's references and the push), or `None` when its physics is over.
+    pub fn next_lane(&mut self) -> Option<Lane<'_>> {
+        if self.decision.remaining == 0 {
+            return None;
         }
+        self.controls = Controls::holding(self.walker.joint_reference(), self.config.virtual_aid);
+        if self.config.push.is_on() {
+            self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
+        }
+        Some(Lane {
+            model: &self.model,
+            state: &mut self.state,
+            data: &mut self.data,
+            controls: &self.controls,
+        })
+    }
+
+    /// Completes the physics step of [`QuadCpgEnv::next_lane`] whose outcome is `stepped`.
+    pub fn after_physics(&mut self, stepped: Result<(), Error>) {
+        let d = &mut self.decision;
+        if stepped.is_err() {
+            d.diverged = true;
+            d.remaining = 0;
+            return;
+        }
+        let dt = self.model.dt();
+        self.walker.cpg.step(dt);
+        self.walker.update_references(&self.model);
+        let m = &mut d.measure;
+        m.elapsed += dt;
+        m.energy += self.data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
+        let [roll, pitch, _] = self.state.roll_pitch_yaw();
+        let w = &self.state.base_angular_velocity;
+        m.balance_integral += balance_integrand(roll, pitch, w.x, w.y) * dt;
+        if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
+            d.fell = true;
+            d.remaining = 0;
+            return;
+        }
+        d.remaining -= 1;
+    }
+
+    /// Whether the control step in progress has physics steps left.
+    pub fn step_pending(&self) -> bool {
+        self.decision.remaining > 0
+    }
+
+    /// The model in use (shared; a randomised reset replaces it).
+    pub fn model_arc(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// Ends the control step whose physics is over and returns its result.
+    pub fn finish_step(&mut self) -> CpgStep {
+        let c = self.config.clone();
+        let ControlStep {
+            start: [x0, y0, yaw0],
+            measure: mut m,
+            fell,
+            diverged,
+            ..
+        } = self.decision;
         let p = self.state.base_position;
         let yaw1 = self.state.roll_pitch_yaw()[2];
         let forward = (p.x - x0) * yaw0.cos() + (p.y - y0) * yaw0.sin();
@@ -416,7 +487,7 @@ impl QuadCpgEnv {
         self.fell = terminated;
         self.done = terminated || truncated;
         self.draw_observation_noise();
-        Ok(CpgStep {
+        CpgStep {
             reward: tracking + energy + balance + alive + reward_fall,
             reward_tracking: tracking,
             reward_energy: energy,
@@ -434,7 +505,7 @@ impl QuadCpgEnv {
             diverged,
             terminated,
             truncated,
-        })
+        }
     }
 
     /// The episode so far (final once it ended).
