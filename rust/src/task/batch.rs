@@ -13,6 +13,7 @@ use crate::error::Error;
 use crate::physics::lanes::Backend;
 use crate::task::action::Units;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
+use crate::task::lanes::LaneCache;
 use crate::task::observation::OBS_DIM;
 
 /// A thread pool of `threads` workers (0 = one per core).
@@ -61,6 +62,7 @@ pub trait BatchEnv: Clone + Send {
     fn step_group(
         envs: &mut [(&mut Self, &[f64])],
         _backend: Backend,
+        _cache: &mut LaneCache,
     ) -> Result<Vec<Self::Step>, Error> {
         envs.iter_mut().map(|(e, a)| e.step(a)).collect()
     }
@@ -103,8 +105,9 @@ impl BatchEnv for EnvCore {
     fn step_group(
         envs: &mut [(&mut EnvCore, &[f64])],
         backend: Backend,
+        cache: &mut LaneCache,
     ) -> Result<Vec<StepResult>, Error> {
-        crate::task::lanes::step_envs(envs, backend)
+        crate::task::lanes::step_envs(envs, backend, cache)
     }
 }
 
@@ -116,6 +119,8 @@ pub struct Batch<E: BatchEnv = EnvCore> {
     pending_reset: Vec<bool>,
     pool: rayon::ThreadPool,
     backend: Backend,
+    /// One lane group per chunk of [`Backend::width`] sub-envs.
+    lanes: Vec<LaneCache>,
     obs_dim: usize,
     /// Observations, row-major (n, observation_dim).
     pub observations: Vec<f64>,
@@ -159,6 +164,7 @@ impl<E: BatchEnv> Batch<E> {
             pending_reset: vec![false; n],
             pool: thread_pool(threads)?,
             backend: crate::physics::lanes::backend()?,
+            lanes: Vec::new(),
             obs_dim,
             observations: vec![0.0; n * obs_dim],
             results: vec![initial; n],
@@ -176,6 +182,7 @@ impl<E: BatchEnv> Batch<E> {
     /// Sets how the sub-envs' physics is stepped (the results are the same bits either way).
     pub fn set_backend(&mut self, backend: Backend) {
         self.backend = backend;
+        self.lanes.clear();
     }
 
     /// Number of sub-environments.
@@ -260,6 +267,8 @@ impl<E: BatchEnv> Batch<E> {
         let d = self.obs_dim;
         let w = self.backend.width();
         let backend = self.backend;
+        self.lanes.resize_with(n.div_ceil(w), LaneCache::default);
+        let lanes = &mut self.lanes;
         let obs = &mut self.observations;
         let results = &mut self.results;
         let summaries = &mut self.summaries;
@@ -274,7 +283,8 @@ impl<E: BatchEnv> Batch<E> {
                 .zip(summaries.par_chunks_mut(w))
                 .zip(was_reset.par_chunks_mut(w))
                 .zip(pending.par_chunks_mut(w))
-                .try_for_each(|((((((envs, o), a), r), s), reset), p)| {
+                .zip(lanes.par_iter_mut())
+                .try_for_each(|(((((((envs, o), a), r), s), reset), p), cache)| {
                     let mut stepping = Vec::with_capacity(envs.len());
                     let mut index = Vec::with_capacity(envs.len());
                     for (k, env) in envs.iter_mut().enumerate() {
@@ -288,7 +298,7 @@ impl<E: BatchEnv> Batch<E> {
                             index.push(k);
                         }
                     }
-                    let steps = E::step_group(&mut stepping, backend)?;
+                    let steps = E::step_group(&mut stepping, backend, cache)?;
                     drop(stepping);
                     for (k, step) in index.into_iter().zip(steps) {
                         r[k] = step;

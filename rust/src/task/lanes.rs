@@ -148,33 +148,53 @@ fn decide_group<const W: usize, E: LockStep>(
         .collect())
 }
 
+/// A lane group kept from one batch step to the next (one per chunk of a
+/// [`crate::task::batch::Batch`]), so that its scratch is allocated and its models packed
+/// once rather than at every step.
+#[derive(Default)]
+pub struct LaneCache(Option<CachedGroup>);
+
+enum CachedGroup {
+    Four(Box<LaneGroup<4>>),
+    Eight(Box<LaneGroup<8>>),
+}
+
 /// One step of each `(env, action)` (normalised actions), in lock-step groups of the
-/// backend's width ([`Backend::Scalar`]: each alone, [`run_physics`]).
+/// backend's width ([`Backend::Scalar`]: each alone, [`run_physics`]), reusing `cache`.
 pub fn step_envs<E: LockStep>(
     envs: &mut [(&mut E, &[f64])],
     backend: Backend,
+    cache: &mut LaneCache,
 ) -> Result<Vec<E::Step>, Error> {
     let Some(first) = envs.first() else {
         return Ok(Vec::new());
     };
-    let model = first.0.model_arc().clone();
-    match backend {
-        Backend::Scalar => envs
+    let Backend::Lanes(isa) = backend else {
+        return envs
             .iter_mut()
             .map(|(env, action)| {
                 env.begin(action)?;
                 run_physics(*env);
                 Ok(env.finish())
             })
-            .collect(),
-        Backend::Lanes(isa) if backend.width() == 8 => {
-            let mut g = LaneGroup::<8>::new(&model, isa);
-            chunked(envs, 8, |c| decide_group(&mut g, c))
-        }
-        Backend::Lanes(isa) => {
-            let mut g = LaneGroup::<4>::new(&model, isa);
-            chunked(envs, 4, |c| decide_group(&mut g, c))
-        }
+            .collect();
+    };
+    let model = first.0.model_arc();
+    let fits = match &cache.0 {
+        Some(CachedGroup::Four(g)) => backend.width() == 4 && g.isa == isa,
+        Some(CachedGroup::Eight(g)) => backend.width() == 8 && g.isa == isa,
+        None => false,
+    };
+    if !fits {
+        cache.0 = Some(if backend.width() == 8 {
+            CachedGroup::Eight(Box::new(LaneGroup::new(model, isa)))
+        } else {
+            CachedGroup::Four(Box::new(LaneGroup::new(model, isa)))
+        });
+    }
+    match cache.0.as_mut().expect("just filled") {
+        CachedGroup::Four(g) => chunked(envs, 4, |c| decide_group(g, c)),
+        CachedGroup::Eight(g) => chunked(envs, 8, |c| decide_group(g, c)),
     }
 }
 

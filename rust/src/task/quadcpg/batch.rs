@@ -58,7 +58,8 @@ impl BatchEnv for QuadCpgEnv {
     fn step_group(
         envs: &mut [(&mut QuadCpgEnv, &[f64])],
         backend: crate::physics::lanes::Backend,
+        cache: &mut crate::task::lanes::LaneCache,
     ) -> Result<Vec<CpgStep>, Error> {
-        crate::task::lanes::step_envs(envs, backend)
+        crate::task::lanes::step_envs(envs, backend, cache)
     }
 }
