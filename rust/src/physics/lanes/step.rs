@@ -138,9 +138,22 @@ fn step_generic<const W: usize>(
             reference[j].0[l] = lane.controls.joint_reference[j];
         }
         servos[l] = lane.controls.servos;
-        let m = &lane.state.contact;
-        for i in 0..N_CONTACTS {
-            memory.active[i].0[l] = if m.active[i] { u64::MAX } else { 0 };
+        for (a, &b) in memory.active.iter_mut().zip(&lane.state.contact.active) {
+            a.0[l] = if b { u64::MAX } else { 0 };
+        }
+    }
+    // Anchors are read only where a lane's memory is active (elsewhere a touchdown latches
+    // the point itself, and a free point keeps its state's anchor, see `unpack`).
+    for i in 0..N_CONTACTS {
+        if !Lanes::any(memory.active[i]) {
+            continue;
+        }
+        for l in 0..W {
+            let lane = lanes[l]
+                .as_ref()
+                .or(lanes[first].as_ref())
+                .expect("a busy lane");
+            let m = &lane.state.contact;
             memory.anchor[i][0].0[l] = m.anchor[i][0];
             memory.anchor[i][1].0[l] = m.anchor[i][1];
             memory.anchor_height[i].0[l] = m.anchor_height[i];
@@ -174,7 +187,7 @@ fn step_generic<const W: usize>(
     let ok = aba_at(model, data, &tau);
     for (l, lane) in lanes.iter_mut().enumerate() {
         let Some(lane) = lane else { continue };
-        unpack(data, l, lane.data);
+        unpack(data, l, &lane.state.contact, lane.data);
         results[l] = Some(if ok.get(l) {
             integrate(lane.model, lane.state, lane.data)
         } else {
@@ -186,16 +199,23 @@ fn step_generic<const W: usize>(
     results
 }
 
-/// Copies lane `l`'s step outputs from the lanes' data into `out`.
+/// Copies lane `l`'s step outputs from the lanes' data into `out`; `memory` is the lane's
+/// contact memory before the step, which a point not in contact keeps (so only the points in
+/// contact in this lane are copied from the lanes).
 #[inline(always)]
-fn unpack<const W: usize>(data: &Data<Lanes<W>>, l: usize, out: &mut Data) {
+fn unpack<const W: usize>(data: &Data<Lanes<W>>, l: usize, memory: &ContactMemory, out: &mut Data) {
     let v3 = |v: &Vec3<Lanes<W>>| Vec3::new(v.x.0[l], v.y.0[l], v.z.0[l]);
     let next = &data.contact_next;
+    out.contact_next = *memory;
+    out.contact_force = [Vec3::zeros(); N_CONTACTS];
     for i in 0..N_CONTACTS {
-        out.contact_force[i] = v3(&data.contact_force[i]);
-        out.contact_next.active[i] = next.active[i].get(l);
-        out.contact_next.anchor[i] = [next.anchor[i][0].0[l], next.anchor[i][1].0[l]];
-        out.contact_next.anchor_height[i] = next.anchor_height[i].0[l];
+        let active = next.active[i].get(l);
+        out.contact_next.active[i] = active;
+        if active {
+            out.contact_force[i] = v3(&data.contact_force[i]);
+            out.contact_next.anchor[i] = [next.anchor[i][0].0[l], next.anchor[i][1].0[l]];
+            out.contact_next.anchor_height[i] = next.anchor_height[i].0[l];
+        }
     }
     for j in 0..N_JOINTS {
         out.joint_torque[j] = data.joint_torque[j].0[l];
