@@ -22,7 +22,7 @@ use crate::physics::terrain::{HeightField, Terrain};
 /// `f_n = max(0, K_z d − B_z ṗ·n)`, the friction uses the tangential velocity
 /// `ṗ_t = ṗ − (ṗ·n) n`, and the anchor spring the tangential part of `p − p̂`, with the
 /// anchor `p̂ = (x, y, h(x, y))` latched on the surface. With
-/// [`ContactParams::friction_cone`] the tangential force is capped at `B_xy f_n` and the
+/// [`crate::physics::model::ContactParams::friction_cone`] the tangential force is capped at `B_xy f_n` and the
 /// anchor dragged along (stick–slip).
 ///
 /// Writes `data.contact_position`, `data.contact_force` (world, N) and the updated touchdown

@@ -7,7 +7,7 @@
 //!
 //! Environments of one group need not be at the same point: a lane whose decision's physics
 //! ended (its decision interval done, a fall, a divergence) is idle (masked) until the group's
-//! others finish theirs; in [`evaluate`] a lane whose episode ended takes the next episode of
+//! others finish theirs; in [`evaluate_lanes`] a lane whose episode ended takes the next episode of
 //! the queue at once.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -14,9 +14,11 @@
 //! contact stiffness: [`LaneModel::set_lane`]) but must share the structure: the tree, the
 //! contact bodies, the terrain and the friction-cone flag.
 //!
-//! [`step_lanes`] runs the lanes with the widest instructions this CPU has, chosen at run
-//! time ([`Isa::detect`]; `QUADGAIT_SIMD=off|baseline|avx2|avx512` overrides): the same code,
-//! compiled three times with different target features, all giving the same bits.
+//! [`step_lanes`] runs the same code compiled three times with different target features
+//! (the build's baseline, AVX2, AVX-512F), all giving the same bits; which one, and the lane
+//! count (4, or 8 for AVX-512), is chosen at run time ([`backend`]: the environment variable
+//! `QUADGAIT_SIMD=auto|off|baseline|avx2|avx512`, default `auto` = AVX2 where the CPU has it,
+//! else the baseline; `off` is the scalar path, one environment at a time).
 
 mod dispatch;
 mod step;
