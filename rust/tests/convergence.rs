@@ -77,6 +77,7 @@ fn drop_rest_pose(dt: f64) -> State {
         servos: false,
         aid: false,
         push_force: quadgait::physics::spatial::Vec3::zeros(),
+        trunk_angles: None,
     };
     run(&model, &mut s, &controls, 3.0, |_| {});
     s

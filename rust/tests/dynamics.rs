@@ -113,6 +113,7 @@ fn free_floating_conserves_energy_and_momentum() {
             servos: false,
             aid: false,
             push_force: quadgait::physics::spatial::Vec3::zeros(),
+            trunk_angles: None,
         };
         let mut data = Data::default();
         forward_kinematics(&model, &s, &mut data);

@@ -92,6 +92,7 @@ fn drop_start(model: &Model, lift: f64) -> (State, Controls) {
         servos: false,
         aid: false,
         push_force: quadgait::physics::spatial::Vec3::zeros(),
+        trunk_angles: None,
     };
     (s, controls)
 }

@@ -260,23 +260,28 @@ impl Default for FallCriterion {
 impl FallCriterion {
     /// Whether `state` meets the criterion for a fall (trunk height above z = 0).
     pub fn has_fallen(&self, state: &State) -> bool {
-        let [roll, pitch, _] = state.roll_pitch_yaw();
+        self.fallen(state.roll_pitch_yaw(), state.base_position.z)
+    }
+
+    /// Whether a trunk at `angles` (roll, pitch, yaw, rad) and `height` (m) has fallen.
+    fn fallen(&self, [roll, pitch, _]: [f64; 3], height: f64) -> bool {
         // Written so that a NaN counts as fallen.
-        !(roll.abs() <= self.max_tilt
-            && pitch.abs() <= self.max_tilt
-            && state.base_position.z >= self.min_height)
+        !(roll.abs() <= self.max_tilt && pitch.abs() <= self.max_tilt && height >= self.min_height)
     }
 
     /// [`FallCriterion::has_fallen`] on `terrain`: the trunk height counts above the ground
     /// under the trunk centre (on the plane, exactly `has_fallen`).
     pub fn has_fallen_on(&self, state: &State, terrain: &Terrain) -> bool {
+        self.has_fallen_at(state.roll_pitch_yaw(), state, terrain)
+    }
+
+    /// [`FallCriterion::has_fallen_on`] with the state's `angles` (`state.roll_pitch_yaw()`)
+    /// already computed by the caller.
+    pub fn has_fallen_at(&self, angles: [f64; 3], state: &State, terrain: &Terrain) -> bool {
+        let p = &state.base_position;
         match terrain {
-            Terrain::Plane => self.has_fallen(state),
-            Terrain::Field(f) => {
-                let mut s = *state;
-                s.base_position.z -= f.height(s.base_position.x, s.base_position.y);
-                self.has_fallen(&s)
-            }
+            Terrain::Plane => self.fallen(angles, p.z),
+            Terrain::Field(f) => self.fallen(angles, p.z - f.height(p.x, p.y)),
         }
     }
 }

@@ -11,16 +11,35 @@ use crate::physics::state::{Data, State};
 /// `E = [Rz Ry e_x, Rz e_y, e_z]`; inverted in closed form below (singular only at β = ±90°,
 /// where cos β is kept away from zero).
 pub fn trunk_angles_and_rates(state: &State) -> ([f64; 3], [f64; 3]) {
-    let angles = state.roll_pitch_yaw();
-    let (sb, cb) = angles[1].sin_cos();
-    let (sg, cg) = angles[2].sin_cos();
-    let cb = guard_cos(cb);
-    let w = state.base_orientation * state.base_angular_velocity;
-    let a = cg * w.x + sg * w.y;
-    let roll_rate = a / cb;
-    let pitch_rate = -sg * w.x + cg * w.y;
-    let yaw_rate = w.z + sb * roll_rate;
-    (angles, [roll_rate, pitch_rate, yaw_rate])
+    let t = TrunkAngles::of(state, state.roll_pitch_yaw());
+    (t.angles, t.rates)
+}
+
+/// The trunk's Euler angles, their rates and the sines and cosines of pitch and yaw.
+struct TrunkAngles {
+    angles: [f64; 3],
+    rates: [f64; 3],
+    pitch: (f64, f64),
+    yaw: (f64, f64),
+}
+
+impl TrunkAngles {
+    /// From `state` and its `angles` ([`State::roll_pitch_yaw`]).
+    fn of(state: &State, angles: [f64; 3]) -> TrunkAngles {
+        let (sb, cb) = angles[1].sin_cos();
+        let (sg, cg) = angles[2].sin_cos();
+        let w = state.base_orientation * state.base_angular_velocity;
+        let a = cg * w.x + sg * w.y;
+        let roll_rate = a / guard_cos(cb);
+        let pitch_rate = -sg * w.x + cg * w.y;
+        let yaw_rate = w.z + sb * roll_rate;
+        TrunkAngles {
+            angles,
+            rates: [roll_rate, pitch_rate, yaw_rate],
+            pitch: (sb, cb),
+            yaw: (sg, cg),
+        }
+    }
 }
 
 fn guard_cos(c: f64) -> f64 {
@@ -43,21 +62,29 @@ pub fn apply_aid(model: &Model, state: &State, data: &mut Data) {
     apply_aid_to(
         model,
         state,
+        None,
         &mut data.external_force[0],
         &mut data.aid_torque,
     );
 }
 
 /// [`apply_aid`] on the trunk's external wrench `trunk` (base coordinates), recording the
-/// torques in `aid_torque`.
-pub fn apply_aid_to(model: &Model, state: &State, trunk: &mut Force, aid_torque: &mut [f64; 3]) {
+/// torques in `aid_torque`; `angles` are `state.roll_pitch_yaw()` if the caller has them
+/// (computed here otherwise).
+pub fn apply_aid_to(
+    model: &Model,
+    state: &State,
+    angles: Option<[f64; 3]>,
+    trunk: &mut Force,
+    aid_torque: &mut [f64; 3],
+) {
     let k = model.params.aid.stiffness;
     let b = model.params.aid.damping;
-    let (angles, rates) = trunk_angles_and_rates(state);
+    let t = TrunkAngles::of(state, angles.unwrap_or_else(|| state.roll_pitch_yaw()));
+    let (angles, rates) = (t.angles, t.rates);
     let u: [f64; 3] = std::array::from_fn(|i| k * angles[i] + b * rates[i]);
     *aid_torque = u;
-    let (sb, cb) = angles[1].sin_cos();
-    let (sg, cg) = angles[2].sin_cos();
+    let ((sb, cb), (sg, cg)) = (t.pitch, t.yaw);
     let tz = -u[2];
     let p = (-u[0] + sb * tz) / guard_cos(cb);
     let q = -u[1];

@@ -24,6 +24,10 @@ pub struct Controls {
     /// External push on the trunk at its centre of mass (the base origin), world frame, N:
     /// a perturbation, not part of the thesis model (zero by default, and then not applied).
     pub push_force: Vec3,
+    /// The state's trunk roll, pitch and yaw (rad, [`State::roll_pitch_yaw`]) if the caller
+    /// already has them (e.g. from the previous step's fall test), which the aid then uses
+    /// instead of recomputing them; `None` (the default) computes them.
+    pub trunk_angles: Option<[f64; 3]>,
 }
 
 impl Controls {
@@ -34,6 +38,7 @@ impl Controls {
             servos: true,
             aid,
             push_force: Vec3::zeros(),
+            trunk_angles: None,
         }
     }
 }
@@ -130,7 +135,7 @@ pub fn apply_trunk_controls(
         trunk.lin += world_r_base.tr_mul(&controls.push_force);
     }
     if controls.aid {
-        apply_aid_to(model, state, trunk, aid_torque);
+        apply_aid_to(model, state, controls.trunk_angles, trunk, aid_torque);
     } else {
         *aid_torque = [0.0; 3];
     }

@@ -226,6 +226,7 @@ impl EnvCore {
         self.target_velocity = target_velocity;
         self.pusher = start.pusher;
         self.state = state;
+        self.controls.trunk_angles = None;
         self.draw_observation_noise();
         self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.acc = FitnessAccumulator::new(&state);
@@ -335,7 +336,11 @@ impl EnvCore {
         if self.decision.remaining == 0 {
             return None;
         }
+        // The previous step's fall test computed this state's Euler angles (None after a
+        // reset or a refused step), which the aid reuses.
+        let angles = self.controls.trunk_angles.take();
         self.controls = Controls::holding(self.walker.joint_reference(), self.config.virtual_aid);
+        self.controls.trunk_angles = angles;
         if self.config.push.is_on() {
             self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
         }
@@ -358,7 +363,12 @@ impl EnvCore {
         self.walker.cpg.step(self.model.dt());
         self.walker.update_references(&self.model);
         self.acc.add_step(self.model.dt(), &self.data, &self.state);
-        if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
+        let angles = self.state.roll_pitch_yaw();
+        self.controls.trunk_angles = Some(angles);
+        if self
+            .fall
+            .has_fallen_at(angles, &self.state, &self.model.terrain)
+        {
             self.fell = true;
             self.decision.remaining = 0;
             return;

@@ -328,6 +328,7 @@ impl QuadCpgEnv {
         self.velocity_error = 0.0;
         self.yaw_rate_error = 0.0;
         crate::task::start::settle_contacts(&self.model, &mut self.state, &mut self.data);
+        self.controls.trunk_angles = None;
         self.draw_observation_noise();
     }
 
@@ -378,7 +379,11 @@ impl QuadCpgEnv {
         if self.decision.remaining == 0 {
             return None;
         }
+        // The previous step's fall test computed this state's Euler angles (None after a
+        // reset), which the aid reuses.
+        let angles = self.controls.trunk_angles.take();
         self.controls = Controls::holding(self.walker.joint_reference(), self.config.virtual_aid);
+        self.controls.trunk_angles = angles;
         if self.config.push.is_on() {
             self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
         }
@@ -404,10 +409,14 @@ impl QuadCpgEnv {
         let m = &mut d.measure;
         m.elapsed += dt;
         m.energy += self.data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
-        let [roll, pitch, _] = self.state.roll_pitch_yaw();
+        let angles = self.state.roll_pitch_yaw();
+        self.controls.trunk_angles = Some(angles);
         let w = &self.state.base_angular_velocity;
-        m.balance_integral += balance_integrand(roll, pitch, w.x, w.y) * dt;
-        if self.fall.has_fallen_on(&self.state, &self.model.terrain) {
+        m.balance_integral += balance_integrand(angles[0], angles[1], w.x, w.y) * dt;
+        if self
+            .fall
+            .has_fallen_at(angles, &self.state, &self.model.terrain)
+        {
             d.fell = true;
             d.remaining = 0;
             return;
