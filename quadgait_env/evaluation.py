@@ -3,6 +3,7 @@ episodes with constant actions, in parallel in Rust."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,6 +18,31 @@ from quadgait_env.envs.vector import sub_env_seeds
 SEED_MODES = ("per_row", "common")
 #: Feasible-set options of :func:`evaluate`.
 FEASIBLE_MODES = (None, "eq5.2")
+#: Configurations already checked by the core, by their converted keywords: the check
+#: (:func:`quadgait_env.spec.resolve`) costs ~30 ms — it bisects the servo's stability bound on
+#: the articulated modes — and a GA run asks for the same few configurations thousands of times.
+_CHECKED: dict[tuple, dict[str, Any]] = {}
+_CHECKED_MAX = 4096
+_CHECKED_LOCK = threading.Lock()
+
+
+def checked_config(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``make_config(**kwargs)``, remembered: the same keywords (after the type conversion of
+    :func:`quadgait_env.spec.forward`) give the same validated configuration, so it is checked
+    by the core once. The ``balance`` fitness without the aid, which warns, is not remembered.
+    Refused keywords raise every time."""
+    forwarded = spec.forward(kwargs)
+    key = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in forwarded.items()))
+    with _CHECKED_LOCK:
+        config = _CHECKED.get(key)
+    if config is None:
+        config = make_config(**kwargs)
+        if config["fitness"] != "balance" or config["virtual_aid"]:
+            with _CHECKED_LOCK:
+                if len(_CHECKED) >= _CHECKED_MAX:
+                    _CHECKED.clear()
+                _CHECKED[key] = config
+    return dict(config)
 
 
 def feasible_rows(
@@ -99,7 +125,7 @@ def evaluate(
         raise ValueError(f"seeds = {seeds!r} is invalid: expected one of {SEED_MODES}")
     if feasible not in FEASIBLE_MODES:
         raise ValueError(f"feasible = {feasible!r} is invalid: expected one of {FEASIBLE_MODES}")
-    config = make_config(**kwargs)
+    config = checked_config(kwargs)
     names = config["action_params"]
     k = config["action_dim"]
     raw = np.asarray(params)

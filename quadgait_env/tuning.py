@@ -116,7 +116,11 @@ class CachedEvaluator:
     def __call__(self, params: np.ndarray) -> np.ndarray:
         keys = self._keys(params)
         self.episodes_requested += len(keys)
-        todo = list(dict.fromkeys(k for k in keys if not (self.use_cache and k in self.cache)))
+        # Without the cache every requested episode is simulated, repeats within a generation
+        # too (each must reproduce the others' fitness bit for bit, checked in _simulate).
+        todo = keys
+        if self.use_cache:
+            todo = list(dict.fromkeys(k for k in keys if k not in self.cache))
         if todo:
             self._simulate(todo)
         return np.array([self._score(k) for k in keys])

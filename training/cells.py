@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import warnings
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -113,6 +115,12 @@ def load_cell(path: Path, fitness: str, velocity: float, settings: dict[str, Any
     return record
 
 
+def default_workers() -> int:
+    """GA cells run at once by default: two per core, so that one cell's Python work (the GA,
+    the configuration check, which holds the GIL) overlaps another's episodes on every core."""
+    return 2 * (os.cpu_count() or 1)
+
+
 def run_cells(
     out: Path,
     velocities,
@@ -125,8 +133,16 @@ def run_cells(
     caches: dict[str, EpisodeCache] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     desc: str = "GA cells",
+    workers: int | None = None,
 ) -> dict[tuple[str, float], dict[str, Any]]:
     """Runs (or loads, when saved and valid) every (fitness, velocity) GA cell.
+
+    The cells are independent GA runs: ``workers`` of them (default :func:`default_workers`)
+    run at once, each in a thread whose episodes run on one core (``num_threads=1``; the
+    native batch releases the GIL), so the cores stay busy while a GA generation is a batch of
+    a few episodes. Every cell gives the same bits as when run alone (each has its own GA
+    generator and episode cache). Each finished cell is saved as it ends; on Ctrl-C the running
+    cells finish and are saved (resumable), the others are not started.
 
     ``caches`` maps a settings key to an :data:`~quadgait_env.tuning.EpisodeCache`; runs that
     share it (other variants of a sensitivity study) look up episodes they have in common.
@@ -135,38 +151,71 @@ def run_cells(
 
     from quadgait_env.tuning import tune
 
+    workers = default_workers() if workers is None else workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers = {workers!r} is invalid: expected an integer >= 1")
     env_kwargs = dict(env_kwargs or {})
     settings = run_settings(config, seed, options, env_kwargs)
     caches = {} if caches is None else caches
     cells: dict[tuple[str, float], dict[str, Any]] = {}
-    todo = [(f, v) for f in FITNESSES for v in velocities]
-    bar = tqdm(todo, desc=desc, unit="cell", disable=not progress, leave=False)
-    for fitness, velocity in bar:
-        path = cell_path(out, fitness, velocity)
-        bar.set_postfix_str(f"{fitness} {velocity:g} m/s")
-        record = load_cell(path, fitness, velocity, settings)
-        if record is None:
-            key = json.dumps(
-                [
-                    velocity,
-                    fitness,
-                    options.episode_seed,
-                    options.virtual_aid,
-                    {**options.physics_kwargs, **env_kwargs},
-                ],
-                sort_keys=True,
-            )
-            result = tune(
-                velocity,
-                fitness,
-                config=config,
-                options=options,
-                seed=seed,
-                use_cache=use_cache,
-                cache=caches.setdefault(key, {}) if use_cache else None,
-                **env_kwargs,
-            )
-            record = {**result.to_dict(), **settings}
-            write_atomic(path, json.dumps(record))
-        cells[(fitness, velocity)] = record
+    todo = []
+    for fitness in FITNESSES:
+        for velocity in velocities:
+            path = cell_path(out, fitness, velocity)
+            record = load_cell(path, fitness, velocity, settings)
+            if record is None:
+                todo.append((fitness, velocity))
+            cells[(fitness, velocity)] = record
+    # The cache key of a cell: runs with equal keys may share episodes (one per cell here).
+    keys = {
+        cell: json.dumps(
+            [
+                cell[1],
+                cell[0],
+                options.episode_seed,
+                options.virtual_aid,
+                {**options.physics_kwargs, **env_kwargs},
+            ],
+            sort_keys=True,
+        )
+        for cell in todo
+    }
+    shared = {key: caches.setdefault(key, {}) for key in keys.values()} if use_cache else {}
+
+    def run(cell: tuple[str, float]) -> dict[str, Any]:
+        fitness, velocity = cell
+        result = tune(
+            velocity,
+            fitness,
+            config=config,
+            options=options,
+            seed=seed,
+            num_threads=1,
+            use_cache=use_cache,
+            cache=shared.get(keys[cell]),
+            **env_kwargs,
+        )
+        record = {**result.to_dict(), **settings}
+        write_atomic(cell_path(out, fitness, velocity), json.dumps(record))
+        return record
+
+    bar = tqdm(
+        total=len(cells),
+        initial=len(cells) - len(todo),
+        desc=desc,
+        unit="cell",
+        disable=not progress,
+        leave=False,
+    )
+    pool = ThreadPoolExecutor(max_workers=min(workers, max(1, len(todo))))
+    try:
+        futures = {pool.submit(run, cell): cell for cell in todo}
+        for future in as_completed(futures):
+            fitness, velocity = futures[future]
+            cells[(fitness, velocity)] = future.result()
+            bar.set_postfix_str(f"{fitness} {velocity:g} m/s")
+            bar.update()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+        bar.close()
     return cells

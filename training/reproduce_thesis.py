@@ -28,6 +28,7 @@ import csv
 import io
 import json
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -332,27 +333,40 @@ def reproduce(
     asked); returns its summary. ``caches``/``grid_cache``/``chapter4`` let a sensitivity study
     share episodes between variants."""
     env_kwargs = dict(env_kwargs or {})
-    start = time.perf_counter()
-    cells = run_cells(
-        out,
-        velocities,
-        config,
-        seed,
-        options,
-        progress=progress,
-        use_cache=use_cache,
-        caches=caches,
-        env_kwargs=env_kwargs,
-        desc=desc,
-    )
-    ga_wall = time.perf_counter() - start
-    counts = write_tables(out, cells, velocities)
-    written = write_figures(out, cells, velocities, options) if figures else []
-    validation = no_aid_validation(out, cells, velocities, options, env_kwargs)
-    grid = aid_off_grid(velocities, options, env_kwargs, grid_points, grid_cache)
-    if chapter4 is None:
-        chapter4 = chapter4_measurements({**options.physics_kwargs, **env_kwargs})
-    ch4 = chapter4
+    # The aid-off grid and the Chapter 4 runs do not depend on the GA: they run in threads
+    # beside the GA cells (the native calls release the GIL), so no core waits for them.
+    side = ThreadPoolExecutor(max_workers=2)
+    try:
+        grid_job = side.submit(
+            aid_off_grid, velocities, options, env_kwargs, grid_points, grid_cache
+        )
+        ch4_job = (
+            side.submit(chapter4_measurements, {**options.physics_kwargs, **env_kwargs})
+            if chapter4 is None
+            else None
+        )
+        start = time.perf_counter()
+        cells = run_cells(
+            out,
+            velocities,
+            config,
+            seed,
+            options,
+            progress=progress,
+            use_cache=use_cache,
+            caches=caches,
+            env_kwargs=env_kwargs,
+            desc=desc,
+        )
+        ga_wall = time.perf_counter() - start
+        counts = write_tables(out, cells, velocities)
+        validation_job = side.submit(no_aid_validation, out, cells, velocities, options, env_kwargs)
+        written = write_figures(out, cells, velocities, options) if figures else []
+        validation = validation_job.result()
+        grid = grid_job.result()
+        ch4 = chapter4 if ch4_job is None else ch4_job.result()
+    finally:
+        side.shutdown(wait=True, cancel_futures=True)
     full = tuple(velocities) == VELOCITIES
     findings = all_findings(cells, velocities, validation, grid, ch4)
     ratios = speed_range(cells)

@@ -1,0 +1,373 @@
+"""Issue 13's speed ratios in one run, each figure measured under each SIMD backend.
+
+``python benchmarks/bench_simd.py [--backends off,auto] [--repeats 5] [--quick]
+[--out FILE.json]``
+
+Every backend (a value of the environment variable ``QUADGAIT_SIMD``: ``off`` = the scalar
+path, ``auto`` = the widest the CPU has) gets its own worker process, started with that
+variable set; the parent sends the workers the same timed runs in turn — repeat 1 of every
+run on every backend, then repeat 2, … — so that a load that changes during the run weighs
+on the backends alike, and takes medians over the repeats (after one warm-up run each).
+Ratios are formed from the medians of this run only. A native module without the switch
+ignores the variable (then every backend measures the same code, and ``simd_backend`` in the
+JSON says ``"n/a"``).
+
+Figures (simulated seconds per wall second):
+
+a. ``evaluate`` (the GA's and CMA-ES's batch) of populations of 20, 100 and 400 episodes
+   (random normalised actions, one seed per row; episodes that fall end early, so the batch
+   holds episodes of uneven length) on 1 and 2 threads, **per core** (divided by the thread
+   count); target (issue 13): ``auto`` ≥ 3× ``off``;
+b. one ``QuadTrot-v0`` env through ``gym.make`` (0.25 s decisions, random actions) beside
+   Gymnasium's MuJoCo ``Ant-v5``; target ≥ 3×;
+c. N = 16 sub-envs: the native ``gym.make_vec("QuadTrot-v0")`` beside
+   ``gymnasium.vector.SyncVectorEnv`` of 16, summed over the sub-envs; target ≥ 3×;
+d. one ``QuadCPG-v0`` env (50 Hz, random actions) beside ``Ant-v5``; target (issue 11) ≥ 1.5×.
+
+The run factories are those of ``bench_env.py`` (figures b, c) and ``bench_quadcpg.py`` (d).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+#: The population sizes of figure a (issue 13: "a population of 20-400 episodes").
+POPULATIONS = (20, 100, 400)
+THREADS = (1, 2)
+N_VEC = 16
+TROT = "QuadTrot-v0 (dt 0.25 s)"
+CPG = "QuadCPG-v0 (50 Hz)"
+ANT = "Ant-v5 (dt 0.05 s)"
+SYNC = f"SyncVectorEnv N={N_VEC}"
+NATIVE = f"native make_vec N={N_VEC}"
+#: Issue 13's (and 11's, for QuadCPG-v0) lower bounds on the ratios, ×.
+TARGETS = {
+    "evaluate": 3.0,
+    "QuadTrot-v0 / Ant-v5": 3.0,
+    "native make_vec / SyncVectorEnv": 3.0,
+    "QuadCPG-v0 / Ant-v5": 1.5,
+}
+
+
+def evaluate_name(n: int, threads: int) -> str:
+    return f"evaluate n={n} threads={threads}"
+
+
+# --- the worker: runs timed runs under one backend ---------------------------------------
+
+
+def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
+    """The timed runs of a worker: name -> (run returning its wall seconds, simulated seconds
+    per run, cores it may use). Built once (envs made, actions drawn) before any timing."""
+    import gymnasium as gym
+    import numpy as np
+    from bench_env import single_env_seconds, vector_env_seconds
+    from bench_quadcpg import timed_steps
+
+    import quadgait_env  # noqa: F401  (registers the environments)
+    from quadgait_env import evaluate
+
+    runs: dict[str, tuple[Callable[[], float], float, int]] = {}
+    duration = args["episode_seconds"]
+    for n in args["populations"]:
+        x = np.random.default_rng(n).uniform(-1, 1, (n, 2))
+        for threads in THREADS:
+            # The simulated time of a population is its episodes' (falls end early); it is
+            # the same on every repeat (deterministic), so the first run fixes it.
+            sim = [0.0]
+
+            def run(x=x, threads=threads, sim=sim) -> float:
+                t = time.perf_counter()
+                _, infos = evaluate(
+                    x, seed=1, normalized=True, num_threads=threads, episode_duration=duration
+                )
+                wall = time.perf_counter() - t
+                sim[0] = sum(i["simulated_time"] for i in infos)
+                return wall
+
+            run()
+            runs[evaluate_name(n, threads)] = (run, sim[0], threads)
+    sim_seconds = args["sim_seconds"]
+    single = {
+        TROT: gym.make("QuadTrot-v0"),
+        ANT: gym.make("Ant-v5"),
+    }
+    for name, env in single.items():
+        steps = int(round(sim_seconds / env.unwrapped.dt))
+        runs[name] = (single_env_seconds(env, steps), steps * env.unwrapped.dt, 1)
+    cpg = gym.make("QuadCPG-v0")
+    steps = int(round(sim_seconds / cpg.unwrapped.dt))
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, *cpg.action_space.shape))
+    timed = timed_steps(cpg, actions.astype(cpg.action_space.dtype))
+    runs[CPG] = (lambda: timed()[0], steps * cpg.unwrapped.dt, 1)
+    vec_steps = max(1, int(round(sim_seconds / (0.25 * N_VEC))))
+    for name, env in (
+        (NATIVE, gym.make_vec("QuadTrot-v0", num_envs=N_VEC)),
+        (SYNC, gym.make_vec("QuadTrot-v0", num_envs=N_VEC, vectorization_mode="sync")),
+    ):
+        runs[name] = (vector_env_seconds(env, vec_steps, []), vec_steps * N_VEC * 0.25, 2)
+    return runs
+
+
+def backend_name() -> str:
+    """``quadgait_env.simd_backend()``, or ``"n/a"`` for a module without the switch."""
+    import quadgait_env
+
+    probe = getattr(quadgait_env, "simd_backend", None)
+    return str(probe()) if callable(probe) else "n/a"
+
+
+def worker(args: dict) -> int:
+    """Serves timed runs: reads one run name a line on stdin, answers its wall seconds."""
+    runs = build_runs(args)
+    hello = {
+        "backend": backend_name(),
+        "runs": {
+            name: {"sim_seconds": sim, "cores": cores} for name, (_, sim, cores) in runs.items()
+        },
+    }
+    print(json.dumps(hello), flush=True)
+    for line in sys.stdin:
+        name = line.strip()
+        if not name:
+            break
+        cpu = time.process_time()
+        wall = runs[name][0]()
+        print(json.dumps({"wall": wall, "cpu": time.process_time() - cpu}), flush=True)
+    return 0
+
+
+# --- the parent: interleaves the backends, forms medians and ratios ----------------------
+
+
+class Worker:
+    """A worker process under one ``QUADGAIT_SIMD`` value."""
+
+    def __init__(self, backend: str, args: dict) -> None:
+        env = {**os.environ, "QUADGAIT_SIMD": backend}
+        self.proc = subprocess.Popen(
+            [sys.executable, __file__, "--worker", json.dumps(args)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+        self.hello = self._read()
+
+    def _read(self) -> dict:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"bench_simd worker exited with {self.proc.wait()}")
+        return json.loads(line)
+
+    def time(self, name: str) -> tuple[float, float]:
+        """Wall and CPU seconds (all the worker's threads) of one run of ``name``."""
+        self.proc.stdin.write(name + "\n")
+        self.proc.stdin.flush()
+        answer = self._read()
+        return answer["wall"], answer["cpu"]
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def measure(backends: list[str], args: dict, repeats: int) -> dict[str, dict]:
+    """Per backend: the worker's report and the median rates (simulated s per wall s and per
+    CPU s of the worker's threads) of every run."""
+    workers = {b: Worker(b, args) for b in backends}
+    try:
+        names = list(next(iter(workers.values())).hello["runs"])
+        times: dict[str, dict[str, list]] = {b: {n: [] for n in names} for b in backends}
+        for name in names:
+            for w in workers.values():
+                w.time(name)  # warm-up
+        for _ in range(repeats):
+            for name in names:
+                for b, w in workers.items():
+                    times[b][name].append(w.time(name))
+    finally:
+        for w in workers.values():
+            w.close()
+    out = {}
+    for b, w in workers.items():
+        info = w.hello["runs"]
+        sim = {n: info[n]["sim_seconds"] for n in names}
+        out[b] = {
+            "simd_backend": w.hello["backend"],
+            "sim_seconds_per_wall_second": {
+                n: sim[n] / statistics.median(wall for wall, _ in t) for n, t in times[b].items()
+            },
+            "sim_seconds_per_cpu_second": {
+                n: sim[n] / statistics.median(cpu for _, cpu in t) for n, t in times[b].items()
+            },
+            "wall_and_cpu_seconds": times[b],
+            "sim_seconds_per_run": sim,
+        }
+    return out
+
+
+def ratios(results: dict[str, dict], backends: list[str], populations) -> dict[str, dict]:
+    """The issue's ratios: per backend, the peers; per backend after the first, vs the first."""
+    out: dict[str, dict] = {}
+    for b in backends:
+        rate = results[b]["sim_seconds_per_wall_second"]
+        per_core = {
+            evaluate_name(n, t): rate[evaluate_name(n, t)] / t for n in populations for t in THREADS
+        }
+        results[b]["evaluate_sim_seconds_per_wall_second_per_core"] = per_core
+        out[b] = {
+            "QuadTrot-v0 / Ant-v5": rate[TROT] / rate[ANT],
+            "native make_vec / SyncVectorEnv": rate[NATIVE] / rate[SYNC],
+            "QuadCPG-v0 / Ant-v5": rate[CPG] / rate[ANT],
+            "evaluate 2 threads / 1 thread (n=max)": rate[evaluate_name(populations[-1], 2)]
+            / rate[evaluate_name(populations[-1], 1)],
+        }
+    base = backends[0]
+    for b in backends[1:]:
+        for label, key in (
+            ("", "sim_seconds_per_wall_second"),
+            (", CPU", "sim_seconds_per_cpu_second"),
+        ):
+            out[f"{b} / {base}{label}"] = {
+                name: results[b][key][name] / results[base][key][name]
+                for name in results[base][key]
+            }
+    return out
+
+
+def verdicts(ratio: dict[str, dict], backends: list[str]) -> list[str]:
+    """Each target stated before its measured number (the best backend's, last listed)."""
+    best = backends[-1]
+    lines = []
+    for key in ("QuadTrot-v0 / Ant-v5", "native make_vec / SyncVectorEnv", "QuadCPG-v0 / Ant-v5"):
+        value = ratio[best][key]
+        ok = "met" if value >= TARGETS[key] else "not met"
+        lines.append(f"{key} >= {TARGETS[key]:g}x ({best}): {value:.2f}x, {ok}")
+    if len(backends) > 1:
+        versus = ratio[f"{best} / {backends[0]}"]
+        for name, value in versus.items():
+            if name.startswith("evaluate"):
+                ok = "met" if value >= TARGETS["evaluate"] else "not met"
+                lines.append(
+                    f"{name}: {best} / {backends[0]} >= {TARGETS['evaluate']:g}x: "
+                    f"{value:.2f}x, {ok}"
+                )
+    return lines
+
+
+def table(results: dict[str, dict], backends: list[str]) -> str:
+    names = list(results[backends[0]]["sim_seconds_per_wall_second"])
+    head = "| run | " + " | ".join(f"{b} ({results[b]['simd_backend']})" for b in backends)
+    lines = [head + " |", "|---" * (len(backends) + 1) + "|"]
+    for n in names:
+        cells = []
+        for b in backends:
+            rate = results[b]["sim_seconds_per_wall_second"][n]
+            per_core = results[b]["evaluate_sim_seconds_per_wall_second_per_core"].get(n)
+            cells.append(f"{rate:.1f}" + ("" if per_core is None else f" ({per_core:.1f}/core)"))
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--backends",
+        default="off,auto",
+        help="QUADGAIT_SIMD values, comma-separated; ratios are against the first "
+        "(default: off,auto)",
+    )
+    parser.add_argument("--repeats", type=int, help="timed runs per figure (default 5; 3 quick)")
+    parser.add_argument(
+        "--sim-seconds",
+        type=float,
+        help="simulated seconds per timed single/vector-env run (default 100; 10 quick)",
+    )
+    parser.add_argument(
+        "--episode-seconds",
+        type=float,
+        help="episode_duration of the evaluate populations, s (default 3; 1 quick)",
+    )
+    parser.add_argument(
+        "--populations",
+        help="evaluate population sizes, comma-separated (default 20,100,400; 20,100 quick)",
+    )
+    parser.add_argument("--quick", action="store_true", help="small sizes, under a minute")
+    parser.add_argument("--out", help="write the results as JSON to this file")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker is not None:
+        return worker(json.loads(args.worker))
+    quick = args.quick
+    repeats = args.repeats if args.repeats is not None else (3 if quick else 5)
+    sim_seconds = args.sim_seconds if args.sim_seconds is not None else (10.0 if quick else 100.0)
+    episode = args.episode_seconds if args.episode_seconds is not None else (1.0 if quick else 3.0)
+    sizes = args.populations or ("20,100" if quick else ",".join(map(str, POPULATIONS)))
+    try:
+        populations = [int(s) for s in sizes.split(",")]
+    except ValueError:
+        parser.error(f"--populations = {sizes!r} is invalid: expected integers, comma-separated")
+    backends = [b for b in args.backends.split(",") if b]
+    if repeats < 1:
+        parser.error(f"--repeats = {repeats} is invalid: expected an integer >= 1")
+    if not 0 < sim_seconds <= 10_000:
+        parser.error(f"--sim-seconds = {sim_seconds} is invalid: expected a number in (0, 1e4]")
+    if not 0.25 <= episode <= 600 or abs(round(episode / 0.25) * 0.25 - episode) > 1e-9:
+        parser.error(
+            f"--episode-seconds = {episode} is invalid: expected a multiple of 0.25 s in "
+            "[0.25, 600]"
+        )
+    if not populations or any(not 1 <= n <= 100_000 for n in populations):
+        parser.error(f"--populations = {sizes!r} is invalid: expected sizes in [1, 100000]")
+    if not backends or any(not b.replace("_", "").isalnum() for b in backends):
+        parser.error(
+            f"--backends = {args.backends!r} is invalid: expected QUADGAIT_SIMD values "
+            "(off, auto, ...), comma-separated"
+        )
+    from bench_env import machine
+
+    worker_args = {
+        "populations": populations,
+        "episode_seconds": episode,
+        "sim_seconds": sim_seconds,
+    }
+    results: dict[str, object] = {
+        "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
+        "machine": machine(),
+        "settings": {**worker_args, "repeats": repeats, "backends": backends},
+    }
+    start = time.perf_counter()
+    measured = measure(backends, worker_args, repeats)
+    ratio = ratios(measured, backends, populations)
+    results["machine"]["load_average_end"] = os.getloadavg()
+    results["wall_seconds"] = time.perf_counter() - start
+    results["backends"] = measured
+    results["ratios"] = ratio
+    results["verdicts"] = verdicts(ratio, backends)
+    print(f"machine: {results['machine']}")
+    print("\nsimulated seconds per wall second (median; evaluate also per core)\n")
+    print(table(measured, backends))
+    for group, values in ratio.items():
+        print(f"\nratios, {group}")
+        for name, value in values.items():
+            print(f"  {name:<44} {value:8.2f}")
+    print("\n" + "\n".join(results["verdicts"]))
+    print(f"\n({results['wall_seconds']:.0f} s)")
+    if args.out:
+        Path(args.out).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
