@@ -138,11 +138,11 @@ def run_cells(
     """Runs (or loads, when saved and valid) every (fitness, velocity) GA cell.
 
     The cells are independent GA runs: ``workers`` of them (default :func:`default_workers`)
-    run at once, each in a thread whose episodes run on one core (``num_threads=1``; the
-    native batch releases the GIL), so the cores stay busy while a GA generation is a batch of
-    a few episodes. Every cell gives the same bits as when run alone (each has its own GA
-    generator and episode cache). Each finished cell is saved as it ends; on Ctrl-C the running
-    cells finish and are saved (resumable), the others are not started.
+    run at once, each in a thread whose episodes run on one core when the cells fill the cores
+    (``num_threads=1``; the native batch releases the GIL), so the cores stay busy while a GA
+    generation is a batch of a few episodes. Every cell gives the same bits as when run alone
+    (each has its own GA generator and episode cache). Each finished cell is saved as it ends;
+    on Ctrl-C the running cells finish and are saved (resumable), the others are not started.
 
     ``caches`` maps a settings key to an :data:`~quadgait_env.tuning.EpisodeCache`; runs that
     share it (other variants of a sensitivity study) look up episodes they have in common.
@@ -181,6 +181,10 @@ def run_cells(
         for cell in todo
     }
     shared = {key: caches.setdefault(key, {}) for key in keys.values()} if use_cache else {}
+    running = min(workers, max(1, len(todo)))
+    # Cores per cell: one when the cells fill the cores, else a share (a single cell, e.g. one
+    # recomputed on resume, gets them all).
+    threads = max(1, (os.cpu_count() or 1) // running)
 
     def run(cell: tuple[str, float]) -> dict[str, Any]:
         fitness, velocity = cell
@@ -190,7 +194,7 @@ def run_cells(
             config=config,
             options=options,
             seed=seed,
-            num_threads=1,
+            num_threads=threads,
             use_cache=use_cache,
             cache=shared.get(keys[cell]),
             **env_kwargs,
@@ -207,7 +211,7 @@ def run_cells(
         disable=not progress,
         leave=False,
     )
-    pool = ThreadPoolExecutor(max_workers=min(workers, max(1, len(todo))))
+    pool = ThreadPoolExecutor(max_workers=running)
     try:
         futures = {pool.submit(run, cell): cell for cell in todo}
         for future in as_completed(futures):

@@ -38,7 +38,7 @@ from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
 from quadgait_env.results import HelpFormatter, check_out_dir, file_mode, write_atomic
 from quadgait_env.tuning import add_option_arguments, options_from_args
-from training.cells import run_cells
+from training.cells import default_workers, run_cells
 from training.findings import Finding, aid_off_grid, all_findings, chapter4_measurements
 from training.thesis_reference import (
     FIGURE_NUMBERS,
@@ -328,10 +328,12 @@ def reproduce(
     chapter4: dict | None = None,
     grid_points: int = 16,
     desc: str = "GA cells",
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """One full reproduction into ``out`` (cells, tables, validation, findings; figures if
     asked); returns its summary. ``caches``/``grid_cache``/``chapter4`` let a sensitivity study
-    share episodes between variants."""
+    share episodes between variants; ``workers`` GA cells run at once
+    (:func:`training.cells.run_cells`)."""
     env_kwargs = dict(env_kwargs or {})
     # The aid-off grid and the Chapter 4 runs do not depend on the GA: they run in threads
     # beside the GA cells (the native calls release the GIL), so no core waits for them.
@@ -357,6 +359,7 @@ def reproduce(
             caches=caches,
             env_kwargs=env_kwargs,
             desc=desc,
+            workers=workers,
         )
         ga_wall = time.perf_counter() - start
         counts = write_tables(out, cells, velocities)
@@ -436,8 +439,17 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="Simulate every requested episode (repeated chromosomes too), for timing.",
     )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=default_workers(),
+        help="GA cells run at once, in threads (1: one after the other); an integer >= 1. "
+        "The results do not depend on it. Default: two per core, %(default)s here.",
+    )
     add_option_arguments(parser)
     args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error(f"--workers = {args.workers} is invalid: expected an integer >= 1")
     velocities = QUICK_VELOCITIES if args.quick else VELOCITIES
     generations = args.generations if args.generations is not None else (5 if args.quick else 20)
     if generations < 1:
@@ -481,6 +493,7 @@ def main(argv: list[str] | None = None) -> int:
         use_cache=not args.no_cache,
         figures=not args.no_figures,
         grid_points=grid_points,
+        workers=args.workers,
     )
     print((out / "findings.md").read_text())
     print(
