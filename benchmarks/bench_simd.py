@@ -246,10 +246,19 @@ def ratios(results: dict[str, dict], backends: list[str], populations) -> dict[s
     return out
 
 
-def verdicts(ratio: dict[str, dict], backends: list[str]) -> list[str]:
-    """Each target stated before its measured number (the best backend's, last listed)."""
+def verdicts(
+    ratio: dict[str, dict], backends: list[str], names: dict[str, str] | None = None
+) -> list[str]:
+    """Each target stated before its measured number (the best backend's, last listed).
+    ``names`` (backend -> ``simd_backend()``) flags backends that ran the same code."""
     best = backends[-1]
     lines = []
+    names = names or {}
+    if len(backends) > 1 and len({names.get(b, b) for b in backends}) == 1:
+        lines.append(
+            f"backends {', '.join(backends)} ran the same code (simd_backend: "
+            f"{names[backends[0]]}): their ratios below are this run's noise floor"
+        )
     for key in ("QuadTrot-v0 / Ant-v5", "native make_vec / SyncVectorEnv", "QuadCPG-v0 / Ant-v5"):
         value = ratio[best][key]
         ok = "met" if value >= TARGETS[key] else "not met"
@@ -354,7 +363,9 @@ def main(argv: list[str] | None = None) -> int:
     results["wall_seconds"] = time.perf_counter() - start
     results["backends"] = measured
     results["ratios"] = ratio
-    results["verdicts"] = verdicts(ratio, backends)
+    results["verdicts"] = verdicts(
+        ratio, backends, {b: measured[b]["simd_backend"] for b in backends}
+    )
     print(f"machine: {results['machine']}")
     print("\nsimulated seconds per wall second (median; evaluate also per core)\n")
     print(table(measured, backends))

@@ -43,7 +43,8 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
     ratio = result["ratios"]["auto / off"]["QuadTrot-v0 (dt 0.25 s)"]
     rates = [result["backends"][b]["sim_seconds_per_wall_second"] for b in ("auto", "off")]
     assert ratio == rates[0]["QuadTrot-v0 (dt 0.25 s)"] / rates[1]["QuadTrot-v0 (dt 0.25 s)"]
-    assert len(result["verdicts"]) == 3 + 2
+    names = {result["backends"][b]["simd_backend"] for b in ("off", "auto")}
+    assert len(result["verdicts"]) == 3 + 2 + (len(names) == 1)
     assert "QuadCPG-v0 / Ant-v5 >= 1.5x" in run.stdout
 
 
