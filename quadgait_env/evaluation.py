@@ -3,6 +3,7 @@ episodes with constant actions, in parallel in Rust."""
 
 from __future__ import annotations
 
+import functools
 import threading
 from collections.abc import Sequence
 from typing import Any
@@ -24,6 +25,13 @@ FEASIBLE_MODES = (None, "eq5.2")
 _CHECKED: dict[tuple, dict[str, Any]] = {}
 _CHECKED_MAX = 4096
 _CHECKED_LOCK = threading.Lock()
+
+
+@functools.lru_cache(maxsize=4096)
+def _episode_core_seed(seed: int) -> int:
+    """The core seed of ``QuadTrotEnv.reset(seed=seed)`` (a pure function of ``seed``; a GA
+    resets every individual with the same one, so it is drawn once, not once per row)."""
+    return core_seed(seeding.np_random(seed)[0])
 
 
 def checked_config(kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -179,7 +187,7 @@ def evaluate(
     else:
         if len(seed_list) != n:
             raise ValueError(f"seed has {len(seed_list)} entries: expected {n}")
-        core_seeds = [core_seed(seeding.np_random(int(s))[0]) for s in seed_list]
+        core_seeds = [_episode_core_seed(int(s)) for s in seed_list]
     infos = _core.evaluate(
         spec.forward(kwargs),
         np.ascontiguousarray(actions),
