@@ -34,6 +34,17 @@ def test_quick_reproduction_writes_everything_and_resumes(tmp_path, monkeypatch)
     assert summary["episodes_requested"] == 3 * 2 * 2 * 20
     assert 0 < summary["episodes_simulated"] <= summary["episodes_requested"]
     assert len(summary["figures"]) == 6
+    phases = summary["phase_wall_seconds"]
+    assert set(phases) == {
+        "aid_off_grid",
+        "chapter4",
+        "ga_cells",
+        "tables",
+        "no_aid_validation",
+        "figures",
+        "total",
+    }
+    assert all(0 <= a <= b <= phases["total"][1] for a, b in phases.values())
     for fig in summary["figures"]:
         assert (tmp_path / fig).stat().st_size > 10_000
 

@@ -335,20 +335,42 @@ def reproduce(
     share episodes between variants; ``workers`` GA cells run at once
     (:func:`training.cells.run_cells`)."""
     env_kwargs = dict(env_kwargs or {})
+    origin, cpu = time.perf_counter(), time.process_time()
+    phases: dict[str, list[float]] = {}
+
+    def timed(name: str, fn, *args, **kwargs):
+        """``fn(*args, **kwargs)``, its start and end (s since the reproduction began) kept
+        in ``phases[name]``."""
+        begin = time.perf_counter() - origin
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            phases[name] = [begin, time.perf_counter() - origin]
+
     # The aid-off grid and the Chapter 4 runs do not depend on the GA: they run in threads
     # beside the GA cells (the native calls release the GIL), so no core waits for them.
     side = ThreadPoolExecutor(max_workers=2)
     try:
         grid_job = side.submit(
-            aid_off_grid, velocities, options, env_kwargs, grid_points, grid_cache
+            timed,
+            "aid_off_grid",
+            aid_off_grid,
+            velocities,
+            options,
+            env_kwargs,
+            grid_points,
+            grid_cache,
         )
         ch4_job = (
-            side.submit(chapter4_measurements, {**options.physics_kwargs, **env_kwargs})
+            side.submit(
+                timed, "chapter4", chapter4_measurements, {**options.physics_kwargs, **env_kwargs}
+            )
             if chapter4 is None
             else None
         )
-        start = time.perf_counter()
-        cells = run_cells(
+        cells = timed(
+            "ga_cells",
+            run_cells,
             out,
             velocities,
             config,
@@ -361,10 +383,21 @@ def reproduce(
             desc=desc,
             workers=workers,
         )
-        ga_wall = time.perf_counter() - start
-        counts = write_tables(out, cells, velocities)
-        validation_job = side.submit(no_aid_validation, out, cells, velocities, options, env_kwargs)
-        written = write_figures(out, cells, velocities, options) if figures else []
+        ga_wall = phases["ga_cells"][1] - phases["ga_cells"][0]
+        counts = timed("tables", write_tables, out, cells, velocities)
+        validation_job = side.submit(
+            timed,
+            "no_aid_validation",
+            no_aid_validation,
+            out,
+            cells,
+            velocities,
+            options,
+            env_kwargs,
+        )
+        written = (
+            timed("figures", write_figures, out, cells, velocities, options) if figures else []
+        )
         validation = validation_job.result()
         grid = grid_job.result()
         ch4 = chapter4 if ch4_job is None else ch4_job.result()
@@ -400,6 +433,10 @@ def reproduce(
         "ga_wall_seconds_all_cells": cell_wall,
         "simulation_share": sim_wall / cell_wall if cell_wall > 0 else None,
         "figures": written,
+        # Where this reproduction's wall time went: [start, end] s of each phase (the grid
+        # and Chapter 4 run beside the GA cells), and the process's CPU seconds over it.
+        "phase_wall_seconds": {**phases, "total": [0.0, time.perf_counter() - origin]},
+        "cpu_seconds": time.process_time() - cpu,
     }
     write_atomic(out / "summary.json", json.dumps(summary, indent=1))
     return summary
@@ -501,6 +538,10 @@ def main(argv: list[str] | None = None) -> int:
         f"simulated (repeated chromosomes are looked up); GA wall time "
         f"{summary['ga_wall_seconds_all_cells']:.1f} s over all cells. Outputs in {out}/"
     )
+    phases = ", ".join(
+        f"{name} {a:.1f}-{b:.1f} s" for name, (a, b) in summary["phase_wall_seconds"].items()
+    )
+    print(f"Wall time by phase: {phases}; {summary['cpu_seconds']:.1f} s of CPU.")
     return 0
 
 
