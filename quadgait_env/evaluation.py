@@ -41,6 +41,10 @@ def checked_config(kwargs: dict[str, Any]) -> dict[str, Any]:
     Refused keywords raise every time."""
     forwarded = spec.forward(kwargs)
     key = tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in forwarded.items()))
+    try:
+        hash(key)
+    except TypeError:  # a keyword value with no hashable form: checked every time
+        return make_config(**kwargs)
     with _CHECKED_LOCK:
         config = _CHECKED.get(key)
     if config is None:
