@@ -28,6 +28,7 @@ import csv
 import io
 import json
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +38,7 @@ from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import GAConfig
 from quadgait_env.results import HelpFormatter, check_out_dir, file_mode, write_atomic
 from quadgait_env.tuning import add_option_arguments, options_from_args
-from training.cells import run_cells
+from training.cells import default_workers, run_cells
 from training.findings import Finding, aid_off_grid, all_findings, chapter4_measurements
 from training.thesis_reference import (
     FIGURE_NUMBERS,
@@ -327,32 +328,81 @@ def reproduce(
     chapter4: dict | None = None,
     grid_points: int = 16,
     desc: str = "GA cells",
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """One full reproduction into ``out`` (cells, tables, validation, findings; figures if
     asked); returns its summary. ``caches``/``grid_cache``/``chapter4`` let a sensitivity study
-    share episodes between variants."""
+    share episodes between variants; ``workers`` GA cells run at once
+    (:func:`training.cells.run_cells`)."""
     env_kwargs = dict(env_kwargs or {})
-    start = time.perf_counter()
-    cells = run_cells(
-        out,
-        velocities,
-        config,
-        seed,
-        options,
-        progress=progress,
-        use_cache=use_cache,
-        caches=caches,
-        env_kwargs=env_kwargs,
-        desc=desc,
-    )
-    ga_wall = time.perf_counter() - start
-    counts = write_tables(out, cells, velocities)
-    written = write_figures(out, cells, velocities, options) if figures else []
-    validation = no_aid_validation(out, cells, velocities, options, env_kwargs)
-    grid = aid_off_grid(velocities, options, env_kwargs, grid_points, grid_cache)
-    if chapter4 is None:
-        chapter4 = chapter4_measurements({**options.physics_kwargs, **env_kwargs})
-    ch4 = chapter4
+    origin, cpu = time.perf_counter(), time.process_time()
+    phases: dict[str, list[float]] = {}
+
+    def timed(name: str, fn, *args, **kwargs):
+        """``fn(*args, **kwargs)``, its start and end (s since the reproduction began) kept
+        in ``phases[name]``."""
+        begin = time.perf_counter() - origin
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            phases[name] = [begin, time.perf_counter() - origin]
+
+    # The aid-off grid and the Chapter 4 runs do not depend on the GA: they run in threads
+    # beside the GA cells (the native calls release the GIL), so no core waits for them.
+    side = ThreadPoolExecutor(max_workers=2)
+    try:
+        grid_job = side.submit(
+            timed,
+            "aid_off_grid",
+            aid_off_grid,
+            velocities,
+            options,
+            env_kwargs,
+            grid_points,
+            grid_cache,
+        )
+        ch4_job = (
+            side.submit(
+                timed, "chapter4", chapter4_measurements, {**options.physics_kwargs, **env_kwargs}
+            )
+            if chapter4 is None
+            else None
+        )
+        cells = timed(
+            "ga_cells",
+            run_cells,
+            out,
+            velocities,
+            config,
+            seed,
+            options,
+            progress=progress,
+            use_cache=use_cache,
+            caches=caches,
+            env_kwargs=env_kwargs,
+            desc=desc,
+            workers=workers,
+        )
+        ga_wall = phases["ga_cells"][1] - phases["ga_cells"][0]
+        counts = timed("tables", write_tables, out, cells, velocities)
+        validation_job = side.submit(
+            timed,
+            "no_aid_validation",
+            no_aid_validation,
+            out,
+            cells,
+            velocities,
+            options,
+            env_kwargs,
+        )
+        written = (
+            timed("figures", write_figures, out, cells, velocities, options) if figures else []
+        )
+        validation = validation_job.result()
+        grid = grid_job.result()
+        ch4 = chapter4 if ch4_job is None else ch4_job.result()
+    finally:
+        side.shutdown(wait=True, cancel_futures=True)
     full = tuple(velocities) == VELOCITIES
     findings = all_findings(cells, velocities, validation, grid, ch4)
     ratios = speed_range(cells)
@@ -383,6 +433,10 @@ def reproduce(
         "ga_wall_seconds_all_cells": cell_wall,
         "simulation_share": sim_wall / cell_wall if cell_wall > 0 else None,
         "figures": written,
+        # Where this reproduction's wall time went: [start, end] s of each phase (the grid
+        # and Chapter 4 run beside the GA cells), and the process's CPU seconds over it.
+        "phase_wall_seconds": {**phases, "total": [0.0, time.perf_counter() - origin]},
+        "cpu_seconds": time.process_time() - cpu,
     }
     write_atomic(out / "summary.json", json.dumps(summary, indent=1))
     return summary
@@ -422,8 +476,17 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="Simulate every requested episode (repeated chromosomes too), for timing.",
     )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=default_workers(),
+        help="GA cells run at once, in threads (1: one after the other); an integer >= 1. "
+        "The results do not depend on it. Default: two per core, %(default)s here.",
+    )
     add_option_arguments(parser)
     args = parser.parse_args(argv)
+    if args.workers < 1:
+        parser.error(f"--workers = {args.workers} is invalid: expected an integer >= 1")
     velocities = QUICK_VELOCITIES if args.quick else VELOCITIES
     generations = args.generations if args.generations is not None else (5 if args.quick else 20)
     if generations < 1:
@@ -467,6 +530,7 @@ def main(argv: list[str] | None = None) -> int:
         use_cache=not args.no_cache,
         figures=not args.no_figures,
         grid_points=grid_points,
+        workers=args.workers,
     )
     print((out / "findings.md").read_text())
     print(
@@ -474,6 +538,10 @@ def main(argv: list[str] | None = None) -> int:
         f"simulated (repeated chromosomes are looked up); GA wall time "
         f"{summary['ga_wall_seconds_all_cells']:.1f} s over all cells. Outputs in {out}/"
     )
+    phases = ", ".join(
+        f"{name} {a:.1f}-{b:.1f} s" for name, (a, b) in summary["phase_wall_seconds"].items()
+    )
+    print(f"Wall time by phase: {phases}; {summary['cpu_seconds']:.1f} s of CPU.")
     return 0
 
 
