@@ -34,7 +34,7 @@
 //! clear of it. The thesis defaults use 52 % (contact), 48 % (servo) and 46 % (limit stops)
 //! of the unscaled bound, i.e. at most 78 % of the accepted budget (test below).
 
-use std::cell::RefCell;
+use std::sync::Mutex;
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
@@ -123,23 +123,30 @@ fn scaled_block(inv: &DMatrix<f64>, start: usize, d: &[f64]) -> f64 {
 /// positive masses and box sizes, which [`crate::physics::model::ModelParams::validate`]
 /// checks first).
 pub fn inverse_masses(model: &Model) -> Result<InverseMasses, Error> {
-    // Building a model (every env, batch and GA generation does) would otherwise pay the
-    // ~30 kinematics passes and eigen-decompositions each time; the result depends only on
-    // the robot and the servo gains, which rarely change, so each thread keeps the last one.
+    // Building a model (every env, batch, `evaluate` call and GA generation does, and the
+    // servo bound's bisection in `stable_limits` builds ~40) would otherwise pay the ~30
+    // kinematics passes and eigen-decompositions each time (~25 ms per configuration check);
+    // the result depends only on the robot and the servo gains, so the process keeps the
+    // last `CAPACITY` of them, shared by every thread (a pure function: a hit is the value
+    // that would be computed, bit for bit).
     type Key = (RobotParams, [f64; 4], [f64; 4], f64);
-    thread_local! {
-        static LAST: RefCell<Option<(Key, InverseMasses)>> = const { RefCell::new(None) };
-    }
+    const CAPACITY: usize = 256;
+    static CACHE: Mutex<Vec<(Key, InverseMasses)>> = Mutex::new(Vec::new());
     let s = &model.params.servo;
     let key: Key = (model.params.robot, s.kp, s.kd, s.joint_damping);
-    if let Some(hit) = LAST.with_borrow(|last| {
-        last.as_ref()
-            .and_then(|(k, value)| (*k == key).then_some(*value))
-    }) {
+    let lookup =
+        |cache: &Vec<(Key, InverseMasses)>| cache.iter().find(|(k, _)| *k == key).map(|(_, v)| *v);
+    if let Some(hit) = lookup(&CACHE.lock().unwrap_or_else(|e| e.into_inner())) {
         return Ok(hit);
     }
     let value = compute_inverse_masses(model)?;
-    LAST.set(Some((key, value)));
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if lookup(&cache).is_none() {
+        if cache.len() == CAPACITY {
+            cache.remove(0);
+        }
+        cache.push((key, value));
+    }
     Ok(value)
 }
 

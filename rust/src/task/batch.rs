@@ -341,7 +341,9 @@ pub fn evaluate(
     let model = Arc::new(config.build_model()?);
     let template = EnvCore::new(Arc::new(config), model)?;
     let pool = thread_pool(threads)?;
-    if let Backend::Lanes(isa) = crate::physics::lanes::backend()? {
+    // Fewer episodes than lanes would leave lanes idle all along: the scalar path is faster.
+    let backend = crate::physics::lanes::backend()?;
+    if let (Backend::Lanes(isa), true) = (backend, n >= backend.width()) {
         return crate::task::lanes::evaluate_lanes(
             &template,
             actions,
