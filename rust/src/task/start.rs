@@ -10,9 +10,12 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
+use crate::gait::closed_loop::Walker;
+use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
 use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
+use crate::physics::step::Controls;
 
 /// What an episode start draws, besides the task's commands.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,4 +104,34 @@ pub fn check_step(action: &[f64], dim: usize, done: bool) -> Result<(), Error> {
         ));
     }
     Ok(())
+}
+
+/// What one closed-loop physics step of an env needs, its lane: the walker's references held
+/// by the servos, the aid as configured, the push of `pusher` at the state's time (when
+/// `pushes`), and the Euler angles the previous step's fall test left in `controls` (the aid
+/// reuses them; `None` after a reset).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn closed_loop_lane<'a>(
+    model: &'a Model,
+    state: &'a mut State,
+    data: &'a mut Data,
+    controls: &'a mut Controls,
+    walker: &Walker,
+    aid: bool,
+    pushes: bool,
+    pusher: &mut Pusher,
+    rng: &mut ChaCha8Rng,
+) -> Lane<'a> {
+    let angles = controls.trunk_angles.take();
+    *controls = Controls::holding(walker.joint_reference(), aid);
+    controls.trunk_angles = angles;
+    if pushes {
+        controls.push_force = pusher.force_at(state.time, rng);
+    }
+    Lane {
+        model,
+        state,
+        data,
+        controls,
+    }
 }

@@ -379,20 +379,17 @@ impl QuadCpgEnv {
         if self.decision.remaining == 0 {
             return None;
         }
-        // The previous step's fall test computed this state's Euler angles (None after a
-        // reset), which the aid reuses.
-        let angles = self.controls.trunk_angles.take();
-        self.controls = Controls::holding(self.walker.joint_reference(), self.config.virtual_aid);
-        self.controls.trunk_angles = angles;
-        if self.config.push.is_on() {
-            self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
-        }
-        Some(Lane {
-            model: &self.model,
-            state: &mut self.state,
-            data: &mut self.data,
-            controls: &self.controls,
-        })
+        Some(crate::task::start::closed_loop_lane(
+            &self.model,
+            &mut self.state,
+            &mut self.data,
+            &mut self.controls,
+            &self.walker,
+            self.config.virtual_aid,
+            self.config.push.is_on(),
+            &mut self.pusher,
+            &mut self.rng,
+        ))
     }
 
     /// Completes the physics step of [`QuadCpgEnv::next_lane`] whose outcome is `stepped`.
