@@ -203,9 +203,17 @@ def machine() -> dict[str, object]:
         "nproc": os.cpu_count(),
         "python": platform.python_version(),
         "gymnasium": gym.__version__,
-        "mujoco": importlib.metadata.version("mujoco"),
+        "mujoco": _version("mujoco"),
         "load_average_start": os.getloadavg(),
     }
+
+
+def _version(package: str) -> str:
+    """The installed version of ``package``, or ``"not installed"``."""
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
 
 
 def main() -> int:

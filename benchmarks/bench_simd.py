@@ -30,6 +30,7 @@ The run factories are those of ``bench_env.py`` (figures b, c) and ``bench_quadc
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import statistics
@@ -41,6 +42,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+#: Whether Gymnasium's MuJoCo envs can run (the ``bench`` extra); without it the Ant-v5
+#: figures are left out and said to be.
+HAS_MUJOCO = importlib.util.find_spec("mujoco") is not None
 #: The population sizes of figure a (issue 13: "a population of 20-400 episodes").
 POPULATIONS = (20, 100, 400)
 THREADS = (1, 2)
@@ -98,10 +102,9 @@ def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
             run()
             runs[evaluate_name(n, threads)] = (run, sim[0], threads)
     sim_seconds = args["sim_seconds"]
-    single = {
-        TROT: gym.make("QuadTrot-v0"),
-        ANT: gym.make("Ant-v5"),
-    }
+    single = {TROT: gym.make("QuadTrot-v0")}
+    if HAS_MUJOCO:
+        single[ANT] = gym.make("Ant-v5")
     for name, env in single.items():
         steps = int(round(sim_seconds / env.unwrapped.dt))
         runs[name] = (single_env_seconds(env, steps), steps * env.unwrapped.dt, 1)
@@ -227,12 +230,13 @@ def ratios(results: dict[str, dict], backends: list[str], populations) -> dict[s
         }
         results[b]["evaluate_sim_seconds_per_wall_second_per_core"] = per_core
         out[b] = {
-            "QuadTrot-v0 / Ant-v5": rate[TROT] / rate[ANT],
             "native make_vec / SyncVectorEnv": rate[NATIVE] / rate[SYNC],
-            "QuadCPG-v0 / Ant-v5": rate[CPG] / rate[ANT],
             "evaluate 2 threads / 1 thread (n=max)": rate[evaluate_name(populations[-1], 2)]
             / rate[evaluate_name(populations[-1], 1)],
         }
+        if ANT in rate:
+            out[b]["QuadTrot-v0 / Ant-v5"] = rate[TROT] / rate[ANT]
+            out[b]["QuadCPG-v0 / Ant-v5"] = rate[CPG] / rate[ANT]
     base = backends[0]
     for b in backends[1:]:
         for label, key in (
@@ -260,6 +264,9 @@ def verdicts(
             f"{names[backends[0]]}): their ratios below are this run's noise floor"
         )
     for key in ("QuadTrot-v0 / Ant-v5", "native make_vec / SyncVectorEnv", "QuadCPG-v0 / Ant-v5"):
+        if key not in ratio[best]:
+            lines.append(f"{key}: not measured (MuJoCo missing: pip install -e '.[bench]')")
+            continue
         value = ratio[best][key]
         ok = "met" if value >= TARGETS[key] else "not met"
         lines.append(f"{key} >= {TARGETS[key]:g}x ({best}): {value:.2f}x, {ok}")

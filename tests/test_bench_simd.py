@@ -1,6 +1,7 @@
 """``benchmarks/bench_simd.py`` end to end on tiny sizes: one worker process per backend,
 every figure measured, the JSON complete and its ratios formed from its own medians."""
 
+import importlib.util
 import json
 import math
 import subprocess
@@ -8,6 +9,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The Ant-v5 figures need the ``bench`` extra (MuJoCo); without it they are reported as not
+#: measured and the rest must still run.
+HAS_MUJOCO = importlib.util.find_spec("mujoco") is not None
 
 
 def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
@@ -23,11 +27,10 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
         "evaluate n=4 threads=1",
         "evaluate n=4 threads=2",
         "QuadTrot-v0 (dt 0.25 s)",
-        "Ant-v5 (dt 0.05 s)",
         "QuadCPG-v0 (50 Hz)",
         "native make_vec N=16",
         "SyncVectorEnv N=16",
-    }
+    } | ({"Ant-v5 (dt 0.05 s)"} if HAS_MUJOCO else set())
     for backend in ("off", "auto"):
         b = result["backends"][backend]
         assert set(b["sim_seconds_per_wall_second"]) == names
@@ -45,7 +48,10 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
     assert ratio == rates[0]["QuadTrot-v0 (dt 0.25 s)"] / rates[1]["QuadTrot-v0 (dt 0.25 s)"]
     names = {result["backends"][b]["simd_backend"] for b in ("off", "auto")}
     assert len(result["verdicts"]) == 3 + 2 + (len(names) == 1)
-    assert "QuadCPG-v0 / Ant-v5 >= 1.5x" in run.stdout
+    if HAS_MUJOCO:
+        assert "QuadCPG-v0 / Ant-v5 >= 1.5x" in run.stdout
+    else:
+        assert "QuadCPG-v0 / Ant-v5: not measured (MuJoCo missing" in run.stdout
 
 
 def test_bad_backend_is_refused():
