@@ -3,8 +3,8 @@
 //! The lanes run the scalar step's own generic code, every operation of which is correctly
 //! rounded IEEE 754 arithmetic or the same libm call per lane, so the criterion is bit
 //! identity, not a tolerance: per lane, over random states and models, and over whole
-//! walking episodes with contacts making and breaking, falls and resets, on every
-//! instruction set this CPU has.
+//! walking episodes with contacts making and breaking, falls and resets, on the plane and on
+//! height fields with the friction cone on and off, on every instruction set this CPU has.
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -14,11 +14,14 @@ use quadgait::physics::lanes::{step_lanes, Backend, Isa, Lane, LaneModel, LaneSc
 use quadgait::physics::model::{Model, ModelParams, N_CONTACTS, N_JOINTS};
 use quadgait::physics::perturb::{PushSchedule, Randomization};
 use quadgait::physics::real::Lanes;
+use quadgait::physics::terrain::{Terrain, TerrainSpec};
 use quadgait::task::action::Units;
 use quadgait::task::batch::{thread_pool, Batch};
 use quadgait::task::config::EnvConfig;
 use quadgait::task::env::EnvCore;
 use quadgait::task::lanes::evaluate_lanes;
+use quadgait::task::quadcpg::batch::new_batch;
+use quadgait::task::quadcpg::QuadCpgConfig;
 use quadgait::{step, Controls, Data, State};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -66,8 +69,9 @@ fn output_bits(d: &Data) -> Vec<u64> {
 }
 
 /// A model with every number the randomisation touches moved: trunk mass, friction, servo
-/// gains and contact stiffness (all within their stability bounds).
-fn random_model(rng: &mut ChaCha8Rng) -> Model {
+/// gains and contact stiffness (all within their stability bounds), with the friction cone
+/// on or off, on `terrain` (the plane when `None`).
+fn random_model(rng: &mut ChaCha8Rng, cone: bool, terrain: &Option<Terrain>) -> Model {
     let mut p = ModelParams::default();
     p.robot.trunk_mass *= rng.random_range(0.8..1.2);
     p.contact.friction *= rng.random_range(0.6..1.2);
@@ -75,7 +79,12 @@ fn random_model(rng: &mut ChaCha8Rng) -> Model {
     let s = rng.random_range(0.7..1.3);
     p.servo.kp = p.servo.kp.map(|k| k * s);
     p.servo.kd = p.servo.kd.map(|k| k * f64::sqrt(s));
-    Model::new(p).expect("valid randomised model")
+    p.contact.friction_cone = cone;
+    let m = Model::new(p).expect("valid randomised model");
+    match terrain {
+        Some(t) => m.with_terrain(t.clone()),
+        None => m,
+    }
 }
 
 /// A standing state lowered or raised by a few mm (some points in contact, some not), with
@@ -96,11 +105,13 @@ fn random_state(model: &Model, rng: &mut ChaCha8Rng) -> State {
     s
 }
 
-fn check_random_steps<const W: usize>(isa: Isa) {
+fn check_random_steps<const W: usize>(isa: Isa, cone: bool, terrain: Option<Terrain>) {
     let mut rng = ChaCha8Rng::seed_from_u64(W as u64);
     let mut scratch = LaneScratch::<W>::new();
     for trial in 0..20 {
-        let models: Vec<Model> = (0..W).map(|_| random_model(&mut rng)).collect();
+        let models: Vec<Model> = (0..W)
+            .map(|_| random_model(&mut rng, cone, &terrain))
+            .collect();
         let mut lane_model = LaneModel::<W>::new(&models[0]);
         for (l, m) in models.iter().enumerate() {
             lane_model.set_lane(l, m).expect("same structure");
@@ -178,17 +189,32 @@ fn check_random_steps<const W: usize>(isa: Isa) {
 
 #[test]
 fn random_states_and_models_step_bit_identically_in_every_lane() {
+    let extent = Default::default();
+    let rough = TerrainSpec::Rough {
+        rms: 0.02,
+        correlation: 0.3,
+        seed: 7,
+    };
+    let rough = rough.build(&extent).unwrap();
+    let slope = TerrainSpec::Slope {
+        angle: 0.1,
+        start: -0.3,
+    };
+    let slope = slope.build(&extent).unwrap();
     for isa in isas() {
-        check_random_steps::<4>(isa);
-        check_random_steps::<8>(isa);
-        check_random_steps::<1>(isa);
+        check_random_steps::<1>(isa, false, None);
+        for cone in [false, true] {
+            check_random_steps::<4>(isa, cone, None);
+            check_random_steps::<8>(isa, cone, Some(rough.clone()));
+            check_random_steps::<4>(isa, cone, Some(slope.clone()));
+        }
     }
 }
 
 #[test]
 fn lanes_refuse_a_model_of_another_structure() {
     let plane = Model::thesis();
-    let spec = quadgait::physics::terrain::TerrainSpec::Slope {
+    let spec = TerrainSpec::Slope {
         angle: 0.05,
         start: 0.0,
     };
@@ -302,6 +328,52 @@ fn the_native_batch_gives_the_same_bits_on_every_backend_and_thread_count() {
             assert!(
                 run(Backend::Lanes(isa), threads) == reference,
                 "{isa:?} with {threads} threads"
+            );
+        }
+    }
+}
+
+#[test]
+fn quadcpg_batches_with_the_aid_on_rough_ground_give_the_same_bits_on_every_backend() {
+    // 7 sub-envs: the last lane group is partial; the aid uses the cached Euler angles;
+    // 1 s episodes (autoresets, each drawing a new randomised model), pushes.
+    let c = QuadCpgConfig {
+        virtual_aid: true,
+        episode_steps: 50,
+        terrain: TerrainSpec::Rough {
+            rms: 0.01,
+            correlation: 0.5,
+            seed: 3,
+        },
+        ..QuadCpgConfig {
+            push: falling_config().push,
+            randomization: falling_config().randomization,
+            ..QuadCpgConfig::default()
+        }
+    };
+    let (n, dim) = (7, c.action_dim());
+    let run = |backend: Backend, threads: usize| {
+        let mut b = new_batch(c.clone(), n, threads).unwrap();
+        b.set_backend(backend);
+        b.reset(Some(&(0..n as u64).collect::<Vec<_>>())).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut trace, mut resets) = (Vec::new(), 0);
+        for _ in 0..150 {
+            let a: Vec<f64> = (0..dim * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            b.step(&a).unwrap();
+            trace.extend(b.observations.iter().map(|x| x.to_bits()));
+            trace.extend(b.results.iter().map(|r| r.reward.to_bits()));
+            resets += b.was_reset.iter().filter(|r| **r).count();
+        }
+        (trace, resets)
+    };
+    let (reference, resets) = run(Backend::Scalar, 1);
+    assert!(resets > 0, "the test needs autoresets");
+    for isa in isas() {
+        for threads in [1, 2] {
+            assert!(
+                run(Backend::Lanes(isa), threads).0 == reference,
+                "{isa:?} {threads}"
             );
         }
     }

@@ -519,7 +519,6 @@ pub fn evaluate<'py>(
         .collect()
 }
 
-/// Registers the env classes and functions in the native module.
 /// The physics backend batches use: `"off"` (scalar) or the instruction set of the lock-step
 /// SIMD lanes (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable
 /// `QUADGAIT_SIMD` (`auto`, the default, picks AVX2 where the CPU has it). Every backend gives
@@ -533,6 +532,7 @@ fn simd_backend() -> PyResult<(&'static str, usize)> {
     Ok((b.name(), b.width()))
 }
 
+/// Registers the env classes and functions in the native module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCoreHandle>()?;
     m.add_class::<BatchHandle>()?;

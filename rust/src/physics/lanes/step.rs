@@ -61,22 +61,24 @@ impl<const W: usize> LaneScratch<W> {
 }
 
 /// Steps every `Some` lane by one physics step, as [`crate::physics::step::step`] would
-/// alone, with the instruction set `isa` (see [`Isa::detect`]); `None` lanes are idle (they
-/// compute a copy of the first busy lane and write nothing). Returns each busy lane's result.
+/// alone, with the instruction set `isa` (see [`Isa::detect`]; one this CPU lacks runs the
+/// baseline code); `None` lanes are idle (they compute a copy of the first busy lane and
+/// write nothing). Returns each busy lane's result.
 pub fn step_lanes<const W: usize>(
     model: &LaneModel<W>,
     lanes: &mut [Option<Lane<'_>>; W],
     scratch: &mut LaneScratch<W>,
     isa: Isa,
 ) -> [Option<Result<(), Error>>; W] {
+    // An instruction set the CPU lacks runs the baseline code (same bits), so that no safe
+    // call can execute an instruction this CPU does not have (`available` is a cached check).
     match isa {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::Avx512` and `Isa::Avx2` are only constructed when the CPU has them
-        // (`Isa::detect`, `Isa::available`).
-        Isa::Avx512 => unsafe { step_avx512(model, lanes, scratch) },
+        // SAFETY: the guard checked that the CPU has AVX-512F.
+        Isa::Avx512 if isa.available() => unsafe { step_avx512(model, lanes, scratch) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        Isa::Avx2 => unsafe { step_avx2(model, lanes, scratch) },
+        // SAFETY: the guard checked that the CPU has AVX2.
+        Isa::Avx2 if isa.available() => unsafe { step_avx2(model, lanes, scratch) },
         _ => step_generic(model, lanes, scratch),
     }
 }
