@@ -88,8 +88,6 @@ pub trait Real:
     fn mask_splat(b: bool) -> Self::Mask;
     /// Whether `m` holds in some lane.
     fn any(m: Self::Mask) -> bool;
-    /// Lane `i` of `m`.
-    fn mask_lane(m: Self::Mask, i: usize) -> bool;
 }
 
 impl Real for f64 {
@@ -155,10 +153,6 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn any(m: bool) -> bool {
-        m
-    }
-    #[inline(always)]
-    fn mask_lane(m: bool, _: usize) -> bool {
         m
     }
 }
@@ -365,10 +359,6 @@ impl<const W: usize> Real for Lanes<W> {
     #[inline(always)]
     fn any(m: LaneMask<W>) -> bool {
         m.0.iter().fold(0, |a, b| a | b) != 0
-    }
-    #[inline(always)]
-    fn mask_lane(m: LaneMask<W>, i: usize) -> bool {
-        m.get(i)
     }
 }
 
