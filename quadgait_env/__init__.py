@@ -32,7 +32,7 @@ from quadgait_env.envs.quadcpg import QuadCPGEnv
 from quadgait_env.envs.quadcpg_vector import QuadCPGVectorEnv
 from quadgait_env.envs.quadtrot import QuadTrotEnv
 from quadgait_env.envs.vector import QuadTrotVectorEnv
-from quadgait_env.evaluation import evaluate
+from quadgait_env.evaluation import evaluate, evaluate_groups
 
 if "QuadTrot-v0" not in gym.registry:
     gym.register(
@@ -71,6 +71,7 @@ __all__ = [
     "Simulator",
     "bias_forces",
     "evaluate",
+    "evaluate_groups",
     "forward_dynamics",
     "mass_matrix",
     "robot_urdf",

@@ -75,6 +75,7 @@ __all__ = [
     "forward_dynamics",
     "mass_matrix",
     "evaluate",
+    "evaluate_groups",
     "robot_urdf",
     "simd_backend",
     "simulate",
@@ -1064,6 +1065,24 @@ def simd_backend() -> tuple[str, int]:
 
     Raises:
         ValueError: ``QUADGAIT_SIMD`` names no backend, or one this CPU lacks.
+    """
+
+def evaluate_groups(
+    groups: Sequence[tuple[Mapping[str, Any], NDArray[np.float64], Sequence[int], bool]],
+    num_threads: int,
+) -> list[list[dict[str, Any]]]:
+    """Runs several :func:`evaluate` calls as one batch: each group is ``(config, actions,
+    seeds, physical)`` with :func:`evaluate`'s meaning, and all groups' episodes share the
+    ``num_threads`` workers (0 = one per core) and the lock-step SIMD lanes; bit for bit what
+    each group gives alone. Checks for signals every 50 ms (Ctrl-C raises
+    ``KeyboardInterrupt``).
+
+    Returns:
+        One list of episode summaries per group, in row order.
+
+    Raises:
+        ValueError: a group's shape mismatch with its seeds, NaN/inf or an invalid
+            configuration.
     """
 
 def evaluate(

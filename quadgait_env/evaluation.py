@@ -129,10 +129,83 @@ def evaluate(
 
     Ctrl-C interrupts a long call within ~0.1 s (``KeyboardInterrupt``).
     """
-    if not isinstance(num_threads, (int, np.integer)) or not 0 <= num_threads <= 256:
+    group = _prepare(params, seed, seeds, feasible, normalized, kwargs)
+    infos = _core.evaluate_groups([group], _checked_threads(num_threads))[0]
+    return np.array([info["fitness"] for info in infos]), infos
+
+
+def evaluate_groups(
+    groups: Sequence[dict[str, Any]], *, num_threads: int = 0
+) -> list[tuple[np.ndarray, list[dict[str, Any]]]]:
+    """Runs several :func:`evaluate` calls as one native batch: ``[evaluate(**g) for g in
+    groups]``, bit for bit, but with every group's episodes sharing the worker threads and
+    the SIMD lanes (``QUADGAIT_SIMD``), so that many small groups — e.g. a GA generation split
+    by decision interval, or the cells of a grid — keep all lanes busy.
+
+    Parameters
+    ----------
+    groups : sequence of dicts
+        Each dict holds :func:`evaluate`'s arguments for one group: ``params`` (required),
+        optionally ``seed``, ``seeds``, ``feasible``, ``normalized``, and ``QuadTrot-v0``
+        keywords (``target_velocity``, ``decision_interval``, ``episode_duration``, …);
+        ``num_threads`` is this function's, not a group's.
+    num_threads : int
+        Worker threads shared by all groups (0 = one per core).
+
+    Returns
+    -------
+    list of (fitness, infos)
+        One :func:`evaluate` result per group, in order.
+    """
+    threads = _checked_threads(num_threads)
+    prepared = []
+    for i, group in enumerate(groups):
+        if not isinstance(group, dict) or "params" not in group:
+            raise ValueError(
+                f"groups[{i}] is invalid: expected a dict of evaluate's arguments with 'params'"
+            )
+        if "num_threads" in group:
+            raise ValueError(f"groups[{i}] sets num_threads: it is evaluate_groups' own argument")
+        args = dict(group)
+        try:
+            prepared.append(
+                _prepare(
+                    args.pop("params"),
+                    args.pop("seed", 0),
+                    args.pop("seeds", "per_row"),
+                    args.pop("feasible", None),
+                    args.pop("normalized", False),
+                    args,
+                )
+            )
+        except ValueError as exc:
+            raise ValueError(f"groups[{i}]: {exc}") from exc
+    out = _core.evaluate_groups(prepared, threads) if prepared else []
+    return [(np.array([info["fitness"] for info in infos]), infos) for infos in out]
+
+
+def _checked_threads(num_threads: Any) -> int:
+    if (
+        isinstance(num_threads, (bool, np.bool_))
+        or not isinstance(num_threads, (int, np.integer))
+        or not 0 <= num_threads <= 256
+    ):
         raise ValueError(
             f"num_threads = {num_threads!r} is invalid: expected an integer in [0, 256]"
         )
+    return int(num_threads)
+
+
+def _prepare(
+    params: Any,
+    seed: Any,
+    seeds: Any,
+    feasible: Any,
+    normalized: bool,
+    kwargs: dict[str, Any],
+) -> tuple[dict[str, Any], np.ndarray, list[int], bool]:
+    """Checks one :func:`evaluate` call's arguments; the native group (forwarded config,
+    contiguous actions, core seeds, physical)."""
     if seeds not in SEED_MODES:
         raise ValueError(f"seeds = {seeds!r} is invalid: expected one of {SEED_MODES}")
     if feasible not in FEASIBLE_MODES:
@@ -192,11 +265,4 @@ def evaluate(
         if len(seed_list) != n:
             raise ValueError(f"seed has {len(seed_list)} entries: expected {n}")
         core_seeds = [_episode_core_seed(int(s)) for s in seed_list]
-    infos = _core.evaluate(
-        spec.forward(kwargs),
-        np.ascontiguousarray(actions),
-        core_seeds,
-        int(num_threads),
-        physical=not normalized,
-    )
-    return np.array([info["fitness"] for info in infos]), infos
+    return spec.forward(kwargs), np.ascontiguousarray(actions), core_seeds, not normalized

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgait_env.evaluation import evaluate
+from quadgait_env.evaluation import evaluate_groups
 from quadgait_env.experiment import ExperimentOptions
 from quadgait_env.ga import THESIS_GENES, GAConfig, GAResult, run
 from quadgait_env.results import HelpFormatter, check_out_file, write_atomic
@@ -43,7 +43,7 @@ EpisodeCache = dict[tuple[float, ...], tuple[float, dict[str, Any]]]
 
 @dataclass
 class CachedEvaluator:
-    """Evaluates GA generations through :func:`quadgait_env.evaluate`, one batch per call.
+    """Evaluates GA generations through :func:`quadgait_env.evaluate_groups`, one batch per call.
 
     Every individual is simulated with the same episode seed (common random numbers: the same
     reset noise for all), so the fitness is a deterministic function of the parameters and a
@@ -59,7 +59,7 @@ class CachedEvaluator:
     :meth:`info` keeps the raw episode summary.
 
     ``batch`` (a :class:`quadgait_env.parallel.PopulationEvaluator`) runs the new episodes,
-    e.g. on Ray workers; by default they run in-process through :func:`evaluate`, with the
+    e.g. on Ray workers; by default they run in-process through :func:`evaluate_groups`, with the
     same bits. ``cache`` may be shared between evaluators of the same settings (the
     sensitivity study does, across variants).
     """
@@ -88,24 +88,34 @@ class CachedEvaluator:
         return [(float(h), float(f), float(w)) for (h, f), w in zip(env, window, strict=True)]
 
     def _simulate(self, keys: list[tuple[float, ...]]) -> None:
-        """Simulates the episodes of ``keys``, grouped by window, and caches them."""
+        """Simulates the episodes of ``keys``, grouped by window (one configuration each), and
+        caches them. In-process, all groups run as one :func:`evaluate_groups` batch, so a
+        generation's windows share the threads and SIMD lanes; a ``batch`` gets one call per
+        group."""
         groups: dict[float, list[tuple[float, ...]]] = {}
         for key in keys:
             groups.setdefault(key[-1], []).append(key)
+        calls = []
         for group in groups.values():
             kwargs = dict(target_velocity=self.velocity, fitness=self.fitness, **self.env_kwargs)
             if self.options is not None:
                 kwargs.update(self.options.episode_kwargs(group[0][1]))
             rows = np.array([k[:-1] for k in group])
-            start = time.perf_counter()
-            if self.batch is None:
-                fit, infos = evaluate(
-                    rows, seed=[self.seed] * len(rows), num_threads=self.num_threads, **kwargs
-                )
-            else:
+            calls.append((group, rows, kwargs))
+        start = time.perf_counter()
+        if self.batch is None:
+            results = evaluate_groups(
+                [{"params": rows, "seed": [self.seed] * len(rows), **kw} for _, rows, kw in calls],
+                num_threads=self.num_threads,
+            )
+        else:
+            results = []
+            for _, rows, kwargs in calls:
                 names = kwargs.get("action_params", THESIS_GENES_NAMES)
-                fit, infos = self.batch(to_action(rows, names), [self.seed] * len(rows), **kwargs)
-            self.simulation_wall += time.perf_counter() - start
+                seeds = [self.seed] * len(rows)
+                results.append(self.batch(to_action(rows, names), seeds, **kwargs))
+        self.simulation_wall += time.perf_counter() - start
+        for (group, _, _), (fit, infos) in zip(calls, results, strict=True):
             for key, f, info in zip(group, fit, infos, strict=True):
                 if key in self.cache and self.cache[key][0] != float(f):
                     raise RuntimeError(f"non-deterministic fitness for {key}")

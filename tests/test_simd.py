@@ -33,6 +33,21 @@ obs, _ = cpg.reset(seed=2)
 for a in np.random.default_rng(6).uniform(-1, 1, size=(60, 5, cpg.single_action_space.shape[0])):
     obs, r, term, trunc, _ = cpg.step(a)
     trace.append(obs.tobytes().hex() + r.tobytes().hex())
+# Groups of different windows, velocities, fitnesses, units and physics share the lanes.
+groups = [
+    dict(params=acts[:3], seed=7, normalized=True, decision_interval=0.2, episode_duration=0.6,
+         target_velocity=0.3, fitness="energy"),
+    dict(params=[[0.05, 1.2], [0.08, 0.9]], seed=[1, 2], decision_interval=0.5,
+         episode_duration=1.0, target_velocity=0.1, virtual_aid=False, push_force=900.0,
+         push_duration=0.2, push_interval=(0.2, 0.4)),
+    dict(params=acts[3:8], seed=9, normalized=True, episode_duration=0.75, terrain="rough",
+         terrain_rms=0.01, friction=0.6),
+]
+together = quadgait_env.evaluate_groups(groups)
+alone = [quadgait_env.evaluate(**g) for g in groups]
+assert [f.tobytes() for f, _ in together] == [f.tobytes() for f, _ in alone]
+assert [i for _, i in together] == [i for _, i in alone]
+trace.append("".join(f.tobytes().hex() for f, _ in together))
 print(json.dumps({"backend": quadgait_env.simd_backend(), "fit": fit.tobytes().hex(),
                   "fell": [bool(i["fell"]) for i in info], "trace": trace}))
 """

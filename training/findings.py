@@ -256,7 +256,7 @@ def aid_off_grid(
     fitness). ``cache`` (keyed by the settings) lets variants with the same physics and window
     share the result."""
     from quadgait_env import spec
-    from quadgait_env.evaluation import evaluate
+    from quadgait_env.evaluation import evaluate_groups
     from quadgait_env.experiment import FREQUENCY_RANGE, STEP_HEIGHT_RANGE, STEP_SIZE_RANGE
 
     env_kwargs = dict(env_kwargs or {})
@@ -275,26 +275,32 @@ def aid_off_grid(
         return cache[key]
     hs = np.linspace(*STEP_HEIGHT_RANGE, points)
     fs = np.linspace(*FREQUENCY_RANGE, points)
-    falls = falls_feasible = episodes = episodes_feasible = 0
-    for v in velocities:
-        for f in fs:
-            rows = np.column_stack([hs, np.full(points, f)])
-            kwargs = {**options.episode_kwargs(f), "virtual_aid": False}
-            _, infos = evaluate(
-                rows,
-                seed=[options.episode_seed] * points,
-                target_velocity=v,
-                fitness="energy",
-                **kwargs,
+    cells = [(v, f) for v in velocities for f in fs]
+    # One native batch for the whole grid (a group per (v, f): its window), so its episodes
+    # share the threads and SIMD lanes.
+    results = evaluate_groups(
+        [
+            {
+                "params": np.column_stack([hs, np.full(points, f)]),
+                "seed": [options.episode_seed] * points,
+                "target_velocity": v,
+                "fitness": "energy",
+                **options.episode_kwargs(f),
+                "virtual_aid": False,
                 **env_kwargs,
-            )
-            fell = sum(bool(i["fell"] or i["diverged"]) for i in infos)
-            inside = STEP_SIZE_RANGE[0] <= spec.step_size(v, f) <= STEP_SIZE_RANGE[1]
-            falls += fell
-            episodes += points
-            if inside:
-                falls_feasible += fell
-                episodes_feasible += points
+            }
+            for v, f in cells
+        ]
+    )
+    falls = falls_feasible = episodes = episodes_feasible = 0
+    for (v, f), (_, infos) in zip(cells, results, strict=True):
+        fell = sum(bool(i["fell"] or i["diverged"]) for i in infos)
+        inside = STEP_SIZE_RANGE[0] <= spec.step_size(v, f) <= STEP_SIZE_RANGE[1]
+        falls += fell
+        episodes += points
+        if inside:
+            falls_feasible += fell
+            episodes_feasible += points
     result = {
         "falls": falls,
         "episodes": episodes,

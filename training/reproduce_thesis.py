@@ -235,36 +235,43 @@ def no_aid_validation(
 ) -> list[dict[str, Any]]:
     """Re-simulates every tuned parameter set without the virtual aid (thesis §1), in the
     window the GA scored it."""
-    from quadgait_env.evaluation import evaluate
+    from quadgait_env.evaluation import evaluate_groups
 
-    rows = []
-    for fitness in FITNESSES:
-        for v in velocities:
-            c = cells[(fitness, v)]
-            _, infos = evaluate(
-                np.array([[c["step_height"], c["step_frequency"]]]),
-                seed=[options.episode_seed],
-                target_velocity=v,
+    keys = [(fitness, v) for fitness in FITNESSES for v in velocities]
+    # One native batch: a group per cell (its own window).
+    results = evaluate_groups(
+        [
+            {
+                "params": np.array([[cells[k]["step_height"], cells[k]["step_frequency"]]]),
+                "seed": [options.episode_seed],
+                "target_velocity": k[1],
                 # Scored by energy: without the aid f_B is 0; the dynamics do not depend on it.
-                fitness="energy",
-                **{**options.episode_kwargs(c["step_frequency"]), "virtual_aid": False},
+                "fitness": "energy",
+                **options.episode_kwargs(cells[k]["step_frequency"]),
+                "virtual_aid": False,
                 **env_kwargs,
-            )
-            info = infos[0]
-            rows.append(
-                {
-                    "fitness": fitness,
-                    "velocity": v,
-                    "step_frequency": c["step_frequency"],
-                    "step_height": c["step_height"],
-                    "walks_without_falling": not (info["fell"] or info["diverged"]),
-                    "fall_time": info["simulated_time"] if info["fell"] else "",
-                    "mean_velocity": info["mean_velocity"],
-                    "velocity_ratio": info["mean_velocity"] / v,
-                    "cost_of_transport": info["cost_of_transport"],
-                    "mean_velocity_with_aid": c["mean_velocity"],
-                }
-            )
+            }
+            for k in keys
+        ]
+    )
+    rows = []
+    for (fitness, v), (_, infos) in zip(keys, results, strict=True):
+        c = cells[(fitness, v)]
+        info = infos[0]
+        rows.append(
+            {
+                "fitness": fitness,
+                "velocity": v,
+                "step_frequency": c["step_frequency"],
+                "step_height": c["step_height"],
+                "walks_without_falling": not (info["fell"] or info["diverged"]),
+                "fall_time": info["simulated_time"] if info["fell"] else "",
+                "mean_velocity": info["mean_velocity"],
+                "velocity_ratio": info["mean_velocity"] / v,
+                "cost_of_transport": info["cost_of_transport"],
+                "mean_velocity_with_aid": c["mean_velocity"],
+            }
+        )
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
     writer.writeheader()

@@ -16,7 +16,7 @@ use quadgait::physics::perturb::{PushSchedule, Randomization};
 use quadgait::physics::real::Lanes;
 use quadgait::physics::terrain::{Terrain, TerrainSpec};
 use quadgait::task::action::Units;
-use quadgait::task::batch::{thread_pool, Batch};
+use quadgait::task::batch::{thread_pool, Batch, Episode};
 use quadgait::task::config::EnvConfig;
 use quadgait::task::env::EnvCore;
 use quadgait::task::lanes::evaluate_lanes;
@@ -265,14 +265,36 @@ fn scalar_episodes(template: &EnvCore, actions: &[f64], seeds: &[u64]) -> Vec<St
 
 #[test]
 fn walking_episodes_with_falls_and_resets_match_the_scalar_episodes() {
+    // Two configurations share the lanes: the second decides every 0.1 s for 1.2 s at another
+    // commanded velocity, so lanes of different windows and lengths refill from one queue.
     let config = falling_config();
+    let other = EnvConfig {
+        decision_steps: 100,
+        episode_decisions: 12,
+        target_velocity: (0.1, 0.1),
+        ..falling_config()
+    };
     let model = Arc::new(config.build_model().unwrap());
-    let template = EnvCore::new(Arc::new(config), model).unwrap();
+    let templates = [
+        EnvCore::new(Arc::new(config), model.clone()).unwrap(),
+        EnvCore::new(Arc::new(other), model).unwrap(),
+    ];
     let n = 11;
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let actions: Vec<f64> = (0..2 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
     let seeds: Vec<u64> = (0..n as u64).map(|i| 100 + i).collect();
-    let expected = scalar_episodes(&template, &actions, &seeds);
+    let episodes: Vec<Episode<'_>> = (0..n)
+        .map(|i| Episode {
+            template: i % 3 % 2,
+            action: &actions[2 * i..2 * i + 2],
+            units: Units::Normalized,
+            seed: seeds[i],
+        })
+        .collect();
+    let expected: Vec<String> = episodes
+        .iter()
+        .flat_map(|e| scalar_episodes(&templates[e.template], e.action, &[e.seed]))
+        .collect();
     let falls = expected.iter().filter(|s| s.contains("fell: true")).count();
     assert!(
         falls > 0 && falls < n,
@@ -282,18 +304,10 @@ fn walking_episodes_with_falls_and_resets_match_the_scalar_episodes() {
     for isa in isas() {
         for (width, threads) in [(4, 1), (4, 2), (8, 2)] {
             let pool = thread_pool(threads).unwrap();
-            let got = evaluate_lanes(
-                &template,
-                &actions,
-                &seeds,
-                Units::Normalized,
-                &cancel,
-                (isa, width),
-                &pool,
-            )
-            .unwrap();
+            let got = evaluate_lanes(&templates, &episodes, &cancel, (isa, width), &pool);
             // The summary alone (the lanes' envs are internal); the scalar run's summaries:
             for (i, s) in got.iter().enumerate() {
+                let s = s.as_ref().expect("a valid episode");
                 assert!(
                     expected[i].starts_with(&format!("{s:?}")),
                     "{isa:?} width {width} threads {threads} episode {i}"

@@ -3,9 +3,7 @@
 //! types (`quadgait_env.spec.forward`) and pass the keyword dict here; it is validated once,
 //! by [`spec::build_config`], whose errors become `ValueError`.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{mpsc, Arc};
-use std::time::Duration;
+use std::sync::Arc;
 
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -20,7 +18,7 @@ use crate::physics::state::{Data, State};
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{Camera, Renderer};
 use crate::task::action::Units;
-use crate::task::batch::{evaluate as evaluate_batch, Batch, BatchEnv};
+use crate::task::batch::{Batch, BatchEnv};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
 use crate::task::observation::OBS_DIM;
 use crate::task::spec::{self, Keyword, Kind, Value};
@@ -453,72 +451,6 @@ impl BatchHandle {
     }
 }
 
-/// How often a long native call checks for signals (Ctrl-C).
-const SIGNAL_POLL: Duration = Duration::from_millis(50);
-
-/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1], or
-/// physical CPG parameters with `physical`), episode `i` reset with `seeds[i]`, on
-/// `num_threads` workers with the GIL released; returns one summary dict per episode.
-#[pyfunction]
-#[pyo3(signature = (config, actions, seeds, num_threads, physical=false))]
-pub fn evaluate<'py>(
-    py: Python<'py>,
-    config: &Bound<'py, PyDict>,
-    actions: PyReadonlyArray2<'py, f64>,
-    seeds: Vec<u64>,
-    num_threads: usize,
-    physical: bool,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let units = if physical {
-        Units::Physical
-    } else {
-        Units::Normalized
-    };
-    let c = config_from_dict(config)?;
-    let dim = c.action_dim();
-    if actions.shape() != [seeds.len(), dim] {
-        return Err(PyValueError::new_err(format!(
-            "params must have shape ({}, {dim}), got {:?}",
-            seeds.len(),
-            actions.shape()
-        )));
-    }
-    let a = actions.to_vec()?;
-    let cancel = AtomicBool::new(false);
-    let out = std::thread::scope(|scope| -> PyResult<_> {
-        let (tx, rx) = mpsc::channel();
-        let rx = std::sync::Mutex::new(rx);
-        let (a, seeds, cancel) = (&a, &seeds, &cancel);
-        scope.spawn(move || {
-            let _ = tx.send(evaluate_batch(c, a, seeds, num_threads, units, cancel));
-        });
-        // The episodes run on the worker thread; this one waits with the GIL released and
-        // checks for signals (Ctrl-C) every SIGNAL_POLL: an interrupt stops the workers at
-        // their next decision and raises KeyboardInterrupt.
-        loop {
-            match py.detach(|| rx.lock().expect("one reader").recv_timeout(SIGNAL_POLL)) {
-                Ok(result) => return result.map_err(to_py_err),
-                Err(mpsc::RecvTimeoutError::Timeout) => {
-                    if let Err(e) = py.check_signals() {
-                        cancel.store(true, Ordering::Relaxed);
-                        return Err(e);
-                    }
-                }
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    return Err(PyValueError::new_err("evaluate: the worker thread ended"))
-                }
-            }
-        }
-    })?;
-    out.iter()
-        .map(|s| {
-            let d = PyDict::new(py);
-            add_summary(&d, s)?;
-            Ok(d)
-        })
-        .collect()
-}
-
 /// The physics backend batches use: `"off"` (scalar) or the instruction set of the lock-step
 /// SIMD lanes (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable
 /// `QUADGAIT_SIMD` (`auto`, the default, picks AVX2 where the CPU has it). Every backend gives
@@ -536,7 +468,6 @@ fn simd_backend() -> PyResult<(&'static str, usize)> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EnvCoreHandle>()?;
     m.add_class::<BatchHandle>()?;
-    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(simd_backend, m)?)?;
     Ok(())
 }

@@ -11,6 +11,7 @@ use crate::physics::model::{BODY_NAMES, JOINT_NAMES, LEG_NAMES, N_CONTACTS};
 
 pub mod convert;
 pub mod env;
+pub mod evaluate;
 pub mod physics;
 pub mod quadcpg;
 pub mod spec;
@@ -22,6 +23,7 @@ pub mod walk;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     physics::register(m)?;
     env::register(m)?;
+    evaluate::register(m)?;
     walk::register(m)?;
     spec::register(m)?;
     quadcpg::register(m)?;

@@ -10,7 +10,8 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::error::Error;
-use crate::physics::lanes::Backend;
+use crate::physics::lanes::{same_structure, Backend};
+use crate::physics::model::Model;
 use crate::task::action::Units;
 use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
 use crate::task::lanes::LaneCache;
@@ -317,9 +318,11 @@ impl<E: BatchEnv> Batch<E> {
     }
 }
 
-/// Runs one full episode per row of `actions` (row-major (n, action_dim), in `units`) with the action held constant, episode `i` reset with `seeds[i]`, in parallel on
-/// `threads` workers. Exactly what `n` environment episodes with those seeds and constant
-/// actions give. Setting `cancel` stops every episode at its next decision (with an error).
+/// Runs one full episode per row of `actions` (row-major (n, action_dim), in `units`) with the
+/// action held constant, episode `i` reset with `seeds[i]`, in parallel on `threads` workers.
+/// Exactly what `n` environment episodes with those seeds and constant actions give. Setting
+/// `cancel` stops every episode at its next decision (with an error). One group of
+/// [`evaluate_groups`].
 pub fn evaluate(
     config: EnvConfig,
     actions: &[f64],
@@ -328,46 +331,162 @@ pub fn evaluate(
     units: Units,
     cancel: &AtomicBool,
 ) -> Result<Vec<EpisodeSummary>, Error> {
-    let dim = config.action_dim();
-    let n = seeds.len();
-    if actions.len() != n * dim {
-        return Err(Error::invalid(
-            "params",
-            format!("{} values", actions.len()),
-            &format!("shape ({n}, {dim}) to match {n} seeds"),
-        ));
+    let group = EpisodeGroup {
+        config,
+        actions,
+        seeds,
+        units,
+    };
+    let mut out = evaluate_groups(&[group], threads, cancel)?;
+    Ok(out.pop().expect("one group"))
+}
+
+/// The episodes of one configuration in [`evaluate_groups`]: row `i` of `actions` (row-major
+/// (n, `config.action_dim()`), in `units`) held constant for a whole episode reset with
+/// `seeds[i]`.
+#[derive(Clone, Debug)]
+pub struct EpisodeGroup<'a> {
+    /// The environment of every episode of the group.
+    pub config: EnvConfig,
+    /// The actions, one row per episode.
+    pub actions: &'a [f64],
+    /// The reset seed of each episode.
+    pub seeds: &'a [u64],
+    /// The actions' units.
+    pub units: Units,
+}
+
+/// One episode of [`evaluate_groups`]: the index of its group's template environment, its
+/// action row (in `units`) and its reset seed.
+#[derive(Clone, Copy, Debug)]
+pub struct Episode<'a> {
+    /// Index of the template environment (the group).
+    pub template: usize,
+    /// The action held for the whole episode.
+    pub action: &'a [f64],
+    /// The action's units.
+    pub units: Units,
+    /// The reset seed.
+    pub seed: u64,
+}
+
+/// Runs the episodes of several configurations (e.g. a GA generation whose individuals have
+/// different decision intervals and episode lengths) as one batch on `threads` workers (0 =
+/// one per core), so that they share the threads and fill the lock-step lanes together; the
+/// summaries of each group, in its row order. Every episode gives the bits it gives alone
+/// (groups whose physics configuration, model and terrain, is equal share one built model:
+/// the same model). Setting `cancel` stops every episode at its next decision (with an
+/// error); otherwise the first failing episode's error, in group and row order.
+pub fn evaluate_groups(
+    groups: &[EpisodeGroup<'_>],
+    threads: usize,
+    cancel: &AtomicBool,
+) -> Result<Vec<Vec<EpisodeSummary>>, Error> {
+    let mut models: Vec<(&EnvConfig, Arc<Model>)> = Vec::new();
+    let mut templates = Vec::with_capacity(groups.len());
+    let mut episodes = Vec::new();
+    for (g, group) in groups.iter().enumerate() {
+        let (config, dim, n) = (&group.config, group.config.action_dim(), group.seeds.len());
+        if group.actions.len() != n * dim {
+            return Err(Error::invalid(
+                "params",
+                format!("{} values", group.actions.len()),
+                &format!("shape ({n}, {dim}) to match {n} seeds"),
+            ));
+        }
+        crate::error::check_finite("params", group.actions)?;
+        let built = models
+            .iter()
+            .find(|(c, _)| c.model == config.model && c.terrain == config.terrain);
+        let model = match built {
+            Some((_, model)) => model.clone(),
+            None => {
+                let model = Arc::new(config.build_model()?);
+                models.push((config, model.clone()));
+                model
+            }
+        };
+        templates.push(EnvCore::new(Arc::new(config.clone()), model)?);
+        episodes.extend(
+            group
+                .actions
+                .chunks(dim)
+                .zip(group.seeds)
+                .map(|(action, &seed)| Episode {
+                    template: g,
+                    action,
+                    units: group.units,
+                    seed,
+                }),
+        );
     }
-    crate::error::check_finite("params", actions)?;
-    let model = Arc::new(config.build_model()?);
-    let template = EnvCore::new(Arc::new(config), model)?;
     let pool = thread_pool(threads)?;
-    // Fewer episodes than lanes would leave lanes idle all along: the scalar path is faster.
     let backend = crate::physics::lanes::backend()?;
-    if let (Backend::Lanes(isa), true) = (backend, n >= backend.width()) {
+    // Lanes hold models of one structure (tree, terrain, cone flag): each class of groups runs
+    // as its own queue.
+    let mut classes: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (i, e) in episodes.iter().enumerate() {
+        let model = templates[e.template].model();
+        match classes
+            .iter_mut()
+            .find(|(t, _)| same_structure(templates[*t].model(), model))
+        {
+            Some((_, members)) => members.push(i),
+            None => classes.push((e.template, vec![i])),
+        }
+    }
+    let mut results: Vec<Option<Result<EpisodeSummary, Error>>> =
+        (0..episodes.len()).map(|_| None).collect();
+    for (_, members) in classes {
+        let queue: Vec<Episode<'_>> = members.iter().map(|&i| episodes[i]).collect();
+        let done = run_episodes(&templates, &queue, backend, &pool, cancel);
+        for (i, r) in members.into_iter().zip(done) {
+            results[i] = Some(r);
+        }
+    }
+    let summaries = results
+        .into_iter()
+        .map(|r| r.expect("every episode ran"))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let mut rest = summaries.into_iter();
+    Ok(groups
+        .iter()
+        .map(|g| rest.by_ref().take(g.seeds.len()).collect())
+        .collect())
+}
+
+/// Runs `episodes` (of templates of one lane structure) on `pool`, in lock-step lanes when
+/// `backend` has them and the episodes fill them; each episode's summary or error, in order.
+fn run_episodes(
+    templates: &[EnvCore],
+    episodes: &[Episode<'_>],
+    backend: Backend,
+    pool: &rayon::ThreadPool,
+    cancel: &AtomicBool,
+) -> Vec<Result<EpisodeSummary, Error>> {
+    // Fewer episodes than lanes would leave lanes idle all along: the scalar path is faster.
+    if let (Backend::Lanes(isa), true) = (backend, episodes.len() >= backend.width()) {
         return crate::task::lanes::evaluate_lanes(
-            &template,
-            actions,
-            seeds,
-            units,
+            templates,
+            episodes,
             cancel,
-            (isa, Backend::Lanes(isa).width()),
-            &pool,
+            (isa, backend.width()),
+            pool,
         );
     }
     pool.install(|| {
-        actions
-            .par_chunks(dim)
-            .zip(seeds.par_iter())
-            .map(|(a, seed)| {
-                let mut env = template.clone();
-                env.reset(*seed);
+        episodes
+            .par_iter()
+            .map(|e| {
+                let mut env = templates[e.template].clone();
+                env.reset(e.seed);
                 while !env.is_done() {
                     if cancel.load(Ordering::Relaxed) {
-                        return Err(Error::invalid("evaluate", "interrupted", "no interrupt"));
+                        return Err(crate::task::lanes::interrupted());
                     }
-                    match units {
-                        Units::Normalized => env.step(a)?,
-                        Units::Physical => env.step_physical(a)?,
+                    match e.units {
+                        Units::Normalized => env.step(e.action)?,
+                        Units::Physical => env.step_physical(e.action)?,
                     };
                 }
                 Ok(env.summary())

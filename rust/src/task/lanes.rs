@@ -19,6 +19,7 @@ use crate::error::Error;
 use crate::physics::lanes::{step_lanes, Backend, Isa, Lane, LaneModel, LaneScratch};
 use crate::physics::model::Model;
 use crate::task::action::Units;
+use crate::task::batch::Episode;
 use crate::task::env::{EnvCore, EpisodeSummary, StepResult};
 use crate::task::quadcpg::env::{CpgStep, QuadCpgEnv};
 
@@ -219,31 +220,32 @@ fn chunked<T, R>(
     Ok(out)
 }
 
-/// The episodes of [`crate::task::batch::evaluate`] on lock-step lanes: `threads` workers each
-/// run one group of `W` lanes over a shared queue of episodes (episode `i`: `template` reset
-/// with `seeds[i]`, `actions` row `i` held), a lane taking the next episode as soon as its own
-/// ends; `lanes` = (instruction set, `W` = 4 or 8). Results in episode order; the first
-/// failing episode's error otherwise.
+/// The episodes of [`crate::task::batch::evaluate_groups`] on lock-step lanes: `threads`
+/// workers each run one group of `W` lanes over a shared queue of `episodes` (episode `i`:
+/// its template of `templates` reset with its seed, its action held), a lane taking the next
+/// episode as soon as its own ends, whatever its template; `lanes` = (instruction set, `W` =
+/// 4 or 8); the templates share one lane structure
+/// ([`crate::physics::lanes::same_structure`]). Each episode's summary or error, in order.
 pub fn evaluate_lanes(
-    template: &EnvCore,
-    actions: &[f64],
-    seeds: &[u64],
-    units: Units,
+    templates: &[EnvCore],
+    episodes: &[Episode<'_>],
     cancel: &AtomicBool,
     lanes: (Isa, usize),
     pool: &rayon::ThreadPool,
-) -> Result<Vec<EpisodeSummary>, Error> {
+) -> Vec<Result<EpisodeSummary, Error>> {
     let (isa, width) = lanes;
-    let n = seeds.len();
+    let n = episodes.len();
+    let Some(first) = episodes.first() else {
+        return Vec::new();
+    };
+    let model = templates[first.template].model();
     let next = AtomicUsize::new(0);
     let workers = pool
         .current_num_threads()
         .clamp(1, n.div_ceil(width).max(1));
     let job = Job {
-        template,
-        actions,
-        seeds,
-        units,
+        templates,
+        episodes,
         cancel,
         next: &next,
     };
@@ -252,9 +254,9 @@ pub fn evaluate_lanes(
             .into_par_iter()
             .map(|_| {
                 if width == 8 {
-                    job.run(&mut LaneGroup::<8>::new(template.model(), isa))
+                    job.run(&mut LaneGroup::<8>::new(model, isa))
                 } else {
-                    job.run(&mut LaneGroup::<4>::new(template.model(), isa))
+                    job.run(&mut LaneGroup::<4>::new(model, isa))
                 }
             })
             .collect()
@@ -268,44 +270,47 @@ pub fn evaluate_lanes(
         .collect()
 }
 
-fn interrupted() -> Error {
+/// The error of an evaluation stopped by its cancel flag (Ctrl-C).
+pub(crate) fn interrupted() -> Error {
     Error::invalid("evaluate", "interrupted", "no interrupt")
 }
 
 /// The shared queue of [`evaluate_lanes`].
 struct Job<'a> {
-    template: &'a EnvCore,
-    actions: &'a [f64],
-    seeds: &'a [u64],
-    units: Units,
+    templates: &'a [EnvCore],
+    episodes: &'a [Episode<'a>],
     cancel: &'a AtomicBool,
     next: &'a AtomicUsize,
 }
 
+/// A lane of [`Job::run`]: its environment and the index of the template it was cloned from.
+struct Slot {
+    env: EnvCore,
+    template: usize,
+}
+
 impl Job<'_> {
-    /// Starts the next episode of the queue in `env`; its index, or `None` when the queue
-    /// is empty (or an episode failed to start, whose error is pushed to `out`).
+    /// Starts the next episode of the queue in `slot` (cloning its template when it differs
+    /// from the slot's); its index, or `None` when the queue is empty (or an episode failed
+    /// to start, whose error is pushed to `out`).
     fn start(
         &self,
-        env: &mut EnvCore,
+        slot: &mut Slot,
         out: &mut Vec<(usize, Result<EpisodeSummary, Error>)>,
     ) -> Option<usize> {
         loop {
             let i = self.next.fetch_add(1, Ordering::Relaxed);
-            if i >= self.seeds.len() {
-                return None;
+            let episode = self.episodes.get(i)?;
+            if slot.template != episode.template {
+                slot.env = self.templates[episode.template].clone();
+                slot.template = episode.template;
             }
-            env.reset(self.seeds[i]);
-            match env.begin_decision(self.action(i), self.units) {
+            slot.env.reset(episode.seed);
+            match slot.env.begin_decision(episode.action, episode.units) {
                 Ok(()) => return Some(i),
                 Err(e) => out.push((i, Err(e))),
             }
         }
-    }
-
-    fn action(&self, i: usize) -> &[f64] {
-        let dim = self.actions.len() / self.seeds.len();
-        &self.actions[i * dim..(i + 1) * dim]
     }
 
     fn run<const W: usize>(
@@ -313,18 +318,23 @@ impl Job<'_> {
         group: &mut LaneGroup<W>,
     ) -> Vec<(usize, Result<EpisodeSummary, Error>)> {
         let mut out = Vec::new();
-        let mut envs: Vec<EnvCore> = (0..W).map(|_| self.template.clone()).collect();
+        let mut slots: Vec<Slot> = (0..W)
+            .map(|_| Slot {
+                env: self.templates[0].clone(),
+                template: 0,
+            })
+            .collect();
         let mut jobs: Vec<Option<usize>> =
-            envs.iter_mut().map(|e| self.start(e, &mut out)).collect();
+            slots.iter_mut().map(|s| self.start(s, &mut out)).collect();
         while jobs.iter().any(Option::is_some) {
             if self.cancel.load(Ordering::Relaxed) {
                 return out;
             }
             let stepped = {
-                let mut refs: Vec<Option<&mut EnvCore>> = envs
+                let mut refs: Vec<Option<&mut EnvCore>> = slots
                     .iter_mut()
                     .zip(&jobs)
-                    .map(|(e, j)| j.map(|_| e))
+                    .map(|(s, j)| j.map(|_| &mut s.env))
                     .collect();
                 group.step(&mut refs)
             };
@@ -334,21 +344,22 @@ impl Job<'_> {
                 }
                 return out;
             }
-            for (env, job) in envs.iter_mut().zip(jobs.iter_mut()) {
+            for (slot, job) in slots.iter_mut().zip(jobs.iter_mut()) {
                 let Some(i) = *job else { continue };
-                if env.decision_pending() {
+                if slot.env.decision_pending() {
                     continue;
                 }
-                env.finish_decision();
-                if !env.is_done() {
-                    if let Err(e) = env.begin_decision(self.action(i), self.units) {
+                slot.env.finish_decision();
+                if !slot.env.is_done() {
+                    let episode = &self.episodes[i];
+                    if let Err(e) = slot.env.begin_decision(episode.action, episode.units) {
                         out.push((i, Err(e)));
-                        *job = self.start(env, &mut out);
+                        *job = self.start(slot, &mut out);
                     }
                     continue;
                 }
-                out.push((i, Ok(env.summary())));
-                *job = self.start(env, &mut out);
+                out.push((i, Ok(slot.env.summary())));
+                *job = self.start(slot, &mut out);
             }
         }
         out

@@ -1,0 +1,139 @@
+//! pyo3 bindings of the batch fitness evaluation ([`crate::task::batch::evaluate_groups`]):
+//! constant-action episodes on worker threads with the GIL released, interruptible by Ctrl-C.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+
+use numpy::{PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::error::Error;
+use crate::python::convert::to_py_err;
+use crate::python::env::{add_summary, config_from_dict};
+use crate::task::action::Units;
+use crate::task::batch::{evaluate_groups as run_groups, EpisodeGroup};
+use crate::task::env::{EnvConfig, EpisodeSummary};
+
+/// How often a long native call checks for signals (Ctrl-C).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// One group as Python passes it: (config dict, actions (n, k), seeds, physical).
+type PyGroup<'py> = (
+    Bound<'py, PyDict>,
+    PyReadonlyArray2<'py, f64>,
+    Vec<u64>,
+    bool,
+);
+
+/// Runs `groups` (each one configuration's episodes: one constant-action episode per row of
+/// its `actions`, normalised to [−1, 1] or physical CPG parameters with `physical`, episode
+/// `i` reset with `seeds[i]`) as one batch on `num_threads` workers with the GIL released;
+/// one summary dict per episode, per group.
+#[pyfunction]
+#[pyo3(signature = (groups, num_threads))]
+pub fn evaluate_groups<'py>(
+    py: Python<'py>,
+    groups: Vec<PyGroup<'py>>,
+    num_threads: usize,
+) -> PyResult<Vec<Vec<Bound<'py, PyDict>>>> {
+    let mut parsed: Vec<(EnvConfig, Vec<f64>, Vec<u64>, Units)> = Vec::new();
+    for (g, (config, actions, seeds, physical)) in groups.into_iter().enumerate() {
+        let c = config_from_dict(&config)?;
+        let dim = c.action_dim();
+        if actions.shape() != [seeds.len(), dim] {
+            return Err(PyValueError::new_err(format!(
+                "params of group {g} must have shape ({}, {dim}), got {:?}",
+                seeds.len(),
+                actions.shape()
+            )));
+        }
+        let units = if physical {
+            Units::Physical
+        } else {
+            Units::Normalized
+        };
+        parsed.push((c, actions.to_vec()?, seeds, units));
+    }
+    let batch: Vec<EpisodeGroup<'_>> = parsed
+        .iter()
+        .map(|(config, actions, seeds, units)| EpisodeGroup {
+            config: config.clone(),
+            actions,
+            seeds,
+            units: *units,
+        })
+        .collect();
+    let out = interruptible(py, |cancel| run_groups(&batch, num_threads, cancel))?;
+    out.iter()
+        .map(|group| {
+            group
+                .iter()
+                .map(|s| {
+                    let d = PyDict::new(py);
+                    add_summary(&d, s)?;
+                    Ok(d)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1], or
+/// physical CPG parameters with `physical`), episode `i` reset with `seeds[i]`, on
+/// `num_threads` workers with the GIL released; returns one summary dict per episode
+/// ([`evaluate_groups`] of one group).
+#[pyfunction]
+#[pyo3(signature = (config, actions, seeds, num_threads, physical=false))]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    config: Bound<'py, PyDict>,
+    actions: PyReadonlyArray2<'py, f64>,
+    seeds: Vec<u64>,
+    num_threads: usize,
+    physical: bool,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let mut out = evaluate_groups(py, vec![(config, actions, seeds, physical)], num_threads)?;
+    Ok(out.pop().expect("one group"))
+}
+
+/// Runs `work` on a worker thread while this one waits with the GIL released and checks for
+/// signals (Ctrl-C) every [`SIGNAL_POLL`]: an interrupt sets the cancel flag `work` is given
+/// (the episodes stop at their next decision) and raises `KeyboardInterrupt`.
+fn interruptible<F>(py: Python<'_>, work: F) -> PyResult<Vec<Vec<EpisodeSummary>>>
+where
+    F: FnOnce(&AtomicBool) -> Result<Vec<Vec<EpisodeSummary>>, Error> + Send,
+{
+    let cancel = AtomicBool::new(false);
+    std::thread::scope(|scope| -> PyResult<_> {
+        let (tx, rx) = mpsc::channel();
+        let rx = std::sync::Mutex::new(rx);
+        let cancel = &cancel;
+        scope.spawn(move || {
+            let _ = tx.send(work(cancel));
+        });
+        loop {
+            match py.detach(|| rx.lock().expect("one reader").recv_timeout(SIGNAL_POLL)) {
+                Ok(result) => return result.map_err(to_py_err),
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        return Err(e);
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(PyValueError::new_err("evaluate: the worker thread ended"))
+                }
+            }
+        }
+    })
+}
+
+/// Registers the evaluation functions in the native module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_groups, m)?)?;
+    Ok(())
+}
