@@ -333,38 +333,103 @@ pub enum Value {
     Names(Vec<String>),
 }
 
-/// Validates keyword values (missing ones take their default) and builds the configuration.
-/// Errors name the keyword, its value and the allowed range.
-pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
-    for (name, _) in values {
-        if keyword(name).is_none() {
-            return Err(Error::invalid(
-                name,
-                "given",
-                &format!(
-                    "one of the keywords {}",
-                    KEYWORDS.map(|k| k.name).join(", ")
-                ),
-            ));
+/// Keyword values given to an env's `build_config`, read against that env's keyword table:
+/// each reader returns a given value checked against its keyword's kind and range, or the
+/// keyword's default. Errors name the keyword, its value and the allowed range.
+pub(crate) struct Given<'a> {
+    table: &'static [Keyword],
+    values: &'a [(String, Value)],
+}
+
+impl<'a> Given<'a> {
+    /// `values` read against `table`; a name the table lacks is refused, the error listing
+    /// the table's names as `one of the {what} …`.
+    pub(crate) fn new(
+        table: &'static [Keyword],
+        what: &str,
+        values: &'a [(String, Value)],
+    ) -> Result<Given<'a>, Error> {
+        for (name, _) in values {
+            if !table.iter().any(|k| k.name == name) {
+                let names: Vec<&str> = table.iter().map(|k| k.name).collect();
+                return Err(Error::invalid(
+                    name,
+                    "given",
+                    &format!("one of the {what} {}", names.join(", ")),
+                ));
+            }
         }
+        Ok(Given { table, values })
     }
-    let get = |name: &str| values.iter().find(|(n, _)| n == name).map(|(_, v)| v);
-    let num = |name: &str| -> Result<f64, Error> {
-        let k = keyword(name).expect("known keyword");
-        let x = match (get(name), k.default) {
+
+    fn keyword(&self, name: &str) -> &'static Keyword {
+        self.table
+            .iter()
+            .find(|k| k.name == name)
+            .expect("known keyword")
+    }
+
+    /// The value given for `name`, if any (unchecked).
+    pub(crate) fn get(&self, name: &str) -> Option<&'a Value> {
+        self.values.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// A numeric keyword, within its range.
+    pub(crate) fn num(&self, name: &str) -> Result<f64, Error> {
+        let k = self.keyword(name);
+        let x = match (self.get(name), k.default) {
             (Some(Value::Float(x)), _) => *x,
             (None, Default::Float(x)) => x,
             (Some(v), _) => return Err(Error::invalid(name, format!("{v:?}"), "a number")),
             _ => unreachable!("numeric keyword"),
         };
         check_range(name, x, k.low, k.high)
-    };
-    let text = |name: &str| -> Result<String, Error> {
-        let k = keyword(name).expect("known keyword");
+    }
+
+    /// A range keyword: a number `x` (the range `(x, x)`) or a pair `(low, high)` with
+    /// `low <= high`, both within the keyword's range (a pair's errors name `name[0]` or
+    /// `name[1]`).
+    pub(crate) fn range(&self, name: &str) -> Result<(f64, f64), Error> {
+        let k = self.keyword(name);
+        let (lo, hi, pair) = match (self.get(name), k.default) {
+            (Some(Value::Float(x)), _) => (*x, *x, false),
+            (Some(Value::Pair(lo, hi)), _) => (*lo, *hi, true),
+            (None, Default::Pair(lo, hi)) => (lo, hi, true),
+            (None, Default::Float(x)) => (x, x, false),
+            (v, _) => {
+                return Err(Error::invalid(
+                    name,
+                    format!("{v:?}"),
+                    "a number or (low, high)",
+                ))
+            }
+        };
+        let (lo_name, hi_name) = if pair {
+            (format!("{name}[0]"), format!("{name}[1]"))
+        } else {
+            (name.to_string(), name.to_string())
+        };
+        check_range(&lo_name, lo, k.low, k.high)?;
+        check_range(&hi_name, hi, lo, k.high)?;
+        Ok((lo, hi))
+    }
+
+    /// A flag keyword.
+    pub(crate) fn boolean(&self, name: &str) -> Result<bool, Error> {
+        match (self.get(name), self.keyword(name).default) {
+            (None, Default::Bool(b)) => Ok(b),
+            (Some(Value::Bool(b)), _) => Ok(*b),
+            (v, _) => Err(Error::invalid(name, format!("{v:?}"), "True or False")),
+        }
+    }
+
+    /// A choice keyword: one of its names.
+    pub(crate) fn text(&self, name: &str) -> Result<String, Error> {
+        let k = self.keyword(name);
         let Kind::Choice(choices) = k.kind else {
             unreachable!("choice keyword")
         };
-        let s = match (get(name), k.default) {
+        let s = match (self.get(name), k.default) {
             (Some(Value::Text(s)), _) => s.clone(),
             (None, Default::Text(s)) => s.to_string(),
             (Some(v), _) => format!("{v:?}"),
@@ -379,55 +444,31 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
                 &format!("one of {}", choices.join(", ")),
             ))
         }
+    }
+}
+
+/// Validates keyword values (missing ones take their default) and builds the configuration.
+/// Errors name the keyword, its value and the allowed range.
+pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
+    let g = Given::new(&KEYWORDS, "keywords", values)?;
+    let num = |name: &str| g.num(name);
+    let text = |name: &str| g.text(name);
+    let mut c = EnvConfig {
+        target_velocity: g.range("target_velocity")?,
+        fitness: Fitness::parse(&text("fitness")?).expect("validated name"),
+        balance_weight: num("balance_weight")?,
+        energy_weight: num("energy_weight")?,
+        virtual_aid: g.boolean("virtual_aid")?,
+        gait: text("gait")?.parse().expect("validated name"),
+        ..EnvConfig::default()
     };
-    let mut c = EnvConfig::default();
-    let tv = keyword("target_velocity").expect("listed");
-    c.target_velocity = match (get("target_velocity"), tv.default) {
-        (None, Default::Float(x)) => (x, x),
-        (Some(Value::Float(x)), _) => (*x, *x),
-        (Some(Value::Pair(lo, hi)), _) => (*lo, *hi),
-        (v, _) => {
-            return Err(Error::invalid(
-                "target_velocity",
-                format!("{v:?}"),
-                "a number or (low, high)",
-            ))
-        }
-    };
-    let pair = matches!(get("target_velocity"), Some(Value::Pair(..)));
-    let (lo_name, hi_name) = if pair {
-        ("target_velocity[0]", "target_velocity[1]")
-    } else {
-        ("target_velocity", "target_velocity")
-    };
-    check_range(lo_name, c.target_velocity.0, tv.low, tv.high)?;
-    check_range(hi_name, c.target_velocity.1, c.target_velocity.0, tv.high)?;
-    c.fitness = Fitness::parse(&text("fitness")?).expect("validated name");
-    c.balance_weight = num("balance_weight")?;
-    c.energy_weight = num("energy_weight")?;
-    c.virtual_aid = match (
-        get("virtual_aid"),
-        keyword("virtual_aid").expect("listed").default,
-    ) {
-        (None, Default::Bool(b)) => b,
-        (Some(Value::Bool(b)), _) => *b,
-        (v, _) => {
-            return Err(Error::invalid(
-                "virtual_aid",
-                format!("{v:?}"),
-                "True or False",
-            ))
-        }
-    };
-    let gait = text("gait")?;
-    c.gait = gait.parse().expect("validated name");
     c.cpg = gait_defaults(c.gait);
     c.cpg.coupling = num("cpg_coupling")?;
     let default_names = match keyword("action_params").expect("listed").default {
         Default::Names(n) => n.iter().map(|s| s.to_string()).collect(),
         _ => Vec::new(),
     };
-    c.action_params = match get("action_params") {
+    c.action_params = match g.get("action_params") {
         None => default_names
             .iter()
             .map(|n: &String| ActionParam::parse(n).expect("valid default"))
@@ -480,8 +521,8 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     c.fall_height = num("fall_height")?;
     c.fall_penalty = num("fall_penalty")?;
     c.fitness_ceiling = num("fitness_ceiling")?;
-    c.model = model_keywords(c.model, &num, &|name| get(name).is_some())?;
-    let given = |name: &str| get(name).cloned();
+    c.model = model_keywords(c.model, &num, &|name| g.get(name).is_some())?;
+    let given = |name: &str| g.get(name).cloned();
     crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
     Ok(c)

@@ -11,7 +11,9 @@ use crate::task::env::EnvConfig;
 use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
 use crate::task::quadcpg::reward::RewardWeights;
 use crate::task::quadcpg::QuadCpgConfig;
-use crate::task::spec::{self, concat, gait_defaults, numeric, Default, Keyword, Kind, Value};
+use crate::task::spec::{
+    self, concat, gait_defaults, numeric, Default, Given, Keyword, Kind, Value,
+};
 
 const F: Kind = Kind::Float;
 
@@ -270,73 +272,11 @@ pub fn keyword(name: &str) -> Option<&'static Keyword> {
 /// Validates keyword values (missing ones take their default) and builds the configuration.
 /// Errors name the keyword, its value and the allowed range.
 pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> {
-    for (name, _) in values {
-        if keyword(name).is_none() {
-            return Err(Error::invalid(
-                name,
-                "given",
-                &format!(
-                    "one of the QuadCPG-v0 keywords {}",
-                    KEYWORDS.map(|k| k.name).join(", ")
-                ),
-            ));
-        }
-    }
-    let get = |name: &str| values.iter().find(|(n, _)| n == name).map(|(_, v)| v);
-    let num = |name: &str| -> Result<f64, Error> {
-        let k = keyword(name).expect("known keyword");
-        let x = match (get(name), k.default) {
-            (Some(Value::Float(x)), _) => *x,
-            (None, Default::Float(x)) => x,
-            (Some(v), _) => return Err(Error::invalid(name, format!("{v:?}"), "a number")),
-            _ => unreachable!("numeric keyword"),
-        };
-        check_range(name, x, k.low, k.high)
-    };
-    let range = |name: &str| -> Result<(f64, f64), Error> {
-        let k = keyword(name).expect("known keyword");
-        let (lo, hi, pair) = match (get(name), k.default) {
-            (Some(Value::Float(x)), _) => (*x, *x, false),
-            (Some(Value::Pair(lo, hi)), _) => (*lo, *hi, true),
-            (None, Default::Pair(lo, hi)) => (lo, hi, true),
-            (None, Default::Float(x)) => (x, x, false),
-            (v, _) => {
-                return Err(Error::invalid(
-                    name,
-                    format!("{v:?}"),
-                    "a number or (low, high)",
-                ))
-            }
-        };
-        let (lo_name, hi_name) = if pair {
-            (format!("{name}[0]"), format!("{name}[1]"))
-        } else {
-            (name.to_string(), name.to_string())
-        };
-        check_range(&lo_name, lo, k.low, k.high)?;
-        check_range(&hi_name, hi, lo, k.high)?;
-        Ok((lo, hi))
-    };
-    let boolean = |name: &str| -> Result<bool, Error> {
-        match (get(name), keyword(name).expect("known keyword").default) {
-            (None, Default::Bool(b)) => Ok(b),
-            (Some(Value::Bool(b)), _) => Ok(*b),
-            (v, _) => Err(Error::invalid(name, format!("{v:?}"), "True or False")),
-        }
-    };
-    let gait: Gait = match get("gait") {
-        None => Gait::Trot,
-        Some(Value::Text(s)) if spec::GAITS.contains(&s.as_str()) => {
-            s.parse().expect("listed gait")
-        }
-        Some(v) => {
-            return Err(Error::invalid(
-                "gait",
-                format!("{v:?}"),
-                &format!("one of {}", spec::GAITS.join(", ")),
-            ))
-        }
-    };
+    let g = Given::new(&KEYWORDS, "QuadCPG-v0 keywords", values)?;
+    let num = |name: &str| g.num(name);
+    let range = |name: &str| g.range(name);
+    let boolean = |name: &str| g.boolean(name);
+    let gait: Gait = g.text("gait")?.parse().expect("listed gait");
     let mut cpg = gait_defaults(gait);
     cpg.coupling = num("cpg_coupling")?;
 
@@ -380,14 +320,14 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
     let model = spec::model_keywords(
         crate::physics::model::ModelParams::default(),
         &num,
-        &|name| get(name).is_some(),
+        &|name| g.get(name).is_some(),
     )?;
     // The terrain, push, randomisation and noise keywords, parsed by QuadTrot-v0's code.
     let mut world = EnvConfig {
         model,
         ..EnvConfig::default()
     };
-    let given = |name: &str| get(name).cloned();
+    let given = |name: &str| g.get(name).cloned();
     crate::task::perturbation_spec::apply(&mut world, &given, &num)?;
 
     let config = QuadCpgConfig {
