@@ -33,13 +33,13 @@ use crate::gait::cpg::CpgParams;
 use crate::gait::pose::standing_state;
 use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
-use crate::physics::perturb::{standard_normal, PushSchedule, Pusher};
+use crate::physics::perturb::standard_normal;
 use crate::physics::state::{Data, State};
-use crate::physics::step::Controls;
 use crate::task::action::{denormalize, step_size, ActionParam, Units};
 pub use crate::task::config::EnvConfig;
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 pub use crate::task::outcome::{EpisodeSummary, StepResult};
+use crate::task::start::Robot;
 
 /// An episode as [`EnvCore::episode_record`] gives it: enough to rebuild it bit for bit.
 #[derive(Clone, Debug, PartialEq)]
@@ -61,13 +61,9 @@ pub struct EpisodeRecord {
 #[derive(Clone, Debug)]
 pub struct EnvCore {
     config: std::sync::Arc<EnvConfig>,
-    model: std::sync::Arc<Model>,
-    state: State,
-    data: Data,
-    walker: Walker,
-    fall: FallCriterion,
+    /// The robot in its closed loop, with the episode's generator.
+    robot: Robot,
     acc: FitnessAccumulator,
-    rng: ChaCha8Rng,
     episode_rng: ChaCha8Rng,
     actions: Vec<f64>,
     units: Units,
@@ -78,14 +74,9 @@ pub struct EnvCore {
     done: bool,
     fell: bool,
     diverged: bool,
-    /// The model built from `config.model` (the current one differs when randomised).
-    base_model: std::sync::Arc<Model>,
-    pusher: Pusher,
     obs_noise: [f64; crate::task::observation::OBS_DIM],
     /// The decision in progress ([`EnvCore::begin_decision`] to [`EnvCore::finish_decision`]).
     decision: Decision,
-    /// The controls of the physics step in progress ([`EnvCore::next_lane`]).
-    controls: Controls,
 }
 
 /// Where a decision's physics stands.
@@ -94,8 +85,6 @@ struct Decision {
     /// Trunk x (m) and episode time (s) when it began.
     x0: f64,
     t0: f64,
-    /// Physics steps still to run (0: the decision's physics is over).
-    remaining: usize,
 }
 
 impl EnvCore {
@@ -104,7 +93,7 @@ impl EnvCore {
         let sigma = self.config.observation_noise;
         if sigma > 0.0 {
             for x in &mut self.obs_noise[1..43] {
-                *x = sigma * standard_normal(&mut self.rng);
+                *x = sigma * standard_normal(&mut self.robot.rng);
             }
         }
     }
@@ -134,15 +123,11 @@ impl EnvCore {
             max_tilt: config.fall_tilt,
             min_height: config.fall_height,
         };
+        let switches = (config.virtual_aid, config.push.is_on());
         let mut env = EnvCore {
-            walker,
-            fall,
             acc: FitnessAccumulator::new(&state),
+            robot: Robot::new(model, state, walker, fall, switches),
             config,
-            model: model.clone(),
-            state,
-            data: Data::default(),
-            rng: ChaCha8Rng::seed_from_u64(0),
             episode_rng: ChaCha8Rng::seed_from_u64(0),
             actions: Vec::new(),
             units: Units::Normalized,
@@ -153,11 +138,8 @@ impl EnvCore {
             done: true,
             fell: false,
             diverged: false,
-            base_model: model.clone(),
-            pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
             obs_noise: [0.0; crate::task::observation::OBS_DIM],
             decision: Decision::default(),
-            controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
         };
         env.reset(0);
         Ok(env)
@@ -170,22 +152,22 @@ impl EnvCore {
 
     /// The current robot state.
     pub fn state(&self) -> &State {
-        &self.state
+        &self.robot.state
     }
 
     /// The model.
     pub fn model(&self) -> &Model {
-        &self.model
+        &self.robot.model
     }
 
     /// The closed-loop controller (CPG, IK, servos).
     pub fn walker(&self) -> &Walker {
-        &self.walker
+        &self.robot.walker
     }
 
     /// The outputs of the last physics step.
     pub fn data(&self) -> &Data {
-        &self.data
+        &self.robot.data
     }
 
     /// Whether the episode has ended (a further step needs a reset).
@@ -201,42 +183,32 @@ impl EnvCore {
     /// Starts an episode with a generator seeded by `seed`: standing pose with uniform
     /// joint-angle noise of half-width `reset_noise`, commanded velocity drawn from the range.
     pub fn reset(&mut self, seed: u64) {
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.robot.rng = ChaCha8Rng::seed_from_u64(seed);
         self.reset_with_rng();
     }
 
     /// Starts an episode continuing the current generator (Gymnasium's `reset()` without a
     /// seed).
     pub fn reset_with_rng(&mut self) {
-        self.episode_rng = self.rng.clone();
+        self.episode_rng = self.robot.rng.clone();
         self.actions.clear();
         self.units = Units::Normalized;
         let c = self.config.clone();
-        let (start, target_velocity) = crate::task::start::start_episode(
-            &self.base_model,
-            &mut self.model,
-            (c.cpg.stance_height, c.cpg.foot_spread),
+        self.target_velocity = self.robot.start(
+            (c.cpg, c.gait),
             c.reset_noise,
             &c.randomization,
             c.push,
-            &mut self.rng,
             |rng| crate::task::start::draw_in(rng, c.target_velocity),
         );
-        let state = start.state;
-        self.target_velocity = target_velocity;
-        self.pusher = start.pusher;
-        self.state = state;
-        self.controls.trunk_angles = None;
         self.draw_observation_noise();
-        self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
-        self.acc = FitnessAccumulator::new(&state);
+        self.acc = FitnessAccumulator::new(&self.robot.state);
         self.decisions = 0;
         self.shares = (0.0, 0.0);
         self.step_size = c.cpg.step_size;
         self.done = false;
         self.fell = false;
         self.diverged = false;
-        crate::task::start::settle_contacts(&self.model, &mut self.state, &mut self.data);
     }
 
     /// The CPG parameters an action gives (clipped to bounds; eq. 5.1 for the step size when
@@ -312,75 +284,52 @@ impl EnvCore {
     pub fn begin_decision(&mut self, action: &[f64], units: Units) -> Result<(), Error> {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         let (params, offsets) = self.action_to_cpg(action, units);
-        self.walker.set_params(params)?;
+        self.robot.walker.set_params(params)?;
         self.actions.extend_from_slice(action);
         self.units = units;
         if let Some(o) = offsets {
-            self.walker
+            self.robot
+                .walker
                 .cpg
                 .set_offsets(o)
                 .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
         }
         self.step_size = params.step_size;
         self.decision = Decision {
-            x0: self.state.base_position.x,
+            x0: self.robot.state.base_position.x,
             t0: self.acc.time,
-            remaining: self.config.decision_steps,
         };
+        self.robot.remaining = self.config.decision_steps;
         Ok(())
     }
 
     /// The next physics step of the decision in progress, as a lane (its controls drawn:
     /// the CPG's references and the push), or `None` when the decision's physics is over.
     pub fn next_lane(&mut self) -> Option<Lane<'_>> {
-        if self.decision.remaining == 0 {
-            return None;
-        }
-        Some(crate::task::start::closed_loop_lane(
-            &self.model,
-            &mut self.state,
-            &mut self.data,
-            &mut self.controls,
-            &self.walker,
-            self.config.virtual_aid,
-            self.config.push.is_on(),
-            &mut self.pusher,
-            &mut self.rng,
-        ))
+        self.robot.next_lane()
     }
 
     /// Completes the physics step of [`EnvCore::next_lane`] whose outcome is `stepped`:
     /// advances the CPG, accumulates the fitness and applies the fall test.
     pub fn after_physics(&mut self, stepped: Result<(), Error>) {
-        if stepped.is_err() {
-            self.diverged = true;
-            self.decision.remaining = 0;
-            return;
+        match self.robot.after_physics(stepped) {
+            None => self.diverged = true,
+            Some((_, fell)) => {
+                let r = &self.robot;
+                self.acc.add_step(r.model.dt(), &r.data, &r.state);
+                self.fell |= fell;
+            }
         }
-        self.walker.cpg.step(self.model.dt());
-        self.walker.update_references(&self.model);
-        self.acc.add_step(self.model.dt(), &self.data, &self.state);
-        let angles = self.state.roll_pitch_yaw();
-        self.controls.trunk_angles = Some(angles);
-        if self
-            .fall
-            .has_fallen_at(angles, &self.state, &self.model.terrain)
-        {
-            self.fell = true;
-            self.decision.remaining = 0;
-            return;
-        }
-        self.decision.remaining -= 1;
     }
 
     /// Whether the decision in progress has physics steps left.
     pub fn decision_pending(&self) -> bool {
-        self.decision.remaining > 0
+        self.robot.remaining > 0
     }
 
     /// The model in use (shared; a randomised reset replaces it).
     pub fn model_arc(&self) -> &std::sync::Arc<Model> {
-        &self.model
+        &self.robot.model
     }
 
     /// Ends the decision whose physics is over and returns its step result.
@@ -415,7 +364,7 @@ impl EnvCore {
             result.reward_fall = so_far - c.fitness_ceiling;
         }
         result.reward = result.reward_balance + result.reward_energy + result.reward_fall;
-        result.x_position = self.state.base_position.x;
+        result.x_position = self.robot.state.base_position.x;
         let elapsed = self.acc.time - t0;
         if elapsed > 0.0 {
             result.x_velocity = (result.x_position - x0) / elapsed;
@@ -451,7 +400,7 @@ impl EnvCore {
         let mut rng = ChaCha8Rng::from_seed(record.seed);
         rng.set_stream(record.stream);
         rng.set_word_pos(record.word_pos);
-        self.rng = rng;
+        self.robot.rng = rng;
         self.reset_with_rng();
         for a in record.actions.chunks(dim) {
             self.step_in(a, record.units)?;
@@ -488,9 +437,10 @@ impl EnvCore {
                 .value(Fitness::Weighted, c.balance_weight, c.energy_weight),
             mean_velocity: v,
             velocity_error: v - self.target_velocity,
-            cost_of_transport: self
-                .acc
-                .cost_of_transport(self.model.total_mass, self.model.params.integrator.gravity),
+            cost_of_transport: self.acc.cost_of_transport(
+                self.robot.model.total_mass,
+                self.robot.model.params.integrator.gravity,
+            ),
             mean_power: self.acc.mean_power(),
             target_velocity: self.target_velocity,
             simulated_time: self.acc.time,

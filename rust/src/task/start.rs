@@ -1,74 +1,173 @@
-//! How an episode starts, shared by `QuadTrot-v0` ([`crate::task::env`]) and `QuadCPG-v0`
-//! ([`crate::task::quadcpg`]): the standing pose with seeded joint noise, the task's command
-//! draws, the per-reset randomisation of the model, the pose placed on the terrain and the
-//! push schedule, in that order from one generator (so that off draws nothing, and the
-//! order of the draws is part of each env's bits).
+//! What `QuadTrot-v0` ([`crate::task::env`]) and `QuadCPG-v0` ([`crate::task::quadcpg`])
+//! share: the robot in its closed loop ([`Robot`]), how an episode starts — the standing pose
+//! with seeded joint noise, the task's command draws, the per-reset randomisation of the
+//! model, the pose placed on the terrain and the push schedule, in that order from one
+//! generator (so that off draws nothing, and the order of the draws is part of each env's
+//! bits) — and the physics steps of a decision, one lane each ([`Robot::next_lane`],
+//! [`Robot::after_physics`]).
 
 use std::sync::Arc;
 
-use rand::Rng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::Error;
-use crate::gait::closed_loop::Walker;
+use crate::gait::closed_loop::{FallCriterion, Walker};
+use crate::gait::cpg::{CpgParams, Gait};
 use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
 use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
 use crate::physics::step::Controls;
 
-/// What an episode start draws, besides the task's commands.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Start {
-    /// The standing pose (hips `stance_height` above the ground, feet flat, at rest, joint
-    /// noise ±`reset_noise` rad), placed on the terrain.
+/// The simulated robot in its closed loop (CPG → IK → servos → dynamics), the part of an
+/// episode both envs run alike.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    /// The model built from the configuration's model parameters.
+    pub base_model: Arc<Model>,
+    /// The model in use (`base_model`, or one drawn around it per reset when randomisation
+    /// is on).
+    pub model: Arc<Model>,
+    /// The robot state.
     pub state: State,
-    /// The push schedule's state at the start.
+    /// The outputs of the last physics step.
+    pub data: Data,
+    /// The closed-loop controller (CPG, IK, servos).
+    pub walker: Walker,
+    /// When the robot has fallen, checked after every physics step.
+    pub fall: FallCriterion,
+    /// The controls of the physics step in progress; between steps they keep the Euler
+    /// angles of the last fall test (the virtual aid reuses them; `None` after a reset).
+    pub controls: Controls,
+    /// The push schedule.
     pub pusher: Pusher,
+    /// The episode's generator (every draw of an episode, in the order of the env).
+    pub rng: ChaCha8Rng,
+    /// Physics steps left in the decision in progress (0: its physics is over).
+    pub remaining: usize,
+    aid: bool,
+    pushes: bool,
 }
 
-/// Starts an episode on `base` (the model of the configuration): standing pose
-/// ([`crate::gait::pose::standing_state`]) plus uniform joint-angle noise of half-width
-/// `reset_noise` (rad), then `draw_commands` (the task's commanded values, from the same
-/// generator), then — if `randomization` is on — a fresh model drawn around `base.params`
-/// on `base`'s terrain (written to `model`; left alone otherwise), the pose placed on the
-/// ground of `model` ([`crate::physics::contact::place_on_ground`]) and the first push drawn.
-#[allow(clippy::too_many_arguments)]
-pub fn start_episode<T>(
-    base: &Arc<Model>,
-    model: &mut Arc<Model>,
-    stance: (f64, f64),
-    reset_noise: f64,
-    randomization: &Randomization,
-    push: PushSchedule,
-    rng: &mut ChaCha8Rng,
-    draw_commands: impl FnOnce(&mut ChaCha8Rng) -> T,
-) -> (Start, T) {
-    let mut state =
-        crate::gait::pose::standing_state(model, stance.0, stance.1).expect("validated stance");
-    if reset_noise > 0.0 {
-        for q in state.joint_positions.iter_mut() {
-            *q += rng.random_range(-reset_noise..=reset_noise);
+impl Robot {
+    /// The robot of `model` with `walker`, falling by `fall`, with the virtual aid when `aid`
+    /// and pushes when `pushes`; its state is `state` and its generator seeded with 0 until
+    /// the first [`Robot::start`].
+    pub fn new(
+        model: Arc<Model>,
+        state: State,
+        walker: Walker,
+        fall: FallCriterion,
+        (aid, pushes): (bool, bool),
+    ) -> Robot {
+        Robot {
+            base_model: model.clone(),
+            model,
+            state,
+            data: Data::default(),
+            walker,
+            fall,
+            controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
+            pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            rng: ChaCha8Rng::seed_from_u64(0),
+            remaining: 0,
+            aid,
+            pushes,
         }
     }
-    let commands = draw_commands(rng);
-    if randomization.is_on() {
-        let p = randomization.sample(&base.params, rng);
-        let drawn = Model::new(p).expect("validated randomisation ranges");
-        *model = Arc::new(drawn.with_terrain(base.terrain.clone()));
-    }
-    crate::physics::contact::place_on_ground(model, &mut state);
-    let pusher = Pusher::new(push, state.time, rng);
-    (Start { state, pusher }, commands)
-}
 
-/// Computes `data` for `state` (kinematics and contacts) and latches the touchdown of the
-/// feet that start on the ground, so that the first observation's contact flags are right
-/// (the first step would latch the same points).
-pub fn settle_contacts(model: &Model, state: &mut State, data: &mut Data) {
-    crate::physics::dynamics::forward_kinematics(model, state, data);
-    crate::physics::contact::apply_contacts(model, state, data);
-    state.contact = data.contact_next;
+    /// Starts an episode from the generator as it is: the standing pose
+    /// ([`crate::gait::pose::standing_state`]) of the `cpg`'s stance height and foot spread
+    /// plus uniform joint-angle noise of half-width `reset_noise` (rad), then `draw_commands`
+    /// (the task's commanded values, from the same generator, returned), then — if
+    /// `randomization` is on — a fresh model drawn around `base_model.params` on its terrain,
+    /// the pose placed on the ground of the model ([`crate::physics::contact::place_on_ground`])
+    /// and the first push of the schedule `push` drawn. The walker restarts with `cpg` and
+    /// `gait`; the contacts of the feet that start on the ground are latched, so that the
+    /// first observation's contact flags are right (the first step would latch the same
+    /// points).
+    pub fn start<T>(
+        &mut self,
+        (cpg, gait): (CpgParams, Gait),
+        reset_noise: f64,
+        randomization: &Randomization,
+        push: PushSchedule,
+        draw_commands: impl FnOnce(&mut ChaCha8Rng) -> T,
+    ) -> T {
+        let rng = &mut self.rng;
+        let mut state =
+            crate::gait::pose::standing_state(&self.model, cpg.stance_height, cpg.foot_spread)
+                .expect("validated stance");
+        if reset_noise > 0.0 {
+            for q in state.joint_positions.iter_mut() {
+                *q += rng.random_range(-reset_noise..=reset_noise);
+            }
+        }
+        let commands = draw_commands(rng);
+        if randomization.is_on() {
+            let p = randomization.sample(&self.base_model.params, rng);
+            let drawn = Model::new(p).expect("validated randomisation ranges");
+            self.model = Arc::new(drawn.with_terrain(self.base_model.terrain.clone()));
+        }
+        crate::physics::contact::place_on_ground(&self.model, &mut state);
+        self.pusher = Pusher::new(push, state.time, rng);
+        self.state = state;
+        self.controls.trunk_angles = None;
+        self.remaining = 0;
+        self.walker = Walker::new(&self.model, cpg, gait).expect("validated CPG parameters");
+        crate::physics::dynamics::forward_kinematics(&self.model, &self.state, &mut self.data);
+        crate::physics::contact::apply_contacts(&self.model, &self.state, &mut self.data);
+        self.state.contact = self.data.contact_next;
+        commands
+    }
+
+    /// The next physics step of the decision in progress as a lane, or `None` when its
+    /// physics is over: the servos hold the walker's references, the aid as configured, the
+    /// push of the schedule at the state's time (when pushes are on), and the Euler angles
+    /// the previous step's fall test left in the controls.
+    pub fn next_lane(&mut self) -> Option<Lane<'_>> {
+        if self.remaining == 0 {
+            return None;
+        }
+        let angles = self.controls.trunk_angles.take();
+        self.controls = Controls::holding(self.walker.joint_reference(), self.aid);
+        self.controls.trunk_angles = angles;
+        if self.pushes {
+            self.controls.push_force = self.pusher.force_at(self.state.time, &mut self.rng);
+        }
+        Some(Lane {
+            model: &self.model,
+            state: &mut self.state,
+            data: &mut self.data,
+            controls: &mut self.controls,
+        })
+    }
+
+    /// Completes the physics step of [`Robot::next_lane`] whose outcome is `stepped`. `None`
+    /// when it diverged (the decision's physics is then over); otherwise the CPG advances by
+    /// the time step, the servo references follow, the fall test runs on the new state, and
+    /// the result is the trunk's roll, pitch, yaw (rad) and whether it fell (which ends the
+    /// decision's physics).
+    pub fn after_physics(&mut self, stepped: Result<(), Error>) -> Option<([f64; 3], bool)> {
+        if stepped.is_err() {
+            self.remaining = 0;
+            return None;
+        }
+        self.walker.cpg.step(self.model.dt());
+        self.walker.update_references(&self.model);
+        let angles = self.state.roll_pitch_yaw();
+        self.controls.trunk_angles = Some(angles);
+        let fell = self
+            .fall
+            .has_fallen_at(angles, &self.state, &self.model.terrain);
+        if fell {
+            self.remaining = 0;
+        } else {
+            self.remaining -= 1;
+        }
+        Some((angles, fell))
+    }
 }
 
 /// A value drawn uniformly from `[lo, hi]` with `rng`, or `lo` without a draw when the range is
@@ -104,34 +203,4 @@ pub fn check_step(action: &[f64], dim: usize, done: bool) -> Result<(), Error> {
         ));
     }
     Ok(())
-}
-
-/// What one closed-loop physics step of an env needs, its lane: the walker's references held
-/// by the servos, the aid as configured, the push of `pusher` at the state's time (when
-/// `pushes`), and the Euler angles the previous step's fall test left in `controls` (the aid
-/// reuses them; `None` after a reset).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn closed_loop_lane<'a>(
-    model: &'a Model,
-    state: &'a mut State,
-    data: &'a mut Data,
-    controls: &'a mut Controls,
-    walker: &Walker,
-    aid: bool,
-    pushes: bool,
-    pusher: &mut Pusher,
-    rng: &mut ChaCha8Rng,
-) -> Lane<'a> {
-    let angles = controls.trunk_angles.take();
-    *controls = Controls::holding(walker.joint_reference(), aid);
-    controls.trunk_angles = angles;
-    if pushes {
-        controls.push_force = pusher.force_at(state.time, rng);
-    }
-    Lane {
-        model,
-        state,
-        data,
-        controls,
-    }
 }

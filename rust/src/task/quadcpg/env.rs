@@ -18,12 +18,12 @@ use crate::gait::cpg::LegModulation;
 use crate::math::wrap_pi;
 use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
-use crate::physics::perturb::{standard_normal, PushSchedule, Pusher};
+use crate::physics::perturb::standard_normal;
 use crate::physics::state::{Data, State};
-use crate::physics::step::Controls;
 use crate::task::quadcpg::action::decode;
 use crate::task::quadcpg::reward::{balance_integrand, terms, StepMeasure};
 use crate::task::quadcpg::QuadCpgConfig;
+use crate::task::start::Robot;
 
 /// What one control step returns. `reward` is `reward_tracking + reward_energy +
 /// reward_balance + reward_alive + reward_fall`, summed in that order (so the terms add up
@@ -123,14 +123,8 @@ struct Window {
 #[derive(Clone, Debug)]
 pub struct QuadCpgEnv {
     config: Arc<QuadCpgConfig>,
-    base_model: Arc<Model>,
-    model: Arc<Model>,
-    state: State,
-    data: Data,
-    walker: Walker,
-    fall: FallCriterion,
-    rng: ChaCha8Rng,
-    pusher: Pusher,
+    /// The robot in its closed loop, with the episode's generator.
+    robot: Robot,
     command: (f64, f64),
     previous_action: Vec<f64>,
     obs_noise: Vec<f64>,
@@ -149,8 +143,6 @@ pub struct QuadCpgEnv {
     /// The control step in progress ([`QuadCpgEnv::begin_step`] to
     /// [`QuadCpgEnv::finish_step`]).
     decision: ControlStep,
-    /// The controls of the physics step in progress ([`QuadCpgEnv::next_lane`]).
-    controls: Controls,
 }
 
 /// What a control step in progress has measured so far.
@@ -161,8 +153,6 @@ struct ControlStep {
     measure: StepMeasure,
     fell: bool,
     diverged: bool,
-    /// Physics steps still to run (0: the step's physics is over).
-    remaining: usize,
 }
 
 const NO_STEP: ControlStep = ControlStep {
@@ -176,7 +166,6 @@ const NO_STEP: ControlStep = ControlStep {
     },
     fell: false,
     diverged: false,
-    remaining: 0,
 };
 
 impl QuadCpgEnv {
@@ -194,18 +183,13 @@ impl QuadCpgEnv {
         let walker = Walker::new(&model, config.cpg, config.gait)?;
         let n = config.observation_dim();
         let k = config.action_dim();
+        let fall = FallCriterion {
+            max_tilt: config.fall_tilt,
+            min_height: config.fall_height,
+        };
+        let switches = (config.virtual_aid, config.push.is_on());
         let mut env = QuadCpgEnv {
-            fall: FallCriterion {
-                max_tilt: config.fall_tilt,
-                min_height: config.fall_height,
-            },
-            base_model: model.clone(),
-            model,
-            state: State::default(),
-            data: Data::default(),
-            walker,
-            rng: ChaCha8Rng::seed_from_u64(0),
-            pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            robot: Robot::new(model, State::default(), walker, fall, switches),
             command: (0.0, 0.0),
             previous_action: vec![0.0; k],
             obs_noise: vec![0.0; n],
@@ -219,7 +203,6 @@ impl QuadCpgEnv {
             velocity_error: 0.0,
             yaw_rate_error: 0.0,
             decision: NO_STEP,
-            controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
             config,
         };
         env.reset(0);
@@ -233,22 +216,22 @@ impl QuadCpgEnv {
 
     /// The current model (randomised per reset when randomisation is on).
     pub fn model(&self) -> &Model {
-        &self.model
+        &self.robot.model
     }
 
     /// The robot state.
     pub fn state(&self) -> &State {
-        &self.state
+        &self.robot.state
     }
 
     /// The outputs of the last physics step.
     pub fn data(&self) -> &Data {
-        &self.data
+        &self.robot.data
     }
 
     /// The closed-loop controller.
     pub fn walker(&self) -> &Walker {
-        &self.walker
+        &self.robot.walker
     }
 
     /// The episode's commands (forward velocity m/s, yaw rate rad/s).
@@ -280,44 +263,37 @@ impl QuadCpgEnv {
         let sigma = self.config.observation_noise;
         if sigma > 0.0 {
             for i in crate::task::quadcpg::observation::noisy(&self.config) {
-                self.obs_noise[i] = sigma * standard_normal(&mut self.rng);
+                self.obs_noise[i] = sigma * standard_normal(&mut self.robot.rng);
             }
         }
     }
 
     /// Starts an episode with a generator seeded by `seed`.
     pub fn reset(&mut self, seed: u64) {
-        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.robot.rng = ChaCha8Rng::seed_from_u64(seed);
         self.reset_with_rng();
     }
 
     /// Starts an episode continuing the current generator: standing pose with joint noise,
     /// then the commanded velocity and yaw rate (uniform in their ranges, in that order),
-    /// randomisation and pushes ([`crate::task::start::start_episode`]); the CPG starts as in
+    /// randomisation and pushes ([`Robot::start`]); the CPG starts as in
     /// `QuadTrot-v0` (unlocked phases, zero amplitudes) modulated by the zero action.
     pub fn reset_with_rng(&mut self) {
         let c = self.config.clone();
-        let (start, command) = crate::task::start::start_episode(
-            &self.base_model,
-            &mut self.model,
-            (c.cpg.stance_height, c.cpg.foot_spread),
+        self.command = self.robot.start(
+            (c.cpg, c.gait),
             c.reset_noise,
             &c.randomization,
             c.push,
-            &mut self.rng,
             |rng| {
                 let v = crate::task::start::draw_in(rng, c.command_velocity);
                 (v, crate::task::start::draw_in(rng, c.command_yaw_rate))
             },
         );
-        self.state = start.state;
-        self.pusher = start.pusher;
-        self.command = command;
         self.previous_action.fill(0.0);
-        self.walker = Walker::new(&self.model, c.cpg, c.gait).expect("validated CPG parameters");
         self.apply(&vec![0.0; c.action_dim()])
             .expect("the zero action is in range");
-        self.walker.update_references(&self.model);
+        self.robot.walker.update_references(&self.robot.model);
         self.window.clear();
         self.steps = 0;
         self.done = false;
@@ -327,19 +303,18 @@ impl QuadCpgEnv {
         self.energy = 0.0;
         self.velocity_error = 0.0;
         self.yaw_rate_error = 0.0;
-        crate::task::start::settle_contacts(&self.model, &mut self.state, &mut self.data);
-        self.controls.trunk_angles = None;
         self.draw_observation_noise();
     }
 
     fn apply(&mut self, action: &[f64]) -> Result<(), Error> {
         let d = decode(&self.config, action);
         let m: LegModulation = d.modulation;
-        self.walker
+        self.robot
+            .walker
             .cpg
             .set_modulation(Some(m))
             .map_err(crate::gait::closed_loop::cpg_error)?;
-        self.walker.set_toe_offsets(d.toe_offsets)
+        self.robot.walker.set_toe_offsets(d.toe_offsets)
     }
 
     /// One control step with `action` ([`QuadCpgConfig::action_dim`] finite entries, checked
@@ -364,71 +339,46 @@ impl QuadCpgEnv {
         for (p, a) in self.previous_action.iter_mut().zip(action) {
             *p = a.clamp(-1.0, 1.0);
         }
-        let p = self.state.base_position;
+        let p = self.robot.state.base_position;
         self.decision = ControlStep {
-            start: [p.x, p.y, self.state.roll_pitch_yaw()[2]],
-            remaining: self.config.control_steps,
+            start: [p.x, p.y, self.robot.state.roll_pitch_yaw()[2]],
             ..NO_STEP
         };
+        self.robot.remaining = self.config.control_steps;
         Ok(())
     }
 
     /// The next physics step of the control step in progress, as a lane (its controls drawn:
     /// the CPG's references and the push), or `None` when its physics is over.
     pub fn next_lane(&mut self) -> Option<Lane<'_>> {
-        if self.decision.remaining == 0 {
-            return None;
-        }
-        Some(crate::task::start::closed_loop_lane(
-            &self.model,
-            &mut self.state,
-            &mut self.data,
-            &mut self.controls,
-            &self.walker,
-            self.config.virtual_aid,
-            self.config.push.is_on(),
-            &mut self.pusher,
-            &mut self.rng,
-        ))
+        self.robot.next_lane()
     }
 
     /// Completes the physics step of [`QuadCpgEnv::next_lane`] whose outcome is `stepped`.
     pub fn after_physics(&mut self, stepped: Result<(), Error>) {
         let d = &mut self.decision;
-        if stepped.is_err() {
-            d.diverged = true;
-            d.remaining = 0;
-            return;
+        match self.robot.after_physics(stepped) {
+            None => d.diverged = true,
+            Some((angles, fell)) => {
+                let (r, m) = (&self.robot, &mut d.measure);
+                let dt = r.model.dt();
+                m.elapsed += dt;
+                m.energy += r.data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
+                let w = &r.state.base_angular_velocity;
+                m.balance_integral += balance_integrand(angles[0], angles[1], w.x, w.y) * dt;
+                d.fell |= fell;
+            }
         }
-        let dt = self.model.dt();
-        self.walker.cpg.step(dt);
-        self.walker.update_references(&self.model);
-        let m = &mut d.measure;
-        m.elapsed += dt;
-        m.energy += self.data.joint_power.iter().map(|p| p.abs()).sum::<f64>() * dt;
-        let angles = self.state.roll_pitch_yaw();
-        self.controls.trunk_angles = Some(angles);
-        let w = &self.state.base_angular_velocity;
-        m.balance_integral += balance_integrand(angles[0], angles[1], w.x, w.y) * dt;
-        if self
-            .fall
-            .has_fallen_at(angles, &self.state, &self.model.terrain)
-        {
-            d.fell = true;
-            d.remaining = 0;
-            return;
-        }
-        d.remaining -= 1;
     }
 
     /// Whether the control step in progress has physics steps left.
     pub fn step_pending(&self) -> bool {
-        self.decision.remaining > 0
+        self.robot.remaining > 0
     }
 
     /// The model in use (shared; a randomised reset replaces it).
     pub fn model_arc(&self) -> &Arc<Model> {
-        &self.model
+        &self.robot.model
     }
 
     /// Ends the control step whose physics is over and returns its result.
@@ -441,8 +391,8 @@ impl QuadCpgEnv {
             diverged,
             ..
         } = self.decision;
-        let p = self.state.base_position;
-        let yaw1 = self.state.roll_pitch_yaw()[2];
+        let p = self.robot.state.base_position;
+        let yaw1 = self.robot.state.roll_pitch_yaw()[2];
         let forward = (p.x - x0) * yaw0.cos() + (p.y - y0) * yaw0.sin();
         if m.elapsed > 0.0 {
             m.velocity = forward / m.elapsed;
@@ -474,7 +424,7 @@ impl QuadCpgEnv {
             yaw_rate: window.yaw_rate,
             ..m
         };
-        let weight = self.model.total_mass * self.model.params.integrator.gravity;
+        let weight = self.robot.model.total_mass * self.robot.model.params.integrator.gravity;
         let [tracking, energy, balance, alive] = terms(&c.weights, &tracked, weight, self.command);
         self.steps += 1;
         let terminated = fell || diverged;
@@ -517,7 +467,7 @@ impl QuadCpgEnv {
     /// The episode so far (final once it ended).
     pub fn summary(&self) -> CpgSummary {
         let n = self.steps.max(1) as f64;
-        let weight = self.model.total_mass * self.model.params.integrator.gravity;
+        let weight = self.robot.model.total_mass * self.robot.model.params.integrator.gravity;
         let mean_velocity = if self.time > 0.0 {
             self.distance / self.time
         } else {
