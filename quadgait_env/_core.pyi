@@ -992,6 +992,21 @@ class QuadCpgHandle:
     def copy(self) -> QuadCpgHandle:
         """An independent copy, the episode in progress included."""
 
+    def episode_record(self) -> tuple[list[int], int, tuple[int, int], list[float]]:
+        """What rebuilds the episode so far (for pickling): the generator at its reset as
+        ``(seed bytes (32), stream, word position as (high, low) 64-bit halves)`` and the
+        actions applied since, row-major."""
+
+    def replay(
+        self, seed: Sequence[int], stream: int, word_pos: tuple[int, int], actions: Sequence[float]
+    ) -> None:
+        """Rebuilds the episode of :meth:`episode_record` (a handle of the same keywords)
+        bit for bit.
+
+        Raises:
+            ValueError: a malformed record.
+        """
+
 @final
 class QuadCpgBatchHandle:
     """``num_envs`` ``QuadCPG-v0`` environments stepped in parallel in Rust (rayon, GIL

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from quadgait_env import _core, spec
-from quadgait_env.envs.quadtrot import NativeEnv, _indent, check_render
+from quadgait_env.envs.quadtrot import NativeEnv, _indent
 
 #: The observation's blocks in order, ``[(name, size)]``, at the defaults (12 actions, no
 #: privileged blocks); ``env.unwrapped.observation_layout`` gives an instance's.
@@ -197,13 +197,13 @@ class QuadCPGEnv(NativeEnv):
         render_size: tuple[int, int] = (480, 480),
         **kwargs: Any,
     ) -> None:
-        w, h = check_render(render_mode, render_size)
-        self._kwargs = dict(kwargs)
-        self._config = make_config(**kwargs)
-        forwarded = spec.forward(kwargs, spec.QUADCPG_KEYWORDS, "QuadCPG-v0")
-        self._core = _core.QuadCpgHandle(forwarded)
-        self.render_mode = render_mode
-        self.render_size = (w, h)
+        self._open(
+            render_mode,
+            render_size,
+            kwargs,
+            make_config,
+            lambda kw: _core.QuadCpgHandle(spec.forward(kw, spec.QUADCPG_KEYWORDS, "QuadCPG-v0")),
+        )
         c = self._config
         self.action_space = spaces.Box(-1.0, 1.0, (c["action_dim"],), np.float32)
         self.observation_space = spaces.Box(

@@ -4,6 +4,7 @@ as rewards, on the Rust simulation core."""
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -93,12 +94,31 @@ def check_render(render_mode: str | None, render_size: tuple[int, int]) -> tuple
 
 
 class NativeEnv(gym.Env):
-    """What the envs on a native core handle (``self._core``) share: rendering through the
-    core's headless software renderer (``"rgb_array"``, or a matplotlib window for
-    ``"human"``), closing, and ``copy.deepcopy`` (the core is copied mid-episode)."""
+    """What the envs on a native core handle (``self._core``) share: their construction's
+    start (:meth:`_open`), rendering through the core's headless software renderer
+    (``"rgb_array"``, or a matplotlib window for ``"human"``), closing, ``copy.deepcopy``
+    (the core is copied mid-episode) and pickling (the episode in progress as its record)."""
 
     _title = "quadgait"
     _figure: Any = None
+
+    def _open(
+        self,
+        render_mode: str | None,
+        render_size: tuple[int, int],
+        kwargs: dict[str, Any],
+        make_config: Callable[..., dict[str, Any]],
+        make_core: Callable[[dict[str, Any]], Any],
+    ) -> None:
+        """The start of an env's ``__init__``: checks the render arguments and keeps the
+        keywords (for pickling), the validated configuration ``make_config(**kwargs)`` and
+        the native handle ``make_core(kwargs)``."""
+        w, h = check_render(render_mode, render_size)
+        self._kwargs = dict(kwargs)
+        self._config = make_config(**kwargs)
+        self._core = make_core(kwargs)
+        self.render_mode = render_mode
+        self.render_size = (int(w), int(h))
 
     def _set_interval(self, dt: float) -> None:
         """Sets ``self.dt`` (s, one env step) and ``render_fps = 1/dt`` (one frame per step,
@@ -177,6 +197,27 @@ class NativeEnv(gym.Env):
             else:
                 setattr(new, key, copy.deepcopy(value, memo))
         return new
+
+    def __getstate__(self):
+        # The episode in progress is pickled as its record (the generator at its reset and
+        # the actions since), which the core replays bit for bit on loading.
+        return {
+            "kwargs": self._kwargs,
+            "render_mode": self.render_mode,
+            "render_size": self.render_size,
+            "np_random": self._np_random,
+            "seeded": self._seeded,
+            "record": self._core.episode_record(),
+        }
+
+    def __setstate__(self, state):
+        self.__init__(
+            render_mode=state["render_mode"], render_size=state["render_size"], **state["kwargs"]
+        )
+        self._np_random = state.get("np_random")
+        self._seeded = state.get("seeded", False)
+        if "record" in state:
+            self._core.replay(*state["record"])
 
 
 class QuadTrotEnv(NativeEnv):
@@ -336,12 +377,13 @@ class QuadTrotEnv(NativeEnv):
         render_size: tuple[int, int] = (480, 480),
         **kwargs: Any,
     ) -> None:
-        w, h = check_render(render_mode, render_size)
-        self._kwargs = dict(kwargs)
-        self._config = make_config(**kwargs)
-        self._core = _core.EnvCoreHandle(spec.forward(kwargs))
-        self.render_mode = render_mode
-        self.render_size = (int(w), int(h))
+        self._open(
+            render_mode,
+            render_size,
+            kwargs,
+            make_config,
+            lambda kw: _core.EnvCoreHandle(spec.forward(kw)),
+        )
         self.action_params = tuple(self._config["action_params"])
         self.action_space = action_space(self._config["action_dim"])
         self.observation_space = observation_space()
@@ -351,27 +393,6 @@ class QuadTrotEnv(NativeEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs = self._reset_core(seed)
         return obs, {"target_velocity": float(obs[0])}
-
-    def __getstate__(self):
-        # The episode in progress is pickled as its record (the generator at its reset and
-        # the actions since), which the core replays bit for bit on loading.
-        return {
-            "kwargs": self._kwargs,
-            "render_mode": self.render_mode,
-            "render_size": self.render_size,
-            "np_random": self._np_random,
-            "seeded": self._seeded,
-            "record": self._core.episode_record(),
-        }
-
-    def __setstate__(self, state):
-        self.__init__(
-            render_mode=state["render_mode"], render_size=state["render_size"], **state["kwargs"]
-        )
-        self._np_random = state.get("np_random")
-        self._seeded = state.get("seeded", False)
-        if "record" in state:
-            self._core.replay(*state["record"])
 
 
 QuadTrotEnv.__doc__ = QuadTrotEnv.__doc__.replace(

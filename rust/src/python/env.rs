@@ -22,7 +22,6 @@ use crate::render::{Camera, Renderer};
 use crate::task::action::Units;
 use crate::task::batch::{evaluate as evaluate_batch, Batch, BatchEnv};
 use crate::task::env::{EnvConfig, EnvCore, EpisodeRecord, EpisodeSummary, StepResult};
-use crate::task::observation::OBS_DIM;
 use crate::task::spec::{self, Keyword, Kind, Value};
 
 /// Reads the keyword dict of `quadgait_env.spec.forward` (values already converted to their
@@ -126,7 +125,6 @@ pub fn add_summary(d: &Bound<'_, PyDict>, s: &EpisodeSummary) -> PyResult<()> {
     Ok(())
 }
 
-/// One environment (see `quadgait_env.QuadTrotEnv`).
 /// A handle's `reset`: the env reset with `seed` (or continuing its generator), its
 /// observation written into `obs` and returned. Shared by the `QuadTrot-v0` and `QuadCPG-v0`
 /// handles.
@@ -186,6 +184,299 @@ pub(crate) fn render_frame<'py>(
     PyArray1::from_vec(py, frame).reshape([height, width, 3])
 }
 
+/// The `#[pymethods]` of a single-env handle `$handle` (fields `inner: $env`, `obs`,
+/// `renderer`), shared by the `QuadTrot-v0` and `QuadCPG-v0` handles, then the handle's own
+/// methods `$own`. `$config` reads the keyword dict into the env's configuration; `$info`
+/// builds a step's info dict from its result; `$summary` adds the episode summary to a dict
+/// (the `summary()` method, and the info of an episode's last step).
+macro_rules! env_handle_methods {
+    ($handle:ident, $env:ident, config = $config:path, info = $info:path,
+     summary = $summary:path, { $($own:tt)* }) => {
+        #[pymethods]
+        impl $handle {
+            #[new]
+            fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
+                let c = $config(config)?;
+                let model = c.build_model().map_err(to_py_err)?;
+                let inner = $env::new(Arc::new(c), Arc::new(model)).map_err(to_py_err)?;
+                Ok($handle {
+                    obs: vec![0.0; BatchEnv::observation_dim(&inner)],
+                    inner,
+                    renderer: None,
+                })
+            }
+
+            /// Resets with `seed` (or continuing the generator) and returns the observation.
+            #[pyo3(signature = (seed=None))]
+            fn reset<'py>(
+                &mut self,
+                py: Python<'py>,
+                seed: Option<u64>,
+            ) -> Bound<'py, PyArray1<f64>> {
+                reset_env(py, &mut self.inner, &mut self.obs, seed)
+            }
+
+            /// One env step (a decision of `QuadTrot-v0`, a control step of `QuadCPG-v0`):
+            /// `(obs, reward, terminated, truncated, info)`.
+            #[allow(clippy::type_complexity)]
+            fn step<'py>(
+                &mut self,
+                py: Python<'py>,
+                action: &Bound<'py, PyAny>,
+            ) -> PyResult<(
+                Bound<'py, PyArray1<f64>>,
+                f64,
+                bool,
+                bool,
+                Bound<'py, PyDict>,
+            )> {
+                let (r, obs, ended) = step_env(py, &mut self.inner, &mut self.obs, action)?;
+                let info = $info(py, &r)?;
+                if ended {
+                    $summary(&info, &self.inner.summary())?;
+                }
+                Ok((obs, r.reward, r.terminated, r.truncated, info))
+            }
+
+            /// The episode summary so far.
+            fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                $summary(&d, &self.inner.summary())?;
+                Ok(d)
+            }
+
+            /// Whether the episode ended.
+            #[getter]
+            fn done(&self) -> bool {
+                self.inner.is_done()
+            }
+
+            /// Simulated time of the robot state, s.
+            #[getter]
+            fn time(&self) -> f64 {
+                self.inner.state().time
+            }
+
+            /// An RGB frame (height, width, 3) uint8 of the robot on the model's terrain from
+            /// a camera following the trunk, drawn by the headless software renderer (no GPU,
+            /// display or OpenGL).
+            fn render<'py>(
+                &mut self,
+                py: Python<'py>,
+                width: usize,
+                height: usize,
+            ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+                let inner = &self.inner;
+                let (model, data, state) = (inner.model(), inner.data(), inner.state());
+                render_frame(py, &mut self.renderer, (width, height), model, data, state)
+            }
+
+            /// An independent copy, mid-episode included (`copy.deepcopy`).
+            fn copy(&self) -> $handle {
+                $handle {
+                    inner: self.inner.clone(),
+                    obs: self.obs.clone(),
+                    renderer: None,
+                }
+            }
+
+            /// The record that rebuilds this episode (for pickling): `(seed bytes (32),
+            /// stream, word position as (high, low) 64-bit halves, actions)`.
+            fn episode_record(&self) -> (Vec<u8>, u64, (u64, u64), Vec<f64>) {
+                record_tuple(&self.inner.episode_record())
+            }
+
+            /// Rebuilds the episode of `episode_record` (a handle of the same configuration).
+            fn replay(
+                &mut self,
+                py: Python<'_>,
+                seed: Vec<u8>,
+                stream: u64,
+                word_pos: (u64, u64),
+                actions: Vec<f64>,
+            ) -> PyResult<()> {
+                let record = record_from_tuple(seed, stream, word_pos, actions)?;
+                let inner = &mut self.inner;
+                py.detach(|| inner.replay(&record)).map_err(to_py_err)?;
+                self.inner.observation(&mut self.obs);
+                Ok(())
+            }
+
+            /// Robot state `(q, v)` (layouts of `Simulator`).
+            fn qv<'py>(
+                &self,
+                py: Python<'py>,
+            ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+                let s = self.inner.state();
+                (
+                    PyArray1::from_slice(py, &s.q()),
+                    PyArray1::from_slice(py, &s.v()),
+                )
+            }
+
+            $($own)*
+        }
+    };
+}
+pub(crate) use env_handle_methods;
+
+/// The `#[pymethods]` of a native batch handle `$handle` (field `inner: Batch<E>`), shared
+/// by the `QuadTrot-v0` and `QuadCPG-v0` batches. `$config` reads the keyword dict into the
+/// configuration, `$make(config, num_envs, num_threads)` builds the batch, `$row` gives a
+/// step result's `terms` row (`$width` numbers) and `$summary` adds an episode summary to a
+/// dict.
+macro_rules! batch_handle_methods {
+    ($handle:ident, config = $config:path, make = $make:path, row = $row:path,
+     width = $width:expr, summary = $summary:path) => {
+        #[pymethods]
+        impl $handle {
+            #[new]
+            fn new(
+                config: &Bound<'_, PyDict>,
+                num_envs: usize,
+                num_threads: usize,
+            ) -> PyResult<Self> {
+                let c = $config(config)?;
+                let inner = $make(c, num_envs, num_threads).map_err(to_py_err)?;
+                Ok($handle { inner })
+            }
+
+            /// Resets every sub-env (seeds: one per sub-env, or None) and returns the
+            /// observations.
+            #[pyo3(signature = (seeds=None))]
+            fn reset<'py>(
+                &mut self,
+                py: Python<'py>,
+                seeds: Option<Vec<u64>>,
+            ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                let inner = &mut self.inner;
+                py.detach(|| inner.reset(seeds.as_deref()))
+                    .map_err(to_py_err)?;
+                observations(py, &self.inner)
+            }
+
+            /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k),
+            /// read without copying); returns `(obs (n, observation_dim), rewards,
+            /// terminated, truncated, terms, was_reset)`, where the rows of `terms` are the
+            /// env's step info keys in order (flags as 0/1), then `diverged` as 0/1.
+            #[allow(clippy::type_complexity)]
+            fn step<'py>(
+                &mut self,
+                py: Python<'py>,
+                actions: PyReadonlyArray2<'py, f64>,
+            ) -> PyResult<(
+                Bound<'py, PyArray2<f64>>,
+                Bound<'py, PyArray1<f64>>,
+                Bound<'py, PyArray1<bool>>,
+                Bound<'py, PyArray1<bool>>,
+                Bound<'py, PyArray2<f64>>,
+                Bound<'py, PyArray1<bool>>,
+            )> {
+                let slice = batch_actions(&self.inner, &actions)?;
+                let inner = &mut self.inner;
+                py.detach(|| inner.step(slice)).map_err(to_py_err)?;
+                let r = &self.inner.results;
+                let rewards: Vec<f64> = r.iter().map(|x| x.reward).collect();
+                let terminated: Vec<bool> = r.iter().map(|x| x.terminated).collect();
+                let truncated: Vec<bool> = r.iter().map(|x| x.truncated).collect();
+                let terms: Vec<f64> = r.iter().flat_map($row).collect();
+                Ok((
+                    observations(py, &self.inner)?,
+                    PyArray1::from_vec(py, rewards),
+                    PyArray1::from_vec(py, terminated),
+                    PyArray1::from_vec(py, truncated),
+                    PyArray1::from_vec(py, terms).reshape([r.len(), $width])?,
+                    PyArray1::from_slice(py, &self.inner.was_reset),
+                ))
+            }
+
+            /// Same-step reset of the sub-envs whose episode just ended: `(obs,
+            /// reset_mask)`.
+            #[allow(clippy::type_complexity)]
+            fn reset_finished<'py>(
+                &mut self,
+                py: Python<'py>,
+            ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+                let mask = self.inner.reset_finished();
+                Ok((observations(py, &self.inner)?, PyArray1::from_vec(py, mask)))
+            }
+
+            /// The episode summary of sub-env `i` (valid right after its episode ended).
+            fn summary<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+                let s = self.inner.summaries.get(i).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "i = {i} is invalid: expected 0..{}",
+                        self.inner.len()
+                    ))
+                })?;
+                let d = PyDict::new(py);
+                $summary(&d, s)?;
+                Ok(d)
+            }
+        }
+    };
+}
+pub(crate) use batch_handle_methods;
+
+/// A batch's observations as an `(n, observation_dim)` array.
+pub(crate) fn observations<'py, E: BatchEnv>(
+    py: Python<'py>,
+    batch: &Batch<E>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (n, d) = (batch.len(), batch.observation_dim());
+    PyArray1::from_slice(py, &batch.observations).reshape([n, d])
+}
+
+/// `actions` as the batch's row-major `(n, action_dim)` slice (`ValueError` for another
+/// shape or a non-contiguous array).
+pub(crate) fn batch_actions<'a, E: BatchEnv>(
+    batch: &Batch<E>,
+    actions: &'a PyReadonlyArray2<'_, f64>,
+) -> PyResult<&'a [f64]> {
+    let (n, k) = (batch.len(), batch.action_dim());
+    if actions.shape() != [n, k] {
+        return Err(PyValueError::new_err(format!(
+            "actions must have shape ({n}, {k}), got {:?}",
+            actions.shape()
+        )));
+    }
+    actions
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("actions must be C-contiguous float64"))
+}
+
+/// An episode record as the handles' `episode_record` returns it.
+pub(crate) fn record_tuple(r: &EpisodeRecord) -> (Vec<u8>, u64, (u64, u64), Vec<f64>) {
+    (
+        r.seed.to_vec(),
+        r.stream,
+        ((r.word_pos >> 64) as u64, r.word_pos as u64),
+        r.actions.clone(),
+    )
+}
+
+/// The record of the handles' `replay` arguments (normalised actions; `ValueError` for a
+/// seed of another length than 32 bytes or a non-finite action).
+pub(crate) fn record_from_tuple(
+    seed: Vec<u8>,
+    stream: u64,
+    word_pos: (u64, u64),
+    actions: Vec<f64>,
+) -> PyResult<EpisodeRecord> {
+    let seed: [u8; 32] = seed
+        .try_into()
+        .map_err(|_| PyValueError::new_err("seed must be 32 bytes"))?;
+    crate::error::check_finite("actions", &actions).map_err(to_py_err)?;
+    Ok(EpisodeRecord {
+        seed,
+        stream,
+        word_pos: ((word_pos.0 as u128) << 64) | word_pos.1 as u128,
+        actions,
+        units: Units::Normalized,
+    })
+}
+
+/// One `QuadTrot-v0` environment (see `quadgait_env.QuadTrotEnv`).
 #[pyclass(module = "quadgait_env._core")]
 pub struct EnvCoreHandle {
     inner: EnvCore,
@@ -193,146 +484,44 @@ pub struct EnvCoreHandle {
     renderer: Option<Renderer>,
 }
 
-#[pymethods]
-impl EnvCoreHandle {
-    #[new]
-    fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let c = config_from_dict(config)?;
-        let model = c.build_model().map_err(to_py_err)?;
-        let inner = EnvCore::new(Arc::new(c), Arc::new(model)).map_err(to_py_err)?;
-        Ok(EnvCoreHandle {
-            inner,
-            obs: vec![0.0; OBS_DIM],
-            renderer: None,
-        })
-    }
-
-    /// Resets with `seed` (or continuing the generator) and returns the observation.
-    #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
-        reset_env(py, &mut self.inner, &mut self.obs, seed)
-    }
-
-    /// One decision step: `(obs, reward, terminated, truncated, info)`.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
-        let (r, obs, ended) = step_env(py, &mut self.inner, &mut self.obs, action)?;
-        let info = step_info(py, &r)?;
-        if ended {
-            add_summary(&info, &self.inner.summary())?;
-        }
-        Ok((obs, r.reward, r.terminated, r.truncated, info))
-    }
-
-    /// The episode summary so far.
-    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        add_summary(&d, &self.inner.summary())?;
-        Ok(d)
-    }
-
-    /// Whether the episode ended.
-    #[getter]
-    fn done(&self) -> bool {
-        self.inner.is_done()
-    }
-
-    /// Simulated time of the episode, s.
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.state().time
-    }
-
-    /// World placements of the 17 bodies, (17, 12): row `b` is body `b`'s 3×4 `[R | p]`
-    /// (world_R_body, position in m), row-major.
-    fn body_placements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let data = self.inner.data();
-        let mut flat = Vec::with_capacity(17 * 12);
-        for p in &data.world_placement {
-            for r in 0..3 {
-                flat.extend_from_slice(&[p.rot[(r, 0)], p.rot[(r, 1)], p.rot[(r, 2)], p.trans[r]]);
+env_handle_methods!(
+    EnvCoreHandle,
+    EnvCore,
+    config = config_from_dict,
+    info = step_info,
+    summary = add_summary,
+    {
+        /// World placements of the 17 bodies, (17, 12): row `b` is body `b`'s 3×4 `[R | p]`
+        /// (world_R_body, position in m), row-major.
+        fn body_placements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let data = self.inner.data();
+            let mut flat = Vec::with_capacity(17 * 12);
+            for p in &data.world_placement {
+                for r in 0..3 {
+                    flat.extend_from_slice(&[
+                        p.rot[(r, 0)],
+                        p.rot[(r, 1)],
+                        p.rot[(r, 2)],
+                        p.trans[r],
+                    ]);
+                }
             }
-        }
-        PyArray1::from_vec(py, flat).reshape([17, 12])
-    }
-
-    /// An RGB frame (height, width, 3) uint8 of the robot on the model's terrain from a camera
-    /// following the trunk, drawn by the headless software renderer (no GPU, display or OpenGL).
-    fn render<'py>(
-        &mut self,
-        py: Python<'py>,
-        width: usize,
-        height: usize,
-    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let (model, data, state) = (self.inner.model(), self.inner.data(), self.inner.state());
-        render_frame(py, &mut self.renderer, (width, height), model, data, state)
-    }
-
-    /// An independent copy, mid-episode included (`copy.deepcopy`).
-    fn copy(&self) -> EnvCoreHandle {
-        EnvCoreHandle {
-            inner: self.inner.clone(),
-            obs: self.obs.clone(),
-            renderer: None,
+            PyArray1::from_vec(py, flat).reshape([17, 12])
         }
     }
+);
 
-    /// The record that rebuilds this episode (for pickling): `(seed bytes (32), stream,
-    /// word position as (high, low) 64-bit halves, actions)`.
-    fn episode_record(&self) -> (Vec<u8>, u64, (u64, u64), Vec<f64>) {
-        let r = self.inner.episode_record();
-        (
-            r.seed.to_vec(),
-            r.stream,
-            ((r.word_pos >> 64) as u64, r.word_pos as u64),
-            r.actions,
-        )
-    }
-
-    /// Rebuilds the episode of [`EnvCoreHandle::episode_record`] (same configuration).
-    fn replay(
-        &mut self,
-        py: Python<'_>,
-        seed: Vec<u8>,
-        stream: u64,
-        word_pos: (u64, u64),
-        actions: Vec<f64>,
-    ) -> PyResult<()> {
-        let seed: [u8; 32] = seed
-            .try_into()
-            .map_err(|_| PyValueError::new_err("seed must be 32 bytes"))?;
-        crate::error::check_finite("actions", &actions).map_err(to_py_err)?;
-        let record = EpisodeRecord {
-            seed,
-            stream,
-            word_pos: ((word_pos.0 as u128) << 64) | word_pos.1 as u128,
-            actions,
-            units: Units::Normalized,
-        };
-        let inner = &mut self.inner;
-        py.detach(|| inner.replay(&record)).map_err(to_py_err)?;
-        self.inner.observation(&mut self.obs);
-        Ok(())
-    }
-
-    /// Robot state `(q, v)`.
-    fn qv<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let s = self.inner.state();
-        (
-            PyArray1::from_slice(py, &s.q()),
-            PyArray1::from_slice(py, &s.v()),
-        )
-    }
+/// A `QuadTrot-v0` step's `terms` row: [`STEP_INFO_KEYS`] in order, then `diverged` as 0/1.
+fn terms_row(x: &StepResult) -> [f64; 7] {
+    [
+        x.reward_balance,
+        x.reward_energy,
+        x.reward_fall,
+        x.x_position,
+        x.x_velocity,
+        x.step_size,
+        if x.diverged { 1.0 } else { 0.0 },
+    ]
 }
 
 /// N environments stepped in parallel in Rust with the GIL released (see
@@ -340,118 +529,16 @@ impl EnvCoreHandle {
 #[pyclass(module = "quadgait_env._core")]
 pub struct BatchHandle {
     inner: Batch,
-    dim: usize,
 }
 
-#[pymethods]
-impl BatchHandle {
-    #[new]
-    fn new(config: &Bound<'_, PyDict>, num_envs: usize, num_threads: usize) -> PyResult<Self> {
-        let c = config_from_dict(config)?;
-        let dim = c.action_dim();
-        let inner = Batch::new(c, num_envs, num_threads).map_err(to_py_err)?;
-        Ok(BatchHandle { inner, dim })
-    }
-
-    /// Resets every sub-env (seeds: one per sub-env, or None) and returns the observations.
-    #[pyo3(signature = (seeds=None))]
-    fn reset<'py>(
-        &mut self,
-        py: Python<'py>,
-        seeds: Option<Vec<u64>>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let inner = &mut self.inner;
-        py.detach(|| inner.reset(seeds.as_deref()))
-            .map_err(to_py_err)?;
-        let n = self.inner.len();
-        PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])
-    }
-
-    /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k), read
-    /// without copying); returns `(obs (n, OBS_DIM), rewards, terminated, truncated, terms,
-    /// was_reset)`, where the rows of `terms` (n, 7) are [`STEP_INFO_KEYS`] in order, then
-    /// `diverged` as 0/1.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
-        let n = self.inner.len();
-        if actions.shape() != [n, self.dim] {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, {}), got {:?}",
-                self.dim,
-                actions.shape()
-            )));
-        }
-        let slice = actions
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("actions must be C-contiguous float64"))?;
-        let inner = &mut self.inner;
-        py.detach(|| inner.step(slice)).map_err(to_py_err)?;
-        let r = &self.inner.results;
-        let rewards: Vec<f64> = r.iter().map(|x| x.reward).collect();
-        let terminated: Vec<bool> = r.iter().map(|x| x.terminated).collect();
-        let truncated: Vec<bool> = r.iter().map(|x| x.truncated).collect();
-        let terms: Vec<f64> = r
-            .iter()
-            .flat_map(|x| {
-                [
-                    x.reward_balance,
-                    x.reward_energy,
-                    x.reward_fall,
-                    x.x_position,
-                    x.x_velocity,
-                    x.step_size,
-                    if x.diverged { 1.0 } else { 0.0 },
-                ]
-            })
-            .collect();
-        Ok((
-            PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])?,
-            PyArray1::from_vec(py, rewards),
-            PyArray1::from_vec(py, terminated),
-            PyArray1::from_vec(py, truncated),
-            PyArray1::from_vec(py, terms).reshape([n, 7])?,
-            PyArray1::from_slice(py, &self.inner.was_reset),
-        ))
-    }
-
-    /// Same-step reset of the sub-envs whose episode just ended: `(obs, reset_mask)`.
-    #[allow(clippy::type_complexity)]
-    fn reset_finished<'py>(
-        &mut self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
-        let mask = self.inner.reset_finished();
-        let n = self.inner.len();
-        Ok((
-            PyArray1::from_slice(py, &self.inner.observations).reshape([n, OBS_DIM])?,
-            PyArray1::from_vec(py, mask),
-        ))
-    }
-
-    /// The episode summary of sub-env `i` (valid right after its episode ended).
-    fn summary<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.inner.summaries.get(i).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "i = {i} is invalid: expected 0..{}",
-                self.inner.len()
-            ))
-        })?;
-        let d = PyDict::new(py);
-        add_summary(&d, s)?;
-        Ok(d)
-    }
-}
+batch_handle_methods!(
+    BatchHandle,
+    config = config_from_dict,
+    make = Batch::new,
+    row = terms_row,
+    width = STEP_INFO_KEYS.len() + 1,
+    summary = add_summary
+);
 
 /// How often a long native call checks for signals (Ctrl-C).
 const SIGNAL_POLL: Duration = Duration::from_millis(50);

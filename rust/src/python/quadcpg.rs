@@ -5,17 +5,19 @@
 
 use std::sync::Arc;
 
-use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::python::convert::to_py_err;
-use crate::python::env::{keyword_values, render_frame, reset_env, step_env};
+use crate::python::env::{
+    batch_actions, batch_handle_methods, env_handle_methods, keyword_values, observations,
+    record_from_tuple, record_tuple, render_frame, reset_env, step_env,
+};
 use crate::python::spec::keyword_list;
 use crate::render::Renderer;
+use crate::task::batch::BatchEnv;
 use crate::task::quadcpg::batch::{new_batch, CpgBatch};
 use crate::task::quadcpg::env::{CpgStep, CpgSummary, QuadCpgEnv};
 use crate::task::quadcpg::{action, observation, spec, QuadCpgConfig};
@@ -130,6 +132,35 @@ fn quadcpg_open_loop_action(
     action::open_loop_action(&c, frequency, step_length, step_height).map_err(to_py_err)
 }
 
+/// A step's info dict: [`STEP_INFO_KEYS`] (`fell` as a flag), then `diverged`.
+fn step_info<'py>(py: Python<'py>, r: &CpgStep) -> PyResult<Bound<'py, PyDict>> {
+    let info = PyDict::new(py);
+    for (key, value) in STEP_INFO_KEYS.iter().zip(terms(r)) {
+        if *key == "fell" {
+            info.set_item(*key, r.fell)?;
+        } else {
+            info.set_item(*key, value)?;
+        }
+    }
+    info.set_item("diverged", r.diverged)?;
+    Ok(info)
+}
+
+/// A single env's summary: [`SUMMARY_KEYS`], then `fell`.
+fn add_summary_and_fell(d: &Bound<'_, PyDict>, s: &CpgSummary) -> PyResult<()> {
+    add_summary(d, s)?;
+    d.set_item("fell", s.fell)
+}
+
+/// A batch step's `terms` row: [`STEP_INFO_KEYS`] in order (`fell` as 0/1), then `diverged`
+/// as 0/1.
+fn terms_row(r: &CpgStep) -> [f64; 15] {
+    let mut row = [0.0; 15];
+    row[..14].copy_from_slice(&terms(r));
+    row[14] = if r.diverged { 1.0 } else { 0.0 };
+    row
+}
+
 /// One `QuadCPG-v0` environment (see `quadgait_env.envs.quadcpg.QuadCPGEnv`).
 #[pyclass(module = "quadgait_env._core")]
 pub struct QuadCpgHandle {
@@ -138,217 +169,31 @@ pub struct QuadCpgHandle {
     renderer: Option<Renderer>,
 }
 
-#[pymethods]
-impl QuadCpgHandle {
-    #[new]
-    fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let c = config_from_dict(config)?;
-        let model = c.build_model().map_err(to_py_err)?;
-        let n = c.observation_dim();
-        let inner = QuadCpgEnv::new(Arc::new(c), Arc::new(model)).map_err(to_py_err)?;
-        Ok(QuadCpgHandle {
-            inner,
-            obs: vec![0.0; n],
-            renderer: None,
-        })
-    }
-
-    /// Resets with `seed` (or continuing the generator) and returns the observation.
-    #[pyo3(signature = (seed=None))]
-    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f64>> {
-        reset_env(py, &mut self.inner, &mut self.obs, seed)
-    }
-
-    /// One control step: `(obs, reward, terminated, truncated, info)`.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        f64,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
-        let (r, obs, ended) = step_env(py, &mut self.inner, &mut self.obs, action)?;
-        let info = PyDict::new(py);
-        for (key, value) in STEP_INFO_KEYS.iter().zip(terms(&r)) {
-            if *key == "fell" {
-                info.set_item(*key, r.fell)?;
-            } else {
-                info.set_item(*key, value)?;
-            }
-        }
-        info.set_item("diverged", r.diverged)?;
-        if ended {
-            add_summary(&info, &self.inner.summary())?;
-        }
-        Ok((obs, r.reward, r.terminated, r.truncated, info))
-    }
-
-    /// The episode summary so far (the `episode_*` keys).
-    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        add_summary(&d, &self.inner.summary())?;
-        d.set_item("fell", self.inner.summary().fell)?;
-        Ok(d)
-    }
-
-    /// Whether the episode ended.
-    #[getter]
-    fn done(&self) -> bool {
-        self.inner.is_done()
-    }
-
-    /// Simulated time of the robot state, s.
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.state().time
-    }
-
-    /// An RGB frame (height, width, 3) uint8 of the robot on the model's terrain from a camera
-    /// following the trunk (the headless software renderer of `QuadTrot-v0`).
-    fn render<'py>(
-        &mut self,
-        py: Python<'py>,
-        width: usize,
-        height: usize,
-    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        let (model, data, state) = (self.inner.model(), self.inner.data(), self.inner.state());
-        render_frame(py, &mut self.renderer, (width, height), model, data, state)
-    }
-
-    /// An independent copy, mid-episode included (`copy.deepcopy`).
-    fn copy(&self) -> QuadCpgHandle {
-        QuadCpgHandle {
-            inner: self.inner.clone(),
-            obs: self.obs.clone(),
-            renderer: None,
-        }
-    }
-
-    /// Robot state `(q, v)` (layouts of `Simulator`).
-    fn qv<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let s = self.inner.state();
-        (
-            PyArray1::from_slice(py, &s.q()),
-            PyArray1::from_slice(py, &s.v()),
-        )
-    }
-}
+env_handle_methods!(
+    QuadCpgHandle,
+    QuadCpgEnv,
+    config = config_from_dict,
+    info = step_info,
+    summary = add_summary_and_fell,
+    {}
+);
 
 /// N `QuadCPG-v0` environments stepped in parallel in Rust with the GIL released (see
-/// `quadgait_env.envs.quadcpg_vector.QuadCPGVectorEnv`).
+/// `quadgait_env.envs.quadcpg_vector.QuadCPGVectorEnv`); the rows of `step`'s `terms` (n, 15)
+/// are `QUADCPG_STEP_INFO_KEYS` in order (`fell` as 0/1), then `diverged` as 0/1.
 #[pyclass(module = "quadgait_env._core")]
 pub struct QuadCpgBatchHandle {
     inner: CpgBatch,
 }
 
-#[pymethods]
-impl QuadCpgBatchHandle {
-    #[new]
-    fn new(config: &Bound<'_, PyDict>, num_envs: usize, num_threads: usize) -> PyResult<Self> {
-        let c = config_from_dict(config)?;
-        let inner = new_batch(c, num_envs, num_threads).map_err(to_py_err)?;
-        Ok(QuadCpgBatchHandle { inner })
-    }
-
-    /// Resets every sub-env (seeds: one per sub-env, or None) and returns the observations.
-    #[pyo3(signature = (seeds=None))]
-    fn reset<'py>(
-        &mut self,
-        py: Python<'py>,
-        seeds: Option<Vec<u64>>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let inner = &mut self.inner;
-        py.detach(|| inner.reset(seeds.as_deref()))
-            .map_err(to_py_err)?;
-        let (n, d) = (self.inner.len(), self.inner.observation_dim());
-        PyArray1::from_slice(py, &self.inner.observations).reshape([n, d])
-    }
-
-    /// Steps every sub-env with its row of `actions` (C-contiguous float64 (n, k)); returns
-    /// `(obs, rewards, terminated, truncated, terms, was_reset)`, where the rows of `terms`
-    /// (n, 15) are `QUADCPG_STEP_INFO_KEYS` in order (`fell` as 0/1), then `diverged` as 0/1.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
-        let (n, k) = (self.inner.len(), self.inner.action_dim());
-        if actions.shape() != [n, k] {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, {k}), got {:?}",
-                actions.shape()
-            )));
-        }
-        let slice = actions
-            .as_slice()
-            .map_err(|_| PyValueError::new_err("actions must be C-contiguous float64"))?;
-        let inner = &mut self.inner;
-        py.detach(|| inner.step(slice)).map_err(to_py_err)?;
-        let r = &self.inner.results;
-        let rewards: Vec<f64> = r.iter().map(|x| x.reward).collect();
-        let terminated: Vec<bool> = r.iter().map(|x| x.terminated).collect();
-        let truncated: Vec<bool> = r.iter().map(|x| x.truncated).collect();
-        let width = STEP_INFO_KEYS.len() + 1;
-        let columns: Vec<f64> = r
-            .iter()
-            .flat_map(|x| {
-                terms(x)
-                    .into_iter()
-                    .chain([if x.diverged { 1.0 } else { 0.0 }])
-            })
-            .collect();
-        let d = self.inner.observation_dim();
-        Ok((
-            PyArray1::from_slice(py, &self.inner.observations).reshape([n, d])?,
-            PyArray1::from_vec(py, rewards),
-            PyArray1::from_vec(py, terminated),
-            PyArray1::from_vec(py, truncated),
-            PyArray1::from_vec(py, columns).reshape([n, width])?,
-            PyArray1::from_slice(py, &self.inner.was_reset),
-        ))
-    }
-
-    /// Same-step reset of the sub-envs whose episode just ended: `(obs, reset_mask)`.
-    #[allow(clippy::type_complexity)]
-    fn reset_finished<'py>(
-        &mut self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
-        let mask = self.inner.reset_finished();
-        let (n, d) = (self.inner.len(), self.inner.observation_dim());
-        Ok((
-            PyArray1::from_slice(py, &self.inner.observations).reshape([n, d])?,
-            PyArray1::from_vec(py, mask),
-        ))
-    }
-
-    /// The episode summary of sub-env `i` (valid right after its episode ended): the
-    /// `episode_*` keys.
-    fn summary<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.inner.summaries.get(i).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "i = {i} is invalid: expected 0..{}",
-                self.inner.len()
-            ))
-        })?;
-        let d = PyDict::new(py);
-        add_summary(&d, s)?;
-        Ok(d)
-    }
-}
+batch_handle_methods!(
+    QuadCpgBatchHandle,
+    config = config_from_dict,
+    make = new_batch,
+    row = terms_row,
+    width = STEP_INFO_KEYS.len() + 1,
+    summary = add_summary
+);
 
 /// Registers the `QuadCPG-v0` classes, functions and tables in the native module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

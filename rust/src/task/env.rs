@@ -39,22 +39,8 @@ use crate::task::action::{denormalize, step_size, ActionParam, Units};
 pub use crate::task::config::EnvConfig;
 use crate::task::fitness::{Fitness, FitnessAccumulator};
 pub use crate::task::outcome::{EpisodeSummary, StepResult};
+pub use crate::task::start::EpisodeRecord;
 use crate::task::start::Robot;
-
-/// An episode as [`EnvCore::episode_record`] gives it: enough to rebuild it bit for bit.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EpisodeRecord {
-    /// ChaCha8 seed of the generator at the episode's reset.
-    pub seed: [u8; 32],
-    /// Its stream.
-    pub stream: u64,
-    /// Its word position.
-    pub word_pos: u128,
-    /// The actions applied, row-major.
-    pub actions: Vec<f64>,
-    /// Their units (one per episode: the units of its last step).
-    pub units: Units,
-}
 
 /// One environment instance: state, controller and episode bookkeeping (and the record of
 /// the episode's actions, see [`EnvCore::episode_record`]).
@@ -64,8 +50,6 @@ pub struct EnvCore {
     /// The robot in its closed loop, with the episode's generator.
     robot: Robot,
     acc: FitnessAccumulator,
-    episode_rng: ChaCha8Rng,
-    actions: Vec<f64>,
     units: Units,
     target_velocity: f64,
     decisions: usize,
@@ -128,8 +112,6 @@ impl EnvCore {
             acc: FitnessAccumulator::new(&state),
             robot: Robot::new(model, state, walker, fall, switches),
             config,
-            episode_rng: ChaCha8Rng::seed_from_u64(0),
-            actions: Vec::new(),
             units: Units::Normalized,
             target_velocity: 0.0,
             decisions: 0,
@@ -190,8 +172,6 @@ impl EnvCore {
     /// Starts an episode continuing the current generator (Gymnasium's `reset()` without a
     /// seed).
     pub fn reset_with_rng(&mut self) {
-        self.episode_rng = self.robot.rng.clone();
-        self.actions.clear();
         self.units = Units::Normalized;
         let c = self.config.clone();
         self.target_velocity = self.robot.start(
@@ -285,7 +265,7 @@ impl EnvCore {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         let (params, offsets) = self.action_to_cpg(action, units);
         self.robot.walker.set_params(params)?;
-        self.actions.extend_from_slice(action);
+        self.robot.actions.extend_from_slice(action);
         self.units = units;
         if let Some(o) = offsets {
             self.robot
@@ -376,13 +356,7 @@ impl EnvCore {
     /// What reproduces the episode so far: the generator as it was at the episode's reset and
     /// the actions applied since (row-major, [`EnvConfig::action_dim`] per decision).
     pub fn episode_record(&self) -> EpisodeRecord {
-        EpisodeRecord {
-            seed: self.episode_rng.get_seed(),
-            stream: self.episode_rng.get_stream(),
-            word_pos: self.episode_rng.get_word_pos(),
-            actions: self.actions.clone(),
-            units: self.units,
-        }
+        self.robot.record(self.units)
     }
 
     /// Replays a record of an environment of the same configuration: resets from the recorded
@@ -390,17 +364,7 @@ impl EnvCore {
     /// generator and bookkeeping bit for bit (the simulation is deterministic).
     pub fn replay(&mut self, record: &EpisodeRecord) -> Result<(), Error> {
         let dim = self.config.action_dim();
-        if !record.actions.len().is_multiple_of(dim) {
-            return Err(Error::invalid(
-                "record.actions",
-                format!("{} values", record.actions.len()),
-                &format!("a multiple of the action dimension {dim}"),
-            ));
-        }
-        let mut rng = ChaCha8Rng::from_seed(record.seed);
-        rng.set_stream(record.stream);
-        rng.set_word_pos(record.word_pos);
-        self.robot.rng = rng;
+        self.robot.rewind(record, dim)?;
         self.reset_with_rng();
         for a in record.actions.chunks(dim) {
             self.step_in(a, record.units)?;

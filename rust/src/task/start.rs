@@ -19,6 +19,23 @@ use crate::physics::model::Model;
 use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
 use crate::physics::step::Controls;
+use crate::task::action::Units;
+
+/// An episode as its env's `episode_record` gives it: enough to rebuild it bit for bit (the
+/// simulation is deterministic).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRecord {
+    /// ChaCha8 seed of the generator at the episode's reset.
+    pub seed: [u8; 32],
+    /// Its stream.
+    pub stream: u64,
+    /// Its word position.
+    pub word_pos: u128,
+    /// The actions applied, row-major.
+    pub actions: Vec<f64>,
+    /// Their units (one per episode: the units of its last step).
+    pub units: Units,
+}
 
 /// The simulated robot in its closed loop (CPG → IK → servos → dynamics), the part of an
 /// episode both envs run alike.
@@ -44,6 +61,10 @@ pub struct Robot {
     pub pusher: Pusher,
     /// The episode's generator (every draw of an episode, in the order of the env).
     pub rng: ChaCha8Rng,
+    /// The generator as it was at the episode's start.
+    pub episode_rng: ChaCha8Rng,
+    /// The actions applied since the episode's start, row-major (the env appends them).
+    pub actions: Vec<f64>,
     /// Physics steps left in the decision in progress (0: its physics is over).
     pub remaining: usize,
     aid: bool,
@@ -71,6 +92,8 @@ impl Robot {
             controls: Controls::holding([0.0; crate::physics::model::N_JOINTS], false),
             pusher: Pusher::new(PushSchedule::OFF, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
             rng: ChaCha8Rng::seed_from_u64(0),
+            episode_rng: ChaCha8Rng::seed_from_u64(0),
+            actions: Vec::new(),
             remaining: 0,
             aid,
             pushes,
@@ -95,6 +118,8 @@ impl Robot {
         push: PushSchedule,
         draw_commands: impl FnOnce(&mut ChaCha8Rng) -> T,
     ) -> T {
+        self.episode_rng = self.rng.clone();
+        self.actions.clear();
         let rng = &mut self.rng;
         let mut state =
             crate::gait::pose::standing_state(&self.model, cpg.stance_height, cpg.foot_spread)
@@ -120,6 +145,40 @@ impl Robot {
         crate::physics::contact::apply_contacts(&self.model, &self.state, &mut self.data);
         self.state.contact = self.data.contact_next;
         commands
+    }
+
+    /// What reproduces the episode so far: the generator as it was at the episode's start
+    /// and the actions applied since, in `units`.
+    pub fn record(&self, units: Units) -> EpisodeRecord {
+        EpisodeRecord {
+            seed: self.episode_rng.get_seed(),
+            stream: self.episode_rng.get_stream(),
+            word_pos: self.episode_rng.get_word_pos(),
+            actions: self.actions.clone(),
+            units,
+        }
+    }
+
+    /// The first part of a replay of `record` by an env of `dim` action components: the
+    /// generator set to the record's; the env then starts an episode continuing it and
+    /// applies the record's actions.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `record.actions` when their number is not a
+    /// multiple of `dim` (nothing changes).
+    pub fn rewind(&mut self, record: &EpisodeRecord, dim: usize) -> Result<(), Error> {
+        if !record.actions.len().is_multiple_of(dim) {
+            return Err(Error::invalid(
+                "record.actions",
+                format!("{} values", record.actions.len()),
+                &format!("a multiple of the action dimension {dim}"),
+            ));
+        }
+        let mut rng = ChaCha8Rng::from_seed(record.seed);
+        rng.set_stream(record.stream);
+        rng.set_word_pos(record.word_pos);
+        self.rng = rng;
+        Ok(())
     }
 
     /// The next physics step of the decision in progress as a lane, or `None` when its

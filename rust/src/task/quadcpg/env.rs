@@ -20,10 +20,11 @@ use crate::physics::lanes::Lane;
 use crate::physics::model::Model;
 use crate::physics::perturb::standard_normal;
 use crate::physics::state::{Data, State};
+use crate::task::action::Units;
 use crate::task::quadcpg::action::decode;
 use crate::task::quadcpg::reward::{balance_integrand, terms, StepMeasure};
 use crate::task::quadcpg::QuadCpgConfig;
-use crate::task::start::Robot;
+use crate::task::start::{EpisodeRecord, Robot};
 
 /// What one control step returns. `reward` is `reward_tracking + reward_energy +
 /// reward_balance + reward_alive + reward_fall`, summed in that order (so the terms add up
@@ -336,6 +337,7 @@ impl QuadCpgEnv {
     pub fn begin_step(&mut self, action: &[f64]) -> Result<(), Error> {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         self.apply(action)?;
+        self.robot.actions.extend_from_slice(action);
         for (p, a) in self.previous_action.iter_mut().zip(action) {
             *p = a.clamp(-1.0, 1.0);
         }
@@ -462,6 +464,37 @@ impl QuadCpgEnv {
             terminated,
             truncated,
         }
+    }
+
+    /// What reproduces the episode so far: the generator as it was at the episode's reset and
+    /// the actions applied since (row-major, [`QuadCpgConfig::action_dim`] per control step).
+    pub fn episode_record(&self) -> EpisodeRecord {
+        self.robot.record(Units::Normalized)
+    }
+
+    /// Replays a record of an environment of the same configuration: resets from the recorded
+    /// generator and applies the recorded actions, which reproduces that episode's state,
+    /// generator and bookkeeping bit for bit (the simulation is deterministic).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `record.units` (physical units: `QuadCPG-v0` has
+    /// only normalised actions), `record.actions` (not whole actions) or the failing step's
+    /// parameter.
+    pub fn replay(&mut self, record: &EpisodeRecord) -> Result<(), Error> {
+        if record.units != Units::Normalized {
+            return Err(Error::invalid(
+                "record.units",
+                format!("{:?}", record.units),
+                "Normalized (QuadCPG-v0 actions are normalised)",
+            ));
+        }
+        let dim = self.config.action_dim();
+        self.robot.rewind(record, dim)?;
+        self.reset_with_rng();
+        for a in record.actions.chunks(dim) {
+            self.step(a)?;
+        }
+        Ok(())
     }
 
     /// The episode so far (final once it ended).
