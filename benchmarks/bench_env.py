@@ -31,6 +31,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from typing import TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -39,18 +40,24 @@ import quadgait_env  # noqa: F401  (registers QuadTrot-v0)
 from quadgait_env import QuadTrotEnv, QuadTrotVectorEnv
 
 N_VEC = 16
+T = TypeVar("T")
 
 
-def medians(runs: dict[str, Callable[[], float]], repeats: int) -> dict[str, float]:
-    """Median of ``repeats`` timings of each run (after one warm-up run each), the runs
-    alternating within each repeat."""
-    times: dict[str, list[float]] = {name: [] for name in runs}
+def alternating(runs: dict[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
+    """``repeats`` results of each run (after one warm-up run each), the runs alternating
+    within each repeat, so that a load that changes during the run weighs on them alike."""
+    times: dict[str, list[T]] = {name: [] for name in runs}
     for run in runs.values():
         run()
     for _ in range(repeats):
         for name, run in runs.items():
             times[name].append(run())
-    return {name: statistics.median(t) for name, t in times.items()}
+    return times
+
+
+def medians(runs: dict[str, Callable[[], float]], repeats: int) -> dict[str, float]:
+    """Median of ``repeats`` timings of each run (:func:`alternating`)."""
+    return {name: statistics.median(t) for name, t in alternating(runs, repeats).items()}
 
 
 def single_env_seconds(env: gym.Env, steps: int) -> Callable[[], float]:
@@ -90,6 +97,20 @@ def vector_env_seconds(
     return run
 
 
+def vector_medians(
+    envs: dict[str, gym.vector.VectorEnv], steps: int, repeats: int
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Median wall time (s) of ``steps`` random batch steps of each vector env, and median
+    CPU cores it kept busy (:func:`vector_env_seconds`); closes the envs."""
+    busy: dict[str, list[float]] = {name: [] for name in envs}
+    wall = medians(
+        {name: vector_env_seconds(env, steps, busy[name]) for name, env in envs.items()}, repeats
+    )
+    for env in envs.values():
+        env.close()
+    return wall, {name: statistics.median(b) for name, b in busy.items()}
+
+
 def bench_single(repeats: int, sim_seconds: float) -> dict[str, float]:
     envs = {
         "QuadTrot-v0 (dt 0.25 s)": gym.make("QuadTrot-v0"),
@@ -114,15 +135,10 @@ def bench_vector(repeats: int, sim_seconds: float) -> dict[str, dict[str, float]
         "native, num_threads=2": QuadTrotVectorEnv(num_envs=N_VEC, num_threads=2),
         "SyncVectorEnv": gym.make_vec("QuadTrot-v0", num_envs=N_VEC, vectorization_mode="sync"),
     }
-    busy: dict[str, list[float]] = {name: [] for name in envs}
-    wall = medians(
-        {name: vector_env_seconds(env, steps, busy[name]) for name, env in envs.items()}, repeats
-    )
-    for env in envs.values():
-        env.close()
+    wall, busy = vector_medians(envs, steps, repeats)
     return {
         "sub_env_steps_per_second": {name: steps * N_VEC / wall[name] for name in envs},
-        "cpu_cores_busy": {name: statistics.median(b) for name, b in busy.items()},
+        "cpu_cores_busy": busy,
     }
 
 
@@ -216,20 +232,50 @@ def _version(package: str) -> str:
         return "not installed"
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser_of(doc: str) -> argparse.ArgumentParser:
+    """The options every benchmark script takes (``--repeats``, ``--sim-seconds``, ``--out``),
+    described by the first line of ``doc``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure")
     parser.add_argument(
         "--sim-seconds", type=float, default=100.0, help="simulated seconds per timed run"
     )
     parser.add_argument("--out", help="write the results as JSON to this file")
+    return parser
+
+
+def parse(parser: argparse.ArgumentParser) -> tuple[argparse.Namespace, dict[str, object]]:
+    """The checked arguments, and the results' header: the command line and the machine."""
     args = parser.parse_args()
     if args.repeats < 1 or not args.sim_seconds > 0:
         parser.error("--repeats must be >= 1 and --sim-seconds > 0")
-    results: dict[str, object] = {
+    return args, {
         "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
         "machine": machine(),
     }
+
+
+def report(
+    results: dict[str, object],
+    sections: list[tuple[str, dict[str, float]]],
+    out: str | None,
+    fmt: str,
+) -> None:
+    """Prints each ``(title, figures)`` section (names left-aligned, values formatted by
+    ``fmt``, e.g. ``"<44 12.2f"``: the name's and the value's format specs) and writes
+    ``results`` as JSON to ``out`` (if given)."""
+    name_spec, value_spec = fmt.split()
+    for title, figures in sections:
+        print(f"\n{title}")
+        for name, value in figures.items():
+            print(f"  {name:{name_spec}} {value:{value_spec}}")
+    if out:
+        with open(out, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+def main() -> int:
+    args, results = parse(parser_of(__doc__))
     single = bench_single(args.repeats, args.sim_seconds)
     vector = bench_vector(args.repeats, args.sim_seconds)
     overhead = bench_overhead(args.repeats, args.sim_seconds)
@@ -255,19 +301,14 @@ def main() -> int:
         }
     )
     print(f"machine: {results['machine']}")
-    for section in (
+    sections = (
         "single_env_sim_seconds_per_wall_second",
         "vector_N16_sub_env_steps_per_second",
         "vector_N16_cpu_cores_busy",
         "python_overhead_us",
         "ratios",
-    ):
-        print(f"\n{section}")
-        for name, value in results[section].items():
-            print(f"  {name:<44} {value:12.2f}")
-    if args.out:
-        with open(args.out, "w") as f:
-            json.dump(results, f, indent=1)
+    )
+    report(results, [(k, results[k]) for k in sections], args.out, "<44 12.2f")
     return 0
 
 

@@ -30,9 +30,7 @@ d. (unless ``--no-terrain-step``) the physics step on rough ground (RMS 1, 2, 3 
 
 from __future__ import annotations
 
-import argparse
 import cProfile
-import json
 import os
 import pstats
 import re
@@ -48,7 +46,7 @@ import gymnasium as gym
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_env import machine, medians, vector_env_seconds  # noqa: E402
+from bench_env import alternating, parse, parser_of, report, vector_medians  # noqa: E402
 
 import quadgait_env  # noqa: E402, F401  (registers the environments)
 from quadgait_env.envs.quadcpg import QuadCPGEnv, open_loop_action  # noqa: E402
@@ -91,17 +89,10 @@ def timed_steps(env: gym.Env, actions: np.ndarray) -> Callable[[], tuple[float, 
 def medians2(
     runs: dict[str, Callable[[], tuple[float, float]]], repeats: int
 ) -> dict[str, tuple[float, float]]:
-    """Medians of the wall and CPU times of ``repeats`` runs each (after one warm-up run each),
-    the runs alternating within each repeat."""
-    times: dict[str, list[tuple[float, float]]] = {name: [] for name in runs}
-    for run in runs.values():
-        run()
-    for _ in range(repeats):
-        for name, run in runs.items():
-            times[name].append(run())
+    """Medians of the wall and CPU times of ``repeats`` runs each (``alternating``)."""
     return {
         name: (statistics.median(w for w, _ in t), statistics.median(c for _, c in t))
-        for name, t in times.items()
+        for name, t in alternating(runs, repeats).items()
     }
 
 
@@ -146,15 +137,10 @@ def bench_vector(repeats: int, sim_seconds: float) -> dict[str, dict[str, float]
         ),
         "SyncVectorEnv": gym.make_vec("QuadCPG-v0", num_envs=N_VEC, vectorization_mode="sync"),
     }
-    busy: dict[str, list[float]] = {name: [] for name in envs}
-    wall = medians(
-        {name: vector_env_seconds(env, steps, busy[name]) for name, env in envs.items()}, repeats
-    )
-    for env in envs.values():
-        env.close()
+    wall, busy = vector_medians(envs, steps, repeats)
     return {
         "sim_seconds_per_wall_second": {name: steps * N_VEC * dt / wall[name] for name in envs},
-        "cpu_cores_busy": {name: float(np.median(b)) for name, b in busy.items()},
+        "cpu_cores_busy": busy,
     }
 
 
@@ -270,23 +256,12 @@ def uptime() -> str:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5, help="timed runs per figure")
-    parser.add_argument(
-        "--sim-seconds", type=float, default=100.0, help="simulated seconds per timed run"
-    )
-    parser.add_argument("--out", help="write the results as JSON to this file")
+    parser = parser_of(__doc__)
     parser.add_argument(
         "--no-terrain-step", action="store_true", help="skip figure d (cargo, valgrind)"
     )
-    args = parser.parse_args()
-    if args.repeats < 1 or not args.sim_seconds > 0:
-        parser.error("--repeats must be >= 1 and --sim-seconds > 0")
-    results: dict[str, object] = {
-        "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
-        "machine": machine(),
-        "uptime": {"start": uptime()},
-    }
+    args, results = parse(parser)
+    results["uptime"] = {"start": uptime()}
     single = bench_single(args.repeats, args.sim_seconds)
     results["uptime"]["after a"] = uptime()
     vector = bench_vector(args.repeats, args.sim_seconds)
@@ -330,13 +305,7 @@ def main() -> int:
     ]
     if "terrain_step" in results:
         sections += [(k, results["terrain_step"]) for k in results["terrain_step"]]
-    for section, source in sections:
-        print(f"\n{section}")
-        for name, value in source[section].items():
-            print(f"  {name:<60} {value:12.3f}")
-    if args.out:
-        with open(args.out, "w") as f:
-            json.dump(results, f, indent=1)
+    report(results, [(k, source[k]) for k, source in sections], args.out, "<60 12.3f")
     return 0
 
 
