@@ -242,18 +242,48 @@ def test_every_fall_scores_worse_than_every_completion(fitness):
     assert abs(math.fsum(rewards) + info["fitness"]) <= 2 * EPS * len(rewards) * 2 * ceiling
 
 
+#: The native evaluate's signal poll, s (``SIGNAL_POLL`` in the Rust bindings).
+SIGNAL_POLL = 0.05
+#: What a woken thread may wait for a core on an idle machine, s: one scheduler period
+#: (Linux CFS: sched_latency_ns = 6 ms x (1 + log2 ncpu), at most 24 ms) for each of the two
+#: wake-ups after the signal (the polling thread at its timeout, then again when the stopped
+#: workers join it).
+WAKE_UPS = 2 * 0.024
+
+
 def test_ctrl_c_interrupts_a_long_evaluate_quickly():
-    x = np.tile([[0.05, 1.6]], (20_000, 1))
-    timer = threading.Timer(0.3, lambda: signal.raise_signal(signal.SIGINT))
+    # 600 s episodes (2400 decisions each, ~2 s of physics): a worker that stopped only at an
+    # episode's end, not at its next decision, would be seconds late.
+    x = np.tile([[0.05, 1.6]], (8, 1))
+    long = {"episode_duration": 600.0, "num_threads": 1}
+    # One decision's physics, CPU s: a 30 s episode (120 decisions) on one thread.
+    cpu = time.process_time()
+    evaluate(x[:1], num_threads=1, episode_duration=30.0)
+    decision = (time.process_time() - cpu) / 120
+    raised = []
+
+    def interrupt():
+        raised.append(time.perf_counter())
+        signal.raise_signal(signal.SIGINT)
+
+    # 0.325 s: the signal lands between two polls (they tick every 50 ms from the call's start).
+    timer = threading.Timer(0.325, interrupt)
     timer.start()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     with pytest.raises(KeyboardInterrupt):
-        evaluate(x, seeds="common")
-    reaction = time.perf_counter() - start - 0.3
+        evaluate(x, seeds="common", **long)
+    end, cpu = time.perf_counter(), time.process_time() - cpu
     timer.join()
-    # 20 000 episodes take minutes; the poll is 50 ms and a worker stops at its next
-    # decision (~1 ms of simulation): the interrupt must land within 0.2 s.
-    assert reaction < 0.2, reaction
+    # What the code promises, from the signal (not the timer's possibly late start): the
+    # waiting thread sees it within one poll period, then the worker stops at its next
+    # decision, i.e. after at most one decision's physics, and the threads wake up. The
+    # machine's load stretches the CPU work and the wake-ups (not the poll's timer) by the
+    # slowdown of this very call: its wall time over its CPU time (one busy worker thread;
+    # 1 on an idle machine, ~2.5 at a load of 5 on 2 cores).
+    reaction = end - raised[0]
+    slowdown = max(1.0, (end - start) / cpu)
+    bound = SIGNAL_POLL + slowdown * (decision + WAKE_UPS)
+    assert reaction < bound, (reaction, bound, slowdown, decision)
 
 
 def test_ppo_without_the_rl_extra_names_it():
