@@ -191,19 +191,13 @@ class QuadCPGEnv(NativeEnv):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
     _title = "QuadCPG-v0"
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 480),
-        **kwargs: Any,
-    ) -> None:
-        self._open(
-            render_mode,
-            render_size,
-            kwargs,
-            make_config,
-            lambda kw: _core.QuadCpgHandle(spec.forward(kw, spec.QUADCPG_KEYWORDS, "QuadCPG-v0")),
-        )
+    _make_config = staticmethod(make_config)
+
+    @staticmethod
+    def _make_core(kwargs: dict[str, Any]) -> Any:
+        return _core.QuadCpgHandle(spec.forward(kwargs, spec.QUADCPG_KEYWORDS, "QuadCPG-v0"))
+
+    def _build(self) -> None:
         c = self._config
         self.action_space = spaces.Box(-1.0, 1.0, (c["action_dim"],), np.float32)
         self.observation_space = spaces.Box(

@@ -94,31 +94,40 @@ def check_render(render_mode: str | None, render_size: tuple[int, int]) -> tuple
 
 
 class NativeEnv(gym.Env):
-    """What the envs on a native core handle (``self._core``) share: their construction's
-    start (:meth:`_open`), rendering through the core's headless software renderer
-    (``"rgb_array"``, or a matplotlib window for ``"human"``), closing, ``copy.deepcopy``
-    (the core is copied mid-episode) and pickling (the episode in progress as its record)."""
+    """What the envs on a native core handle (``self._core``) share: their construction
+    (the subclass's ``_make_config`` and ``_make_core``, then its ``_build``), rendering
+    through the core's headless software renderer (``"rgb_array"``, or a matplotlib window
+    for ``"human"``), closing, ``copy.deepcopy`` (the core is copied mid-episode) and pickling
+    (the episode in progress as its record)."""
 
     _title = "quadgait"
     _figure: Any = None
 
-    def _open(
+    #: The validated configuration of keywords (physical units, derived sizes and bounds).
+    _make_config: Callable[..., dict[str, Any]]
+
+    def __init__(
         self,
-        render_mode: str | None,
-        render_size: tuple[int, int],
-        kwargs: dict[str, Any],
-        make_config: Callable[..., dict[str, Any]],
-        make_core: Callable[[dict[str, Any]], Any],
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 480),
+        **kwargs: Any,
     ) -> None:
-        """The start of an env's ``__init__``: checks the render arguments and keeps the
-        keywords (for pickling), the validated configuration ``make_config(**kwargs)`` and
-        the native handle ``make_core(kwargs)``."""
         w, h = check_render(render_mode, render_size)
-        self._kwargs = dict(kwargs)
-        self._config = make_config(**kwargs)
-        self._core = make_core(kwargs)
+        self._kwargs = dict(kwargs)  # for pickling
+        self._config = type(self)._make_config(**kwargs)
+        self._core = self._make_core(kwargs)
         self.render_mode = render_mode
         self.render_size = (int(w), int(h))
+        self._build()
+
+    @staticmethod
+    def _make_core(kwargs: dict[str, Any]) -> Any:
+        """The native handle of the keywords ``kwargs``."""
+        raise NotImplementedError
+
+    def _build(self) -> None:
+        """The spaces and the step interval of ``self._config``."""
+        raise NotImplementedError
 
     def _set_interval(self, dt: float) -> None:
         """Sets ``self.dt`` (s, one env step) and ``render_fps = 1/dt`` (one frame per step,
@@ -371,19 +380,13 @@ class QuadTrotEnv(NativeEnv):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
     _title = "QuadTrot-v0"
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 480),
-        **kwargs: Any,
-    ) -> None:
-        self._open(
-            render_mode,
-            render_size,
-            kwargs,
-            make_config,
-            lambda kw: _core.EnvCoreHandle(spec.forward(kw)),
-        )
+    _make_config = staticmethod(make_config)
+
+    @staticmethod
+    def _make_core(kwargs: dict[str, Any]) -> Any:
+        return _core.EnvCoreHandle(spec.forward(kwargs))
+
+    def _build(self) -> None:
         self.action_params = tuple(self._config["action_params"])
         self.action_space = action_space(self._config["action_dim"])
         self.observation_space = observation_space()

@@ -496,26 +496,15 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     let dt = num("dt")?;
     let interval = num("decision_interval")?;
     check_range("decision_interval", interval, dt, 100_000.0 * dt)?;
-    let steps = (interval / dt).round();
-    if (steps * dt - interval).abs() > 1e-9 {
-        return Err(Error::invalid(
-            "decision_interval",
-            interval,
-            &format!("a multiple of dt = {dt}"),
-        ));
-    }
-    c.decision_steps = steps as usize;
+    c.decision_steps = whole_multiple("decision_interval", interval, dt, &format!("dt = {dt}"))?;
     let duration = num("episode_duration")?;
     check_range("episode_duration", duration, interval, 600.0)?;
-    let decisions = (duration / interval).round();
-    if (decisions * interval - duration).abs() > 1e-9 {
-        return Err(Error::invalid(
-            "episode_duration",
-            duration,
-            &format!("a multiple of decision_interval = {interval}"),
-        ));
-    }
-    c.episode_decisions = decisions as usize;
+    c.episode_decisions = whole_multiple(
+        "episode_duration",
+        duration,
+        interval,
+        &format!("decision_interval = {interval}"),
+    )?;
     c.reset_noise = num("reset_noise")?;
     c.fall_tilt = num("fall_tilt")?;
     c.fall_height = num("fall_height")?;
@@ -526,6 +515,25 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
     Ok(c)
+}
+
+/// How many `unit`s the value `x` of keyword `name` is (a whole number: within 1e-9 of it),
+/// or an error naming `name`, `x` and `unit` as `unit_name` (e.g. `dt = 0.001`).
+pub(crate) fn whole_multiple(
+    name: &str,
+    x: f64,
+    unit: f64,
+    unit_name: &str,
+) -> Result<usize, Error> {
+    let n = (x / unit).round();
+    if (n * unit - x).abs() > 1e-9 {
+        return Err(Error::invalid(
+            name,
+            x,
+            &format!("a multiple of {unit_name}"),
+        ));
+    }
+    Ok(n as usize)
 }
 
 /// The model keywords shared by every env (`dt`, the contact ones of eqs. 3.17–3.19 and

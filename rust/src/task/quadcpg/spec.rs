@@ -294,14 +294,12 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
     let interval = steps * dt;
     let duration = num("episode_duration")?;
     check_range("episode_duration", duration, interval, 600.0)?;
-    let episode_steps = (duration / interval).round();
-    if (episode_steps * interval - duration).abs() > 1e-9 {
-        return Err(Error::invalid(
-            "episode_duration",
-            duration,
-            &format!("a multiple of the control interval 1 / control_frequency = {interval} s"),
-        ));
-    }
+    let episode_steps = spec::whole_multiple(
+        "episode_duration",
+        duration,
+        interval,
+        &format!("the control interval 1 / control_frequency = {interval} s"),
+    )?;
 
     let base = num("base_frequency")?;
     let offset = num("frequency_offset")?;
@@ -339,7 +337,7 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
         gait,
         cpg,
         control_steps: steps as usize,
-        episode_steps: episode_steps as usize,
+        episode_steps,
         command_velocity: range("command_velocity")?,
         command_yaw_rate: range("command_yaw_rate")?,
         frequency: (base - offset, base + offset),
