@@ -94,13 +94,7 @@ impl EnvCore {
         model: std::sync::Arc<Model>,
     ) -> Result<EnvCore, Error> {
         config.validate()?;
-        if model.params != config.model {
-            return Err(Error::invalid(
-                "model",
-                "a model built from other parameters than config.model",
-                "Model::new(config.model)",
-            ));
-        }
+        crate::task::start::check_model(&model, &config.model, "Model::new(config.model)")?;
         let state = standing_state(&model, config.cpg.stance_height, config.cpg.foot_spread)?;
         let walker = Walker::new(&model, config.cpg, config.gait)?;
         let fall = FallCriterion {

@@ -15,7 +15,7 @@ use crate::error::Error;
 use crate::gait::closed_loop::{FallCriterion, Walker};
 use crate::gait::cpg::{CpgParams, Gait};
 use crate::physics::lanes::Lane;
-use crate::physics::model::Model;
+use crate::physics::model::{Model, ModelParams};
 use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
 use crate::physics::step::Controls;
@@ -227,6 +227,22 @@ impl Robot {
         }
         Some((angles, fell))
     }
+}
+
+/// Refuses a `model` an env is given that was not built from its configuration's model
+/// parameters `params` (`build`: how the configuration builds it, which the error names).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `model`.
+pub fn check_model(model: &Model, params: &ModelParams, build: &str) -> Result<(), Error> {
+    if model.params != *params {
+        return Err(Error::invalid(
+            "model",
+            "a model built from other parameters than config.model",
+            build,
+        ));
+    }
+    Ok(())
 }
 
 /// A value drawn uniformly from `[lo, hi]` with `rng`, or `lo` without a draw when the range is

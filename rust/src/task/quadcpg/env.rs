@@ -174,13 +174,7 @@ impl QuadCpgEnv {
     /// [`QuadCpgConfig::build_model`]), reset with seed 0.
     pub fn new(config: Arc<QuadCpgConfig>, model: Arc<Model>) -> Result<QuadCpgEnv, Error> {
         config.validate()?;
-        if model.params != config.model {
-            return Err(Error::invalid(
-                "model",
-                "a model built from other parameters than config.model",
-                "QuadCpgConfig::build_model()",
-            ));
-        }
+        crate::task::start::check_model(&model, &config.model, "QuadCpgConfig::build_model()")?;
         let walker = Walker::new(&model, config.cpg, config.gait)?;
         let n = config.observation_dim();
         let k = config.action_dim();
