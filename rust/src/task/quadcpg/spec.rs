@@ -8,12 +8,11 @@
 use crate::error::{check_range, Error};
 use crate::gait::cpg::Gait;
 use crate::task::env::EnvConfig;
+use crate::task::keywords::{whole_multiple, Given};
 use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
 use crate::task::quadcpg::reward::RewardWeights;
 use crate::task::quadcpg::QuadCpgConfig;
-use crate::task::spec::{
-    self, concat, gait_defaults, numeric, Default, Given, Keyword, Kind, Value,
-};
+use crate::task::spec::{self, concat, gait_defaults, numeric, Default, Keyword, Kind, Value};
 
 const F: Kind = Kind::Float;
 
@@ -294,7 +293,7 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
     let interval = steps * dt;
     let duration = num("episode_duration")?;
     check_range("episode_duration", duration, interval, 600.0)?;
-    let episode_steps = spec::whole_multiple(
+    let episode_steps = whole_multiple(
         "episode_duration",
         duration,
         interval,
