@@ -4,6 +4,7 @@ as rewards, on the Rust simulation core."""
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -93,12 +94,40 @@ def check_render(render_mode: str | None, render_size: tuple[int, int]) -> tuple
 
 
 class NativeEnv(gym.Env):
-    """What the envs on a native core handle (``self._core``) share: rendering through the
-    core's headless software renderer (``"rgb_array"``, or a matplotlib window for
-    ``"human"``), closing, and ``copy.deepcopy`` (the core is copied mid-episode)."""
+    """What the envs on a native core handle (``self._core``) share: their construction
+    (the subclass's ``_make_config`` and ``_make_core``, then its ``_build``), rendering
+    through the core's headless software renderer (``"rgb_array"``, or a matplotlib window
+    for ``"human"``), closing, ``copy.deepcopy`` (the core is copied mid-episode) and pickling
+    (the episode in progress as its record)."""
 
     _title = "quadgait"
     _figure: Any = None
+
+    #: The validated configuration of keywords (physical units, derived sizes and bounds).
+    _make_config: Callable[..., dict[str, Any]]
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 480),
+        **kwargs: Any,
+    ) -> None:
+        w, h = check_render(render_mode, render_size)
+        self._kwargs = dict(kwargs)  # for pickling
+        self._config = type(self)._make_config(**kwargs)
+        self._core = self._make_core(kwargs)
+        self.render_mode = render_mode
+        self.render_size = (int(w), int(h))
+        self._build()
+
+    @staticmethod
+    def _make_core(kwargs: dict[str, Any]) -> Any:
+        """The native handle of the keywords ``kwargs``."""
+        raise NotImplementedError
+
+    def _build(self) -> None:
+        """The spaces and the step interval of ``self._config``."""
+        raise NotImplementedError
 
     def _set_interval(self, dt: float) -> None:
         """Sets ``self.dt`` (s, one env step) and ``render_fps = 1/dt`` (one frame per step,
@@ -177,6 +206,27 @@ class NativeEnv(gym.Env):
             else:
                 setattr(new, key, copy.deepcopy(value, memo))
         return new
+
+    def __getstate__(self):
+        # The episode in progress is pickled as its record (the generator at its reset and
+        # the actions since), which the core replays bit for bit on loading.
+        return {
+            "kwargs": self._kwargs,
+            "render_mode": self.render_mode,
+            "render_size": self.render_size,
+            "np_random": self._np_random,
+            "seeded": self._seeded,
+            "record": self._core.episode_record(),
+        }
+
+    def __setstate__(self, state):
+        self.__init__(
+            render_mode=state["render_mode"], render_size=state["render_size"], **state["kwargs"]
+        )
+        self._np_random = state.get("np_random")
+        self._seeded = state.get("seeded", False)
+        if "record" in state:
+            self._core.replay(*state["record"])
 
 
 class QuadTrotEnv(NativeEnv):
@@ -330,18 +380,13 @@ class QuadTrotEnv(NativeEnv):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 4}
     _title = "QuadTrot-v0"
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 480),
-        **kwargs: Any,
-    ) -> None:
-        w, h = check_render(render_mode, render_size)
-        self._kwargs = dict(kwargs)
-        self._config = make_config(**kwargs)
-        self._core = _core.EnvCoreHandle(spec.forward(kwargs))
-        self.render_mode = render_mode
-        self.render_size = (int(w), int(h))
+    _make_config = staticmethod(make_config)
+
+    @staticmethod
+    def _make_core(kwargs: dict[str, Any]) -> Any:
+        return _core.EnvCoreHandle(spec.forward(kwargs))
+
+    def _build(self) -> None:
         self.action_params = tuple(self._config["action_params"])
         self.action_space = action_space(self._config["action_dim"])
         self.observation_space = observation_space()
@@ -351,27 +396,6 @@ class QuadTrotEnv(NativeEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs = self._reset_core(seed)
         return obs, {"target_velocity": float(obs[0])}
-
-    def __getstate__(self):
-        # The episode in progress is pickled as its record (the generator at its reset and
-        # the actions since), which the core replays bit for bit on loading.
-        return {
-            "kwargs": self._kwargs,
-            "render_mode": self.render_mode,
-            "render_size": self.render_size,
-            "np_random": self._np_random,
-            "seeded": self._seeded,
-            "record": self._core.episode_record(),
-        }
-
-    def __setstate__(self, state):
-        self.__init__(
-            render_mode=state["render_mode"], render_size=state["render_size"], **state["kwargs"]
-        )
-        self._np_random = state.get("np_random")
-        self._seeded = state.get("seeded", False)
-        if "record" in state:
-            self._core.replay(*state["record"])
 
 
 QuadTrotEnv.__doc__ = QuadTrotEnv.__doc__.replace(

@@ -16,6 +16,7 @@ use crate::physics::stability::scaled_servo;
 use crate::task::action::ActionParam;
 use crate::task::env::EnvConfig;
 use crate::task::fitness::Fitness;
+use crate::task::keywords::{whole_multiple, Given};
 use crate::task::perturbation_spec::PERTURBATION_KEYWORDS;
 use crate::task::refusal::check_stability;
 
@@ -336,98 +337,25 @@ pub enum Value {
 /// Validates keyword values (missing ones take their default) and builds the configuration.
 /// Errors name the keyword, its value and the allowed range.
 pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
-    for (name, _) in values {
-        if keyword(name).is_none() {
-            return Err(Error::invalid(
-                name,
-                "given",
-                &format!(
-                    "one of the keywords {}",
-                    KEYWORDS.map(|k| k.name).join(", ")
-                ),
-            ));
-        }
-    }
-    let get = |name: &str| values.iter().find(|(n, _)| n == name).map(|(_, v)| v);
-    let num = |name: &str| -> Result<f64, Error> {
-        let k = keyword(name).expect("known keyword");
-        let x = match (get(name), k.default) {
-            (Some(Value::Float(x)), _) => *x,
-            (None, Default::Float(x)) => x,
-            (Some(v), _) => return Err(Error::invalid(name, format!("{v:?}"), "a number")),
-            _ => unreachable!("numeric keyword"),
-        };
-        check_range(name, x, k.low, k.high)
+    let g = Given::new(&KEYWORDS, "keywords", values)?;
+    let num = |name: &str| g.num(name);
+    let text = |name: &str| g.text(name);
+    let mut c = EnvConfig {
+        target_velocity: g.range("target_velocity")?,
+        fitness: Fitness::parse(&text("fitness")?).expect("validated name"),
+        balance_weight: num("balance_weight")?,
+        energy_weight: num("energy_weight")?,
+        virtual_aid: g.boolean("virtual_aid")?,
+        gait: text("gait")?.parse().expect("validated name"),
+        ..EnvConfig::default()
     };
-    let text = |name: &str| -> Result<String, Error> {
-        let k = keyword(name).expect("known keyword");
-        let Kind::Choice(choices) = k.kind else {
-            unreachable!("choice keyword")
-        };
-        let s = match (get(name), k.default) {
-            (Some(Value::Text(s)), _) => s.clone(),
-            (None, Default::Text(s)) => s.to_string(),
-            (Some(v), _) => format!("{v:?}"),
-            _ => unreachable!("text keyword"),
-        };
-        if choices.contains(&s.as_str()) {
-            Ok(s)
-        } else {
-            Err(Error::invalid(
-                name,
-                format!("{s:?}"),
-                &format!("one of {}", choices.join(", ")),
-            ))
-        }
-    };
-    let mut c = EnvConfig::default();
-    let tv = keyword("target_velocity").expect("listed");
-    c.target_velocity = match (get("target_velocity"), tv.default) {
-        (None, Default::Float(x)) => (x, x),
-        (Some(Value::Float(x)), _) => (*x, *x),
-        (Some(Value::Pair(lo, hi)), _) => (*lo, *hi),
-        (v, _) => {
-            return Err(Error::invalid(
-                "target_velocity",
-                format!("{v:?}"),
-                "a number or (low, high)",
-            ))
-        }
-    };
-    let pair = matches!(get("target_velocity"), Some(Value::Pair(..)));
-    let (lo_name, hi_name) = if pair {
-        ("target_velocity[0]", "target_velocity[1]")
-    } else {
-        ("target_velocity", "target_velocity")
-    };
-    check_range(lo_name, c.target_velocity.0, tv.low, tv.high)?;
-    check_range(hi_name, c.target_velocity.1, c.target_velocity.0, tv.high)?;
-    c.fitness = Fitness::parse(&text("fitness")?).expect("validated name");
-    c.balance_weight = num("balance_weight")?;
-    c.energy_weight = num("energy_weight")?;
-    c.virtual_aid = match (
-        get("virtual_aid"),
-        keyword("virtual_aid").expect("listed").default,
-    ) {
-        (None, Default::Bool(b)) => b,
-        (Some(Value::Bool(b)), _) => *b,
-        (v, _) => {
-            return Err(Error::invalid(
-                "virtual_aid",
-                format!("{v:?}"),
-                "True or False",
-            ))
-        }
-    };
-    let gait = text("gait")?;
-    c.gait = gait.parse().expect("validated name");
     c.cpg = gait_defaults(c.gait);
     c.cpg.coupling = num("cpg_coupling")?;
     let default_names = match keyword("action_params").expect("listed").default {
         Default::Names(n) => n.iter().map(|s| s.to_string()).collect(),
         _ => Vec::new(),
     };
-    c.action_params = match get("action_params") {
+    c.action_params = match g.get("action_params") {
         None => default_names
             .iter()
             .map(|n: &String| ActionParam::parse(n).expect("valid default"))
@@ -455,33 +383,22 @@ pub fn build_config(values: &[(String, Value)]) -> Result<EnvConfig, Error> {
     let dt = num("dt")?;
     let interval = num("decision_interval")?;
     check_range("decision_interval", interval, dt, 100_000.0 * dt)?;
-    let steps = (interval / dt).round();
-    if (steps * dt - interval).abs() > 1e-9 {
-        return Err(Error::invalid(
-            "decision_interval",
-            interval,
-            &format!("a multiple of dt = {dt}"),
-        ));
-    }
-    c.decision_steps = steps as usize;
+    c.decision_steps = whole_multiple("decision_interval", interval, dt, &format!("dt = {dt}"))?;
     let duration = num("episode_duration")?;
     check_range("episode_duration", duration, interval, 600.0)?;
-    let decisions = (duration / interval).round();
-    if (decisions * interval - duration).abs() > 1e-9 {
-        return Err(Error::invalid(
-            "episode_duration",
-            duration,
-            &format!("a multiple of decision_interval = {interval}"),
-        ));
-    }
-    c.episode_decisions = decisions as usize;
+    c.episode_decisions = whole_multiple(
+        "episode_duration",
+        duration,
+        interval,
+        &format!("decision_interval = {interval}"),
+    )?;
     c.reset_noise = num("reset_noise")?;
     c.fall_tilt = num("fall_tilt")?;
     c.fall_height = num("fall_height")?;
     c.fall_penalty = num("fall_penalty")?;
     c.fitness_ceiling = num("fitness_ceiling")?;
-    c.model = model_keywords(c.model, &num, &|name| get(name).is_some())?;
-    let given = |name: &str| get(name).cloned();
+    c.model = model_keywords(c.model, &num, &|name| g.get(name).is_some())?;
+    let given = |name: &str| g.get(name).cloned();
     crate::task::perturbation_spec::apply(&mut c, &given, &num)?;
     c.validate()?;
     Ok(c)
