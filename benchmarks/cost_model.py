@@ -50,7 +50,11 @@ RUNS = {
     "trot_rough": ["trot", "rough"],
     "crawl_plane": ["crawl", "plane"],
     "stand_plane": ["stand", "plane"],
+    "lanes_plane": ["lanes", "plane"],
 }
+#: Envs in the lock-step group of the `lanes` run (its instructions are per group step).
+LANES_ENVS = 4
+LANE_STEP = "lane step (4 envs' physics in lock-step: the bare batched step)"
 
 # ---------------------------------------------------------------------------------------------
 # stages
@@ -126,6 +130,14 @@ def closed_loop_ratio(rows: dict) -> dict:
     }
 
 
+def lanes_ratio(rows: dict) -> dict:
+    """Per env-step instructions of the `lanes` run: the bare lane step, the whole batched env
+    step, what the closed loop adds, and the bare step's share (item 3, batched)."""
+    bare = rows[LANE_STEP]["instructions"] / LANES_ENVS
+    env = sum(r["instructions"] for r in rows.values()) / LANES_ENVS
+    return {"bare": bare, "env_step": env, "loop": env - bare, "of_env": bare / env}
+
+
 def classify(frames, a) -> str:
     """The stage of an instruction from its frames (function, file, line), outermost first."""
     stage = "env bookkeeping (action → CPG, fitness, fall check, reward)"
@@ -185,8 +197,18 @@ def classify(frames, a) -> str:
     return stage
 
 
-def attribute(selfc, calls, binary_ob, root, chains, insns, a):
-    """Per-stage instructions, FP arithmetic and external calls, walking the call graph."""
+def classify_lanes(frames, a) -> str:
+    """The stage of an instruction of the `lanes` run: inside `step_lanes` (the bare batched
+    physics step, per-lane libm calls included), else the closed loop's own stages."""
+    for func, _file, _line in frames:
+        if "physics::lanes::step::" in func:
+            return LANE_STEP
+    return classify(frames, a)
+
+
+def attribute(selfc, calls, binary_ob, root, chains, insns, a, classifier=classify):
+    """Per-stage instructions, FP arithmetic and external calls, walking the call graph
+    (stages by ``classifier``)."""
     incl_in = defaultdict(int)
     for edges in calls.values():
         for _, callee, _, cost in edges:
@@ -200,7 +222,7 @@ def attribute(selfc, calls, binary_ob, root, chains, insns, a):
         if depth > 40:
             raise SystemExit(f"call graph too deep at {key}")
         for addr, cost in selfc.get(key, {}).items():
-            stage = classify(context + chains.get(addr, []), a)
+            stage = classifier(context + chains.get(addr, []), a)
             ir[stage] += scale * cost
             ins = insns.get(addr)
             kind = fp_kind(*ins) if ins else None
@@ -213,7 +235,7 @@ def attribute(selfc, calls, binary_ob, root, chains, insns, a):
             if callee[0] == binary_ob and incl_in[callee] > 0:
                 walk(callee, frames, scale * cost / incl_in[callee], depth + 1)
             else:
-                stage = classify(frames, a)
+                stage = classifier(frames, a)
                 ir[stage] += scale * cost
                 ext_ir[stage] += scale * cost
                 ext[stage][callee[1]] += scale * count
@@ -366,7 +388,8 @@ def callgrind_run(binary: Path, name: str, steps: int, insns, a, tmp: Path, out:
     addrs = {ad for k, v in selfc.items() if k[0] == ob for ad in v}
     addrs |= {e[0] for k, v in calls.items() if k[0] == ob for e in v}
     chains = inline_chains(binary, addrs)
-    ir, fp, ext, ext_ir = attribute(selfc, calls, ob, roots[0], chains, insns, a)
+    classifier = classify_lanes if name.startswith("lanes") else classify
+    ir, fp, ext, ext_ir = attribute(selfc, calls, ob, roots[0], chains, insns, a, classifier)
     total = sum(ir.values())
     rows = {}
     for stage in STAGES + sorted(set(ir) - set(STAGES)):
@@ -558,6 +581,15 @@ def main() -> None:
                 f"Closed loop by instructions: the bare physics step ({r['bare']:,.0f}) is "
                 f"**{100 * r['of_walk']:.1f} %** of `walk_step` ({r['walk_step']:,.0f}) and "
                 f"**{100 * r['of_env']:.1f} %** of the env step ({r['env_step']:,.0f}).",
+            ]
+        if name.startswith("lanes"):
+            r = summary[name]["closed_loop"] = lanes_ratio(rows)
+            md += [
+                "",
+                f"Batched closed loop by instructions (per env-step, {LANES_ENVS} envs per "
+                f"group step): the bare lane step ({r['bare']:,.0f}) is "
+                f"**{100 * r['of_env']:.1f} %** of the batched env step ({r['env_step']:,.0f}; "
+                f"the rest: CPG, IK, controls and bookkeeping per env, {r['loop']:,.0f}).",
             ]
         md += ["", "FP arithmetic instructions executed per step (op × lanes) and libm calls:", ""]
         for stage, r in rows.items():

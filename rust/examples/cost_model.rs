@@ -8,7 +8,7 @@
 //! (`--dump-instr=yes`) and the DWARF inline chains of the instructions, so the production
 //! code is measured as compiled (fully inlined), not re-composed here.
 //!
-//! Usage: `cost_model {trot|crawl|stand} {plane|rough} STEPS` (STEPS a multiple of the
+//! Usage: `cost_model {trot|crawl|stand|lanes} {plane|rough} STEPS` (STEPS a multiple of the
 //! 250-step decision for `trot` and `crawl`). `crawl` is the same env with the thesis crawl
 //! ([`Gait::Walk`], [`CpgParams::CRAWL`], its 0.025 m and 0.96 Hz as the action and the
 //! command `B f` = 0.096 m/s of eq. 5.1): four distinct leg phases, where the trot has two
@@ -32,10 +32,12 @@ use std::sync::Arc;
 use quadgait::gait::closed_loop::walk_step;
 use quadgait::gait::cpg::{CpgParams, Gait};
 use quadgait::gait::pose::standing_state;
+use quadgait::physics::lanes::{Backend, Isa};
 use quadgait::physics::model::{KNEE_POINTS_START, N_CONTACTS, TRUNK_POINTS_START};
 use quadgait::physics::terrain::TerrainSpec;
-use quadgait::task::action::Units;
+use quadgait::task::action::{normalize, Units};
 use quadgait::task::env::{EnvConfig, EnvCore};
+use quadgait::task::lanes::{step_envs, LaneCache};
 use quadgait::{step, Controls, Data, Model, State};
 
 /// Warm-up before the measured steps, in 250-step decisions (3 s: past the start-up hold and
@@ -55,6 +57,24 @@ fn measured_walk(env: &mut EnvCore, action: &[f64; 2], decisions: usize) -> f64 
             .step_physical(black_box(action))
             .expect("the thesis gait runs")
             .reward;
+    }
+    reward
+}
+
+#[inline(never)]
+fn measured_lanes(
+    envs: &mut [EnvCore],
+    action: &[f64],
+    decisions: usize,
+    cache: &mut LaneCache,
+) -> f64 {
+    let mut reward = 0.0;
+    for _ in 0..decisions {
+        let mut group: Vec<(&mut EnvCore, &[f64])> =
+            envs.iter_mut().map(|e| (e, black_box(action))).collect();
+        let steps = step_envs(&mut group, Backend::Lanes(Isa::Baseline), cache)
+            .expect("the thesis gait runs");
+        reward += steps.iter().map(|s| s.reward).sum::<f64>();
     }
     reward
 }
@@ -124,7 +144,7 @@ impl ContactCount {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: cost_model {trot|crawl|stand} {plane|rough} STEPS";
+    let usage = "usage: cost_model {trot|crawl|stand|lanes} {plane|rough} STEPS";
     let mode = args.get(1).map(String::as_str).expect(usage);
     let terrain = match args.get(2).map(String::as_str) {
         Some("plane") => TerrainSpec::Flat,
@@ -156,6 +176,7 @@ fn main() {
         "trot" => walk(config, model, steps, &TROT_ACTION, "trot"),
         "crawl" => walk(config, model, steps, &CRAWL_ACTION, "crawl"),
         "stand" => stand(&model, steps),
+        "lanes" => lanes(config, model, steps),
         "time" => timing::run(config, model, steps),
         _ => panic!("{usage}"),
     }
@@ -195,6 +216,41 @@ fn walk(config: EnvConfig, model: Arc<Model>, steps: usize, action: &[f64; 2], n
     println!(
         "{name}: {steps} measured steps after {WARMUP_DECISIONS} decisions, x = {:.4} m, reward {reward:.6}",
         state.base_position.x
+    );
+}
+
+fn lanes(config: EnvConfig, model: Arc<Model>, steps: usize) {
+    let decision = config.decision_steps;
+    assert!(
+        steps.is_multiple_of(decision)
+            && WARMUP_DECISIONS + steps / decision <= config.episode_decisions,
+        "STEPS must be a multiple of {decision} within one episode"
+    );
+    // The thesis trot as a normalised action (step_envs takes the env's actions).
+    let action: Vec<f64> = config
+        .action_params
+        .iter()
+        .zip(TROT_ACTION)
+        .map(|(p, x)| {
+            let (lo, hi) = p.bounds();
+            normalize(x, lo, hi)
+        })
+        .collect();
+    let config = Arc::new(config);
+    let mut envs: Vec<EnvCore> = (0..4)
+        .map(|seed| {
+            let mut env = EnvCore::new(config.clone(), model.clone()).expect("valid env");
+            env.reset(seed);
+            env
+        })
+        .collect();
+    let mut cache = LaneCache::default();
+    let reward = measured_lanes(&mut envs, &action, WARMUP_DECISIONS, &mut cache);
+    let measured = measured_lanes(&mut envs, &action, steps / decision, &mut cache);
+    println!(
+        "lanes: 4 envs x {steps} measured steps after {WARMUP_DECISIONS} decisions (reward {reward:.6}), \
+         x = {:.4} m, reward {measured:.6}",
+        envs[0].state().base_position.x
     );
 }
 
