@@ -74,7 +74,6 @@ __all__ = [
     "bias_forces",
     "forward_dynamics",
     "mass_matrix",
-    "evaluate",
     "evaluate_groups",
     "robot_urdf",
     "simd_backend",
@@ -1086,10 +1085,13 @@ def evaluate_groups(
     groups: Sequence[tuple[Mapping[str, Any], NDArray[np.float64], Sequence[int], bool]],
     num_threads: int,
 ) -> list[list[dict[str, Any]]]:
-    """Runs several :func:`evaluate` calls as one batch: each group is ``(config, actions,
-    seeds, physical)`` with :func:`evaluate`'s meaning, and all groups' episodes share the
-    ``num_threads`` workers (0 = one per core) and the lock-step SIMD lanes; bit for bit what
-    each group gives alone. Checks for signals every 50 ms (Ctrl-C raises
+    """Runs groups of constant-action episodes as one batch: each group is ``(config, actions,
+    seeds, physical)``, one whole episode per row of ``actions`` (float64, shape (n, k),
+    normalised to [-1, 1], or with ``physical`` CPG parameters in physical units, used exactly
+    as given and clipped to the action bounds) with the action held constant, episode ``i``
+    reset with ``seeds[i]``; all groups' episodes share the ``num_threads`` workers (0 = one
+    per core, at most 256) and the lock-step SIMD lanes, with the GIL released; bit for bit
+    what :class:`EnvCoreHandle` episodes give alone. Checks for signals every 50 ms (Ctrl-C raises
     ``KeyboardInterrupt``).
 
     Returns:
@@ -1098,25 +1100,4 @@ def evaluate_groups(
     Raises:
         ValueError: a group's shape mismatch with its seeds, NaN/inf or an invalid
             configuration.
-    """
-
-def evaluate(
-    config: Mapping[str, Any],
-    actions: NDArray[np.float64],
-    seeds: Sequence[int],
-    num_threads: int,
-    physical: bool = False,
-) -> list[dict[str, Any]]:
-    """Runs one whole episode per row of ``actions`` (float64, shape (n, k), normalised to
-    [-1, 1], or with ``physical`` CPG parameters in physical units, used exactly as given and
-    clipped to the action bounds) with the action held constant, episode ``i`` reset with
-    ``seeds[i]``, on ``num_threads`` workers (0 = one per core) with the GIL released; bit
-    for bit what n :class:`EnvCoreHandle` episodes give. Checks for signals every 50 ms:
-    Ctrl-C stops the workers at their next decision and raises ``KeyboardInterrupt``.
-
-    Returns:
-        One episode summary per row (keys of :meth:`EnvCoreHandle.summary`).
-
-    Raises:
-        ValueError: shape mismatch with ``seeds``, NaN/inf or an invalid configuration.
     """

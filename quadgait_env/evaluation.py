@@ -129,8 +129,9 @@ def evaluate(
 
     Ctrl-C interrupts a long call within ~0.1 s (``KeyboardInterrupt``).
     """
+    threads = _checked_threads(num_threads)
     group = _prepare(params, seed, seeds, feasible, normalized, kwargs)
-    infos = _core.evaluate_groups([group], _checked_threads(num_threads))[0]
+    infos = _core.evaluate_groups([group], threads)[0]
     return np.array([info["fitness"] for info in infos]), infos
 
 

@@ -105,7 +105,7 @@ class CachedEvaluator:
         start = time.perf_counter()
         if self.batch is None:
             results = evaluate_groups(
-                [{"params": rows, "seed": [self.seed] * len(rows), **kw} for _, rows, kw in calls],
+                [dict(params=rows, seed=[self.seed] * len(rows), **kw) for _, rows, kw in calls],
                 num_threads=self.num_threads,
             )
         else:

@@ -30,6 +30,17 @@ _GROUPS = [
         fitness="energy",
         servo_gain_scale=0.8,
     ),
+    # Another lane structure (the friction cone) with randomised models, and an empty group.
+    dict(
+        params=np.full((4, 2), 0.3),
+        seed=5,
+        normalized=True,
+        episode_duration=0.5,
+        friction_cone=True,
+        randomize_trunk_mass=(0.8, 1.2),
+        randomize_friction=(0.6, 0.9),
+    ),
+    dict(params=np.zeros((0, 2)), seed=[]),
 ]
 
 
@@ -42,7 +53,9 @@ def test_groups_together_give_each_groups_bits(num_threads):
         assert fit.tobytes() == fit_alone.tobytes()
         assert infos == infos_alone
     # The groups differ in window and length: the summaries say so.
-    assert [infos[0]["simulated_time"] for _, infos in together] == pytest.approx([0.8, 0.5, 0.25])
+    lengths = [infos[0]["simulated_time"] for _, infos in together[:4]]
+    assert lengths == pytest.approx([0.8, 0.5, 0.25, 0.5])
+    assert together[4][0].shape == (0,) and together[4][1] == []
 
 
 def test_no_groups_give_no_results():
@@ -66,6 +79,15 @@ def test_no_groups_give_no_results():
 def test_bad_groups_are_refused_by_index(groups, message):
     with pytest.raises(ValueError, match=message):
         evaluate_groups(groups)
+
+
+def test_the_native_call_refuses_too_many_threads():
+    from quadgait_env import _core
+    from quadgait_env.evaluation import _prepare
+
+    group = _prepare([[0.05, 1.0]], 0, "per_row", None, False, {})
+    with pytest.raises(ValueError, match=r"num_threads = 1000 is invalid.*\[0, 256\]"):
+        _core.evaluate_groups([group], 1000)
 
 
 def test_num_threads_is_checked():

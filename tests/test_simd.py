@@ -42,6 +42,8 @@ groups = [
          push_duration=0.2, push_interval=(0.2, 0.4)),
     dict(params=acts[3:8], seed=9, normalized=True, episode_duration=0.75, terrain="rough",
          terrain_rms=0.01, friction=0.6),
+    dict(params=acts[:6], seed=4, normalized=True, episode_duration=0.5, friction_cone=True,
+         randomize_trunk_mass=(0.8, 1.2), randomize_friction=(0.6, 0.9)),
 ]
 together = quadgait_env.evaluate_groups(groups)
 alone = [quadgait_env.evaluate(**g) for g in groups]

@@ -278,17 +278,17 @@ def aid_off_grid(
     cells = [(v, f) for v in velocities for f in fs]
     # One native batch for the whole grid (a group per (v, f): its window), so its episodes
     # share the threads and SIMD lanes.
+    # dict(...): a keyword of env_kwargs that a group sets itself is refused (TypeError).
     results = evaluate_groups(
         [
-            {
-                "params": np.column_stack([hs, np.full(points, f)]),
-                "seed": [options.episode_seed] * points,
-                "target_velocity": v,
-                "fitness": "energy",
-                **options.episode_kwargs(f),
-                "virtual_aid": False,
+            dict(
+                params=np.column_stack([hs, np.full(points, f)]),
+                seed=[options.episode_seed] * points,
+                target_velocity=v,
+                fitness="energy",
+                **{**options.episode_kwargs(f), "virtual_aid": False},
                 **env_kwargs,
-            }
+            )
             for v, f in cells
         ]
     )

@@ -239,18 +239,18 @@ def no_aid_validation(
 
     keys = [(fitness, v) for fitness in FITNESSES for v in velocities]
     # One native batch: a group per cell (its own window).
+    # dict(...): a keyword of env_kwargs that a group sets itself is refused (TypeError).
     results = evaluate_groups(
         [
-            {
-                "params": np.array([[cells[k]["step_height"], cells[k]["step_frequency"]]]),
-                "seed": [options.episode_seed],
-                "target_velocity": k[1],
+            dict(
+                params=np.array([[cells[k]["step_height"], cells[k]["step_frequency"]]]),
+                seed=[options.episode_seed],
+                target_velocity=k[1],
                 # Scored by energy: without the aid f_B is 0; the dynamics do not depend on it.
-                "fitness": "energy",
-                **options.episode_kwargs(cells[k]["step_frequency"]),
-                "virtual_aid": False,
+                fitness="energy",
+                **{**options.episode_kwargs(cells[k]["step_frequency"]), "virtual_aid": False},
                 **env_kwargs,
-            }
+            )
             for k in keys
         ]
     )

@@ -45,7 +45,7 @@ pub fn evaluate_groups<'py>(
         let dim = c.action_dim();
         if actions.shape() != [seeds.len(), dim] {
             return Err(PyValueError::new_err(format!(
-                "params of group {g} must have shape ({}, {dim}), got {:?}",
+                "groups[{g}].params must have shape ({}, {dim}), got {:?}",
                 seeds.len(),
                 actions.shape()
             )));
@@ -79,24 +79,6 @@ pub fn evaluate_groups<'py>(
                 .collect()
         })
         .collect()
-}
-
-/// Runs one constant-action episode per row of `actions` ((n, k) normalised to [−1, 1], or
-/// physical CPG parameters with `physical`), episode `i` reset with `seeds[i]`, on
-/// `num_threads` workers with the GIL released; returns one summary dict per episode
-/// ([`evaluate_groups`] of one group).
-#[pyfunction]
-#[pyo3(signature = (config, actions, seeds, num_threads, physical=false))]
-pub fn evaluate<'py>(
-    py: Python<'py>,
-    config: Bound<'py, PyDict>,
-    actions: PyReadonlyArray2<'py, f64>,
-    seeds: Vec<u64>,
-    num_threads: usize,
-    physical: bool,
-) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    let mut out = evaluate_groups(py, vec![(config, actions, seeds, physical)], num_threads)?;
-    Ok(out.pop().expect("one group"))
 }
 
 /// Runs `work` on a worker thread while this one waits with the GIL released and checks for
@@ -133,7 +115,6 @@ where
 
 /// Registers the evaluation functions in the native module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_groups, m)?)?;
     Ok(())
 }

@@ -17,8 +17,18 @@ use crate::task::env::{EnvConfig, EnvCore, EpisodeSummary, StepResult};
 use crate::task::lanes::LaneCache;
 use crate::task::observation::OBS_DIM;
 
-/// A thread pool of `threads` workers (0 = one per core).
+/// Most worker threads a pool may have.
+pub const MAX_THREADS: usize = 256;
+
+/// A thread pool of `threads` workers (0 = one per core; at most [`MAX_THREADS`]).
 pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    if threads > MAX_THREADS {
+        return Err(Error::invalid(
+            "num_threads",
+            threads,
+            &format!("an integer in [0, {MAX_THREADS}]"),
+        ));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -318,29 +328,6 @@ impl<E: BatchEnv> Batch<E> {
     }
 }
 
-/// Runs one full episode per row of `actions` (row-major (n, action_dim), in `units`) with the
-/// action held constant, episode `i` reset with `seeds[i]`, in parallel on `threads` workers.
-/// Exactly what `n` environment episodes with those seeds and constant actions give. Setting
-/// `cancel` stops every episode at its next decision (with an error). One group of
-/// [`evaluate_groups`].
-pub fn evaluate(
-    config: EnvConfig,
-    actions: &[f64],
-    seeds: &[u64],
-    threads: usize,
-    units: Units,
-    cancel: &AtomicBool,
-) -> Result<Vec<EpisodeSummary>, Error> {
-    let group = EpisodeGroup {
-        config,
-        actions,
-        seeds,
-        units,
-    };
-    let mut out = evaluate_groups(&[group], threads, cancel)?;
-    Ok(out.pop().expect("one group"))
-}
-
 /// The episodes of one configuration in [`evaluate_groups`]: row `i` of `actions` (row-major
 /// (n, `config.action_dim()`), in `units`) held constant for a whole episode reset with
 /// `seeds[i]`.
@@ -373,7 +360,9 @@ pub struct Episode<'a> {
 /// Runs the episodes of several configurations (e.g. a GA generation whose individuals have
 /// different decision intervals and episode lengths) as one batch on `threads` workers (0 =
 /// one per core), so that they share the threads and fill the lock-step lanes together; the
-/// summaries of each group, in its row order. Every episode gives the bits it gives alone
+/// summaries of each group, in its row order. Lanes hold models of one structure (tree,
+/// terrain, cone flag, [`same_structure`]): the groups of each structure form one queue, and
+/// the queues run in turn. Every episode gives the bits it gives alone
 /// (groups whose physics configuration, model and terrain, is equal share one built model:
 /// the same model). Setting `cancel` stops every episode at its next decision (with an
 /// error); otherwise the first failing episode's error, in group and row order.
@@ -387,14 +376,15 @@ pub fn evaluate_groups(
     let mut episodes = Vec::new();
     for (g, group) in groups.iter().enumerate() {
         let (config, dim, n) = (&group.config, group.config.action_dim(), group.seeds.len());
+        let name = format!("groups[{g}].params");
         if group.actions.len() != n * dim {
             return Err(Error::invalid(
-                "params",
+                &name,
                 format!("{} values", group.actions.len()),
                 &format!("shape ({n}, {dim}) to match {n} seeds"),
             ));
         }
-        crate::error::check_finite("params", group.actions)?;
+        crate::error::check_finite(&name, group.actions)?;
         let built = models
             .iter()
             .find(|(c, _)| c.model == config.model && c.terrain == config.terrain);

@@ -1,5 +1,5 @@
 //! `QuadTrot-v0` and `QuadCPG-v0` environments stepped in lock-step SIMD lanes ([`crate::physics::lanes`]): the
-//! batch fitness evaluation ([`crate::task::batch::evaluate`]) and the native vector env's
+//! batch fitness evaluation ([`crate::task::batch::evaluate_groups`]) and the native vector env's
 //! step ([`crate::task::batch::Batch::step`]) run groups of `W` environments, one per lane,
 //! each physics step of the group one [`step_lanes`] call. Every environment keeps its own
 //! state, generator and model, and the lanes give the scalar step's bits, so the results are
@@ -318,10 +318,11 @@ impl Job<'_> {
         group: &mut LaneGroup<W>,
     ) -> Vec<(usize, Result<EpisodeSummary, Error>)> {
         let mut out = Vec::new();
+        let first = self.episodes[0].template;
         let mut slots: Vec<Slot> = (0..W)
             .map(|_| Slot {
-                env: self.templates[0].clone(),
-                template: 0,
+                env: self.templates[first].clone(),
+                template: first,
             })
             .collect();
         let mut jobs: Vec<Option<usize>> =

@@ -122,7 +122,7 @@ impl Robot {
         self.actions.clear();
         let rng = &mut self.rng;
         let mut state =
-            crate::gait::pose::standing_state(&self.model, cpg.stance_height, cpg.foot_spread)
+            crate::gait::pose::standing_state(&self.base_model, cpg.stance_height, cpg.foot_spread)
                 .expect("validated stance");
         if reset_noise > 0.0 {
             for q in state.joint_positions.iter_mut() {
