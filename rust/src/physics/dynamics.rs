@@ -138,12 +138,23 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
     tau: &[T; N_JOINTS],
 ) -> T::Mask {
     let model = coefficients.structure();
-    for i in 0..N_BODIES {
+    // `I^A_i` starts as the rigid inertia and gathers its children's contributions. Only a
+    // body without children (a foot) gets a copy; the first child to reach a body writes
+    // `I_p + (its part)` and later ones add theirs: the same sums in the same order as
+    // copying every inertia first, without 13 of the 17 copies.
+    let mut leaf = [true; N_BODIES];
+    for i in 1..N_BODIES {
+        leaf[model.parent[i]] = false;
+    }
+    for (i, &is_leaf) in leaf.iter().enumerate() {
         let inertia = coefficients.inertia(i);
         let v = data.velocity[i];
-        data.articulated_inertia[i] = *inertia;
+        if is_leaf {
+            data.articulated_inertia[i] = *inertia;
+        }
         data.bias_force[i] = v.cross_force(&inertia.mul_motion(&v)) - data.external_force[i];
     }
+    let mut gathered = [false; N_BODIES];
     for i in (1..N_BODIES).rev() {
         let j = i - 1;
         let k = model.joint_axis[j];
@@ -169,7 +180,13 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         let x = &data.joint_placement[i];
         let p = model.parent[i];
         let to_parent = x.inertia_to_parent(&projected);
-        data.articulated_inertia[p] += to_parent;
+        let so_far = if gathered[p] {
+            &data.articulated_inertia[p]
+        } else {
+            coefficients.inertia(p)
+        };
+        data.articulated_inertia[p] = so_far.plus(&to_parent);
+        gathered[p] = true;
         let pa_parent = x.act_force(&pa);
         data.bias_force[p] += pa_parent;
     }

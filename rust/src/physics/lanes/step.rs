@@ -211,7 +211,10 @@ fn unpack<const W: usize>(data: &Data<Lanes<W>>, l: usize, memory: &ContactMemor
     out.contact_next = *memory;
     out.contact_force = [Vec3::zeros(); N_CONTACTS];
     for i in 0..N_CONTACTS {
-        let active = next.active[i].get(l);
+        // Read in place: copying the mask out by value, then indexing it by the run-time lane,
+        // made the compiler store it to the stack and reload one word (a store-forwarding
+        // stall per point).
+        let active = next.active[i].0[l] != 0;
         out.contact_next.active[i] = active;
         if active {
             out.contact_force[i] = v3(&data.contact_force[i]);
