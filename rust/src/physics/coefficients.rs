@@ -25,6 +25,11 @@ pub struct ContactCoefficients<T: Real> {
 
 /// A model's numbers at scalar type `T`, and its structure.
 pub trait Coefficients<T: Real> {
+    /// Whether the step writes the outputs only a caller of the scalar step reads: every
+    /// contact point's position, and the force and next memory of the points nowhere in
+    /// contact (zero, and the previous memory). A lock-step batch unpacks only the points in
+    /// contact ([`crate::physics::lanes::step_lanes`]) and skips them.
+    const ALL_CONTACT_OUTPUTS: bool = true;
     /// The structure (tree, axes, offset kinds, contact bodies, terrain, flags): the same for
     /// every lane.
     fn structure(&self) -> &Model;

@@ -34,6 +34,8 @@ pub fn apply_contacts(model: &Model, state: &State, data: &mut Data) {
 /// [`apply_contacts`] at any scalar type, from the contact memory `memory` (the state's).
 /// Branch-free across lanes: a point's force is computed in every lane where any lane
 /// touches, and selected per lane (zero, memory released, where that lane does not touch).
+/// Without [`Coefficients::ALL_CONTACT_OUTPUTS`] (the lanes) the positions, and the force and
+/// memory of the points no lane touches, are not written.
 #[inline(always)]
 pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
     coefficients: &M,
@@ -52,7 +54,9 @@ pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
         let r = coefficients.contact_point(i);
         let placement = &data.world_placement[b];
         let p = placement.point(&r);
-        data.contact_position[i] = p;
+        if M::ALL_CONTACT_OUTPUTS {
+            data.contact_position[i] = p;
+        }
         let (touching, ground) = match field {
             None => (p.z.le(T::ZERO), Ground::LEVEL),
             Some(f) => Ground::under(f, &p),
@@ -61,9 +65,11 @@ pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
         let next = &mut data.contact_next;
         if !T::any(contact) {
             next.active[i] = contact;
-            next.anchor[i] = memory.anchor[i];
-            next.anchor_height[i] = memory.anchor_height[i];
-            data.contact_force[i] = Vec3::zeros();
+            if M::ALL_CONTACT_OUTPUTS {
+                next.anchor[i] = memory.anchor[i];
+                next.anchor_height[i] = memory.anchor_height[i];
+                data.contact_force[i] = Vec3::zeros();
+            }
             continue;
         }
         let twist = &data.velocity[b];

@@ -138,27 +138,34 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
     tau: &[T; N_JOINTS],
 ) -> T::Mask {
     let model = coefficients.structure();
-    // `I^A_i` starts as the rigid inertia and gathers its children's contributions. Only a
-    // body without children (a foot) gets a copy; the first child to reach a body writes
-    // `I_p + (its part)` and later ones add theirs: the same sums in the same order as
-    // copying every inertia first, without 13 of the 17 copies.
-    let mut leaf = [true; N_BODIES];
-    for i in 1..N_BODIES {
-        leaf[model.parent[i]] = false;
-    }
-    for (i, &is_leaf) in leaf.iter().enumerate() {
-        let inertia = coefficients.inertia(i);
+    // `I^A_i` starts as the rigid inertia and `p^A_i` as the rigid bias force
+    // `v ×* I v − f_ext`, and both gather their children's contributions: the first child to
+    // reach a body writes `start + (its part)`, later ones add theirs, and a body no child
+    // reached (a foot) starts where it is processed — the same sums in the same order as
+    // starting every body first, without copying 17 rigid inertias. The inertia is gathered
+    // in the slot of the body's tree depth: the bodies are numbered depth first
+    // ([`Model::parent`]), so two bodies of one depth never gather at once, and the pass
+    // streams through 5 inertias instead of 17 (216 B each; 864 B in 4 lanes).
+    let rigid_bias = |data: &Data<T>, i: usize| {
         let v = data.velocity[i];
-        if is_leaf {
-            data.articulated_inertia[i] = *inertia;
-        }
-        data.bias_force[i] = v.cross_force(&inertia.mul_motion(&v)) - data.external_force[i];
+        v.cross_force(&coefficients.inertia(i).mul_motion(&v)) - data.external_force[i]
+    };
+    let mut slot = [0usize; N_BODIES];
+    for i in 1..N_BODIES {
+        slot[i] = slot[model.parent[i]] + 1;
     }
     let mut gathered = [false; N_BODIES];
     for i in (1..N_BODIES).rev() {
         let j = i - 1;
         let k = model.joint_axis[j];
-        let ia = &data.articulated_inertia[i];
+        if !gathered[i] {
+            data.bias_force[i] = rigid_bias(data, i);
+        }
+        let ia = if gathered[i] {
+            &data.articulated_inertia[slot[i]]
+        } else {
+            coefficients.inertia(i)
+        };
         let u_col = Force {
             ang: ia.a.column(k).into_owned(),
             lin: ia.b.row(k).transpose(),
@@ -181,14 +188,18 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         let p = model.parent[i];
         let to_parent = x.inertia_to_parent(&projected);
         let so_far = if gathered[p] {
-            &data.articulated_inertia[p]
+            &data.articulated_inertia[slot[p]]
         } else {
             coefficients.inertia(p)
         };
-        data.articulated_inertia[p] = so_far.plus(&to_parent);
-        gathered[p] = true;
+        data.articulated_inertia[slot[p]] = so_far.plus(&to_parent);
         let pa_parent = x.act_force(&pa);
-        data.bias_force[p] += pa_parent;
+        if gathered[p] {
+            data.bias_force[p] += pa_parent;
+        } else {
+            data.bias_force[p] = rigid_bias(data, p) + pa_parent;
+        }
+        gathered[p] = true;
     }
     let base = &data.articulated_inertia[0];
     let mut m = [[T::ZERO; 6]; 6];

@@ -260,6 +260,9 @@ pub struct Model {
     /// The parameters it was built from.
     pub params: ModelParams,
     /// Parent body of each body (`parent[0]` is unused: the trunk is the floating base).
+    /// The bodies are numbered depth first (each body's subtree follows it: a leg's chain is
+    /// contiguous), which the articulated-body pass's scratch relies on
+    /// ([`crate::physics::dynamics::aba_at`]).
     pub parent: [usize; N_BODIES],
     /// Axis of each joint in its child body frame: 0 = x, 1 = y.
     pub joint_axis: [usize; N_JOINTS],
@@ -475,6 +478,16 @@ impl Model {
             contact_point[TRUNK_POINTS_START + corner] =
                 Vec3::new(sx * trunk.x, sy * trunk.y, sz * trunk.z);
         }
+        debug_assert!(
+            (1..N_BODIES).all(|i| {
+                let mut a = i - 1;
+                while a != parent[i] && a != 0 {
+                    a = parent[a];
+                }
+                a == parent[i]
+            }),
+            "bodies numbered depth first"
+        );
         let total_mass = mass.iter().sum();
         let joint_offset_kind = joint_origin.map(|t| OffsetKind::of(&t));
         let model = Model {

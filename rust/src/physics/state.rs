@@ -171,7 +171,8 @@ pub struct Data<T: Real = f64> {
     pub velocity: [Motion<T>; N_BODIES],
     /// Velocity-product acceleration `c_i = v_i × S q̇` of each body, body coordinates.
     pub bias_acceleration: [Motion<T>; N_BODIES],
-    /// Articulated-body inertia of each body, body coordinates.
+    /// Scratch of the backward pass: the articulated-body inertia being gathered at each tree
+    /// depth (index = depth, body coordinates); after the step, index 0 holds the trunk's.
     pub articulated_inertia: [SpatialInertia<T>; N_BODIES],
     /// Articulated bias force of each body, body coordinates.
     pub bias_force: [Force<T>; N_BODIES],

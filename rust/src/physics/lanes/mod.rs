@@ -156,6 +156,7 @@ impl<const W: usize> LaneModel<W> {
 }
 
 impl<const W: usize> Coefficients<Lanes<W>> for LaneModel<W> {
+    const ALL_CONTACT_OUTPUTS: bool = false;
     #[inline(always)]
     fn structure(&self) -> &Model {
         &self.structure

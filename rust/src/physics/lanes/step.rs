@@ -119,72 +119,32 @@ fn step_generic<const W: usize>(
         memory,
         reference,
     } = scratch;
-    let mut servos = [false; W];
-    for l in 0..W {
-        let lane = lanes[l]
-            .as_ref()
-            .or(lanes[first].as_ref())
-            .expect("a busy lane");
-        let c = Configuration::of(lane.state);
-        for k in 0..9 {
-            config.base.rot[k].0[l] = c.base.rot[k];
-        }
-        for k in 0..3 {
-            config.base.trans[k].0[l] = c.base.trans[k];
-            config.base_twist.ang[k].0[l] = c.base_twist.ang[k];
-            config.base_twist.lin[k].0[l] = c.base_twist.lin[k];
-        }
-        for j in 0..N_JOINTS {
-            config.q[j].0[l] = c.q[j];
-            config.qd[j].0[l] = c.qd[j];
-            reference[j].0[l] = lane.controls.joint_reference[j];
-        }
-        servos[l] = lane.controls.servos;
-        for (a, &b) in memory.active.iter_mut().zip(&lane.state.contact.active) {
-            a.0[l] = if b { u64::MAX } else { 0 };
-        }
-    }
-    // Anchors are read only where a lane's memory is active (elsewhere a touchdown latches
-    // the point itself, and a free point keeps its state's anchor, see `unpack`).
-    for i in 0..N_CONTACTS {
-        if !Lanes::any(memory.active[i]) {
-            continue;
-        }
-        for l in 0..W {
-            let lane = lanes[l]
-                .as_ref()
-                .or(lanes[first].as_ref())
-                .expect("a busy lane");
-            let m = &lane.state.contact;
-            memory.anchor[i][0].0[l] = m.anchor[i][0];
-            memory.anchor[i][1].0[l] = m.anchor[i][1];
-            memory.anchor_height[i].0[l] = m.anchor_height[i];
-        }
-    }
+    let servos = pack(lanes, first, config, memory, reference);
     forward_kinematics_at(model, config, data);
     apply_contacts_at(model, memory, data);
+    // The trunk wrenches go back as whole vectors (an idle lane keeps its value), so that the
+    // ABA's vector loads of them are not fed by four scalar stores each.
+    let e = &mut data.external_force[0];
+    let mut trunk: [Force; W] = std::array::from_fn(|l| Force {
+        ang: Vec3::new(e.ang.x.0[l], e.ang.y.0[l], e.ang.z.0[l]),
+        lin: Vec3::new(e.lin.x.0[l], e.lin.y.0[l], e.lin.z.0[l]),
+    });
     for (l, lane) in lanes.iter_mut().enumerate() {
         let Some(lane) = lane else { continue };
-        let e = &mut data.external_force[0];
-        let mut trunk = Force {
-            ang: Vec3::new(e.ang.x.0[l], e.ang.y.0[l], e.ang.z.0[l]),
-            lin: Vec3::new(e.lin.x.0[l], e.lin.y.0[l], e.lin.z.0[l]),
-        };
         let rot = Mat3::from_fn(|r, c| data.world_placement[0].rot[(r, c)].0[l]);
         apply_trunk_controls(
             lane.model,
             lane.state,
             lane.controls,
             &rot,
-            &mut trunk,
+            &mut trunk[l],
             &mut lane.data.aid_torque,
         );
-        for k in 0..3 {
-            e.ang[k].0[l] = trunk.ang[k];
-            e.lin[k].0[l] = trunk.lin[k];
-        }
     }
-    let servos = LaneMask::from_bools(servos);
+    for k in 0..3 {
+        e.ang[k] = Lanes(std::array::from_fn(|l| trunk[l].ang[k]));
+        e.lin[k] = Lanes(std::array::from_fn(|l| trunk[l].lin[k]));
+    }
     let tau = joint_torques_at(model, &config.q, &config.qd, reference, servos, data);
     let ok = aba_at(model, data, &tau);
     for (l, lane) in lanes.iter_mut().enumerate() {
@@ -199,6 +159,58 @@ fn step_generic<const W: usize>(
         });
     }
     results
+}
+
+/// Puts the busy lanes' configurations, contact memories (flags, and the anchors of the
+/// points some lane has in contact) and joint references into the scratch; an idle lane gets
+/// the first busy lane's (`first`). Returns the lanes' servo switches.
+///
+/// Each lane vector is assembled from the lanes' scalars and stored whole: stored lane by
+/// lane, its first vector load (the kinematics, the contact test) would wait on a failed
+/// store-to-load forward.
+#[inline(always)]
+fn pack<const W: usize>(
+    lanes: &[Option<Lane<'_>>; W],
+    first: usize,
+    config: &mut Configuration<Lanes<W>>,
+    memory: &mut ContactMemory<Lanes<W>>,
+    reference: &mut [Lanes<W>; N_JOINTS],
+) -> LaneMask<W> {
+    let busy: [&Lane<'_>; W] = std::array::from_fn(|l| {
+        lanes[l]
+            .as_ref()
+            .or(lanes[first].as_ref())
+            .expect("a busy lane")
+    });
+    let c: [Configuration; W] = std::array::from_fn(|l| Configuration::of(busy[l].state));
+    let gather = |f: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(f));
+    for k in 0..9 {
+        config.base.rot[k] = gather(&|l| c[l].base.rot[k]);
+    }
+    for k in 0..3 {
+        config.base.trans[k] = gather(&|l| c[l].base.trans[k]);
+        config.base_twist.ang[k] = gather(&|l| c[l].base_twist.ang[k]);
+        config.base_twist.lin[k] = gather(&|l| c[l].base_twist.lin[k]);
+    }
+    for j in 0..N_JOINTS {
+        config.q[j] = gather(&|l| c[l].q[j]);
+        config.qd[j] = gather(&|l| c[l].qd[j]);
+        reference[j] = gather(&|l| busy[l].controls.joint_reference[j]);
+    }
+    // Anchors are read only where a lane's memory is active (elsewhere a touchdown latches
+    // the point itself, and a free point keeps its state's anchor, see `unpack`).
+    for i in 0..N_CONTACTS {
+        let active = LaneMask::from_bools(std::array::from_fn(|l| busy[l].state.contact.active[i]));
+        memory.active[i] = active;
+        if !Lanes::any(active) {
+            continue;
+        }
+        let m = |l: usize| &busy[l].state.contact;
+        memory.anchor[i][0] = gather(&|l| m(l).anchor[i][0]);
+        memory.anchor[i][1] = gather(&|l| m(l).anchor[i][1]);
+        memory.anchor_height[i] = gather(&|l| m(l).anchor_height[i]);
+    }
+    LaneMask::from_bools(std::array::from_fn(|l| busy[l].controls.servos))
 }
 
 /// Copies lane `l`'s step outputs from the lanes' data into `out`; `memory` is the lane's
