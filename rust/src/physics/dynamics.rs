@@ -146,10 +146,6 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
     // in the slot of the body's tree depth: the bodies are numbered depth first
     // ([`Model::parent`]), so two bodies of one depth never gather at once, and the pass
     // streams through 5 inertias instead of 17 (216 B each; 864 B in 4 lanes).
-    let rigid_bias = |data: &Data<T>, i: usize| {
-        let v = data.velocity[i];
-        v.cross_force(&coefficients.inertia(i).mul_motion(&v)) - data.external_force[i]
-    };
     let mut slot = [0usize; N_BODIES];
     for i in 1..N_BODIES {
         slot[i] = slot[model.parent[i]] + 1;
@@ -159,7 +155,7 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         let j = i - 1;
         let k = model.joint_axis[j];
         if !gathered[i] {
-            data.bias_force[i] = rigid_bias(data, i);
+            data.bias_force[i] = rigid_bias(coefficients, data, i);
         }
         let ia = if gathered[i] {
             &data.articulated_inertia[slot[i]]
@@ -197,7 +193,7 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         if gathered[p] {
             data.bias_force[p] += pa_parent;
         } else {
-            data.bias_force[p] = rigid_bias(data, p) + pa_parent;
+            data.bias_force[p] = rigid_bias(coefficients, data, p) + pa_parent;
         }
         gathered[p] = true;
     }
@@ -240,6 +236,14 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         lin: a0.lin + g_base,
     };
     ok
+}
+
+/// The rigid bias force `v ×* I v − f_ext` of body `i` (body coordinates), where the
+/// backward pass starts `p^A_i`.
+#[inline(always)]
+fn rigid_bias<T: Real, M: Coefficients<T>>(coefficients: &M, data: &Data<T>, i: usize) -> Force<T> {
+    let v = data.velocity[i];
+    v.cross_force(&coefficients.inertia(i).mul_motion(&v)) - data.external_force[i]
 }
 
 /// Solves `M x = b` for the symmetric 6×6 `m` (row-major; its lower triangle is read and
