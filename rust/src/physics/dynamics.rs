@@ -188,7 +188,7 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         } else {
             coefficients.inertia(p)
         };
-        data.articulated_inertia[slot[p]] = so_far.plus(&to_parent);
+        data.articulated_inertia[slot[p]] = sum(so_far, &to_parent);
         let pa_parent = x.act_force(&pa);
         if gathered[p] {
             data.bias_force[p] += pa_parent;
@@ -236,6 +236,16 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         lin: a0.lin + g_base,
     };
     ok
+}
+
+/// `a + b`, block by block (the same sums as `let mut r = *a; r += *b`).
+#[inline(always)]
+fn sum<T: Real>(a: &SpatialInertia<T>, b: &SpatialInertia<T>) -> SpatialInertia<T> {
+    SpatialInertia {
+        a: a.a + b.a,
+        b: a.b + b.b,
+        c: a.c + b.c,
+    }
 }
 
 /// The rigid bias force `v ×* I v − f_ext` of body `i` (body coordinates), where the

@@ -255,18 +255,6 @@ impl<T: Real> SpatialInertia<T> {
     }
 }
 
-impl<T: Real> SpatialInertia<T> {
-    /// `self + o`, block by block (the same sums as `let mut r = self; r += o`).
-    #[inline(always)]
-    pub fn plus(&self, o: &SpatialInertia<T>) -> SpatialInertia<T> {
-        SpatialInertia {
-            a: self.a + o.a,
-            b: self.b + o.b,
-            c: self.c + o.c,
-        }
-    }
-}
-
 impl<T: Real> std::ops::AddAssign for SpatialInertia<T> {
     #[inline(always)]
     fn add_assign(&mut self, o: SpatialInertia<T>) {
