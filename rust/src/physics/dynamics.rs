@@ -138,16 +138,30 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
     tau: &[T; N_JOINTS],
 ) -> T::Mask {
     let model = coefficients.structure();
-    for i in 0..N_BODIES {
-        let inertia = coefficients.inertia(i);
-        let v = data.velocity[i];
-        data.articulated_inertia[i] = *inertia;
-        data.bias_force[i] = v.cross_force(&inertia.mul_motion(&v)) - data.external_force[i];
+    // `I^A_i` starts as the rigid inertia and `p^A_i` as the rigid bias force
+    // `v ×* I v − f_ext`, and both gather their children's contributions: the first child to
+    // reach a body writes `start + (its part)`, later ones add theirs, and a body no child
+    // reached (a foot) starts where it is processed — the same sums in the same order as
+    // starting every body first, without copying 17 rigid inertias. The inertia is gathered
+    // in the slot of the body's tree depth: the bodies are numbered depth first
+    // ([`Model::parent`]), so two bodies of one depth never gather at once, and the pass
+    // streams through 5 inertias instead of 17 (216 B each; 864 B in 4 lanes).
+    let mut slot = [0usize; N_BODIES];
+    for i in 1..N_BODIES {
+        slot[i] = slot[model.parent[i]] + 1;
     }
+    let mut gathered = [false; N_BODIES];
     for i in (1..N_BODIES).rev() {
         let j = i - 1;
         let k = model.joint_axis[j];
-        let ia = &data.articulated_inertia[i];
+        if !gathered[i] {
+            data.bias_force[i] = rigid_bias(coefficients, data, i);
+        }
+        let ia = if gathered[i] {
+            &data.articulated_inertia[slot[i]]
+        } else {
+            coefficients.inertia(i)
+        };
         let u_col = Force {
             ang: ia.a.column(k).into_owned(),
             lin: ia.b.row(k).transpose(),
@@ -169,9 +183,19 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         let x = &data.joint_placement[i];
         let p = model.parent[i];
         let to_parent = x.inertia_to_parent(&projected);
-        data.articulated_inertia[p] += to_parent;
+        let so_far = if gathered[p] {
+            &data.articulated_inertia[slot[p]]
+        } else {
+            coefficients.inertia(p)
+        };
+        data.articulated_inertia[slot[p]] = sum(so_far, &to_parent);
         let pa_parent = x.act_force(&pa);
-        data.bias_force[p] += pa_parent;
+        if gathered[p] {
+            data.bias_force[p] += pa_parent;
+        } else {
+            data.bias_force[p] = rigid_bias(coefficients, data, p) + pa_parent;
+        }
+        gathered[p] = true;
     }
     let base = &data.articulated_inertia[0];
     let mut m = [[T::ZERO; 6]; 6];
@@ -212,6 +236,24 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
         lin: a0.lin + g_base,
     };
     ok
+}
+
+/// `a + b`, block by block (the same sums as `let mut r = *a; r += *b`).
+#[inline(always)]
+fn sum<T: Real>(a: &SpatialInertia<T>, b: &SpatialInertia<T>) -> SpatialInertia<T> {
+    SpatialInertia {
+        a: a.a + b.a,
+        b: a.b + b.b,
+        c: a.c + b.c,
+    }
+}
+
+/// The rigid bias force `v ×* I v − f_ext` of body `i` (body coordinates), where the
+/// backward pass starts `p^A_i`.
+#[inline(always)]
+fn rigid_bias<T: Real, M: Coefficients<T>>(coefficients: &M, data: &Data<T>, i: usize) -> Force<T> {
+    let v = data.velocity[i];
+    v.cross_force(&coefficients.inertia(i).mul_motion(&v)) - data.external_force[i]
 }
 
 /// Solves `M x = b` for the symmetric 6×6 `m` (row-major; its lower triangle is read and
