@@ -362,7 +362,7 @@ pub struct Episode<'a> {
 /// one per core), so that they share the threads and fill the lock-step lanes together; the
 /// summaries of each group, in its row order. Lanes hold models of one structure (tree,
 /// terrain, cone flag, [`same_structure`]): the groups of each structure form one queue, and
-/// the queues run in turn. Every episode gives the bits it gives alone
+/// the queues run side by side. Every episode gives the bits it gives alone
 /// (groups whose physics configuration, model and terrain, is equal share one built model:
 /// the same model). Setting `cancel` stops every episode at its next decision (with an
 /// error); otherwise the first failing episode's error, in group and row order.
@@ -427,9 +427,18 @@ pub fn evaluate_groups(
     }
     let mut results: Vec<Option<Result<EpisodeSummary, Error>>> =
         (0..episodes.len()).map(|_| None).collect();
-    for (_, members) in classes {
-        let queue: Vec<Episode<'_>> = members.iter().map(|&i| episodes[i]).collect();
-        let done = run_episodes(&templates, &queue, backend, &pool, cancel);
+    // The classes run side by side on the pool (a class's workers are pool tasks, so a
+    // thread that finishes one class's queue steals another's work).
+    let done: Vec<Vec<Result<EpisodeSummary, Error>>> = pool.install(|| {
+        classes
+            .par_iter()
+            .map(|(_, members)| {
+                let queue: Vec<Episode<'_>> = members.iter().map(|&i| episodes[i]).collect();
+                run_episodes(&templates, &queue, backend, &pool, cancel)
+            })
+            .collect()
+    });
+    for ((_, members), done) in classes.into_iter().zip(done) {
         for (i, r) in members.into_iter().zip(done) {
             results[i] = Some(r);
         }
