@@ -258,16 +258,18 @@ impl EnvCore {
     pub fn begin_decision(&mut self, action: &[f64], units: Units) -> Result<(), Error> {
         crate::task::start::check_step(action, self.config.action_dim(), self.done)?;
         let (params, offsets) = self.action_to_cpg(action, units);
-        self.robot.walker.set_params(params)?;
-        self.robot.actions.extend_from_slice(action);
-        self.units = units;
+        // Set on a copy and committed once both checks pass: on error nothing changes.
+        let mut walker = self.robot.walker;
+        walker.set_params(params)?;
         if let Some(o) = offsets {
-            self.robot
-                .walker
+            walker
                 .cpg
                 .set_offsets(o)
                 .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;
         }
+        self.robot.walker = walker;
+        self.robot.actions.extend_from_slice(action);
+        self.units = units;
         self.step_size = params.step_size;
         self.decision = Decision {
             x0: self.robot.state.base_position.x,
