@@ -82,3 +82,47 @@ def test_both_envs_and_evaluate_take_the_hybrid_reference():
                 obs, *_ = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
             runs.append(obs)
         assert runs[0].tobytes() == runs[1].tobytes() and not np.array_equal(runs[0], runs[2])
+
+
+def _walk(env_id: str, steps: int, **kw):
+    import gymnasium as gym
+
+    env = gym.make(env_id, **kw)
+    env.reset(seed=3)
+    infos = []
+    for _ in range(steps):
+        _, _, term, trunc, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+        infos.append(info)
+        if term or trunc:
+            break
+    return infos
+
+
+def test_every_step_reports_the_zmp_on_the_ground_inside_the_stance():
+    """Each step's ZMP lies on the plane ground (z = 0) within the feet's reach of the trunk
+    (hips at ±0.6 m, ±0.3 m; toes at most ~0.4 m further out), and its margin is at most the
+    distance to the nearest edge of that region, ~0.45 m."""
+    for env_id in ("QuadTrot-v0", "QuadCPG-v0"):
+        infos = _walk(env_id, 10)
+        for info in infos:
+            assert info["zmp_z"] == 0.0
+            assert abs(info["zmp_x"] - info["x_position"]) < 1.0
+            assert abs(info["zmp_y"] - info["y_position"]) < 0.7
+            assert -1.0 < info["support_margin"] < 0.45
+
+
+def test_the_episode_margins_summarise_the_10_ms_samples():
+    """The summary's minimum is at most every step's end-of-step margin (each step ends on a
+    10 ms sample: 0.25 s decisions, 20 ms control steps) and below its mean, which is inside
+    the stance region's bound; ``evaluate`` reports them deterministically."""
+    infos = _walk("QuadTrot-v0", 30, episode_duration=7.5)
+    last = infos[-1]
+    margins = [i["support_margin"] for i in infos]
+    assert last["min_support_margin"] <= min(margins)
+    assert last["min_support_margin"] < last["mean_support_margin"] < 0.45
+    cpg = _walk("QuadCPG-v0", 50, episode_duration=1.0)[-1]
+    assert cpg["episode_min_support_margin"] < cpg["episode_mean_support_margin"]
+    _, rows = qg.evaluate([[0.05, 1.6]], target_velocity=0.3, fitness="energy")
+    _, again = qg.evaluate([[0.05, 1.6]], target_velocity=0.3, fitness="energy")
+    assert rows[0]["min_support_margin"] == again[0]["min_support_margin"]
+    assert rows[0]["min_support_margin"] <= rows[0]["mean_support_margin"]

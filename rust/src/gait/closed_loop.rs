@@ -199,6 +199,23 @@ impl Walker {
         Ok(())
     }
 
+    /// Gives the hybrid reference (on) the parameters `params`, keeping its carts' state:
+    /// nothing changes when they are the ones in use ([`ZmpReference::retune`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming a bad parameter, or `reference` when the hybrid is
+    /// off; the walker is unchanged.
+    pub fn tune_zmp_reference(&mut self, params: ZmpReferenceParams) -> Result<(), Error> {
+        match &mut self.zmp {
+            Some(z) => z.retune(params),
+            None => Err(Error::invalid(
+                "reference",
+                "\"cpg\"",
+                "\"cpg_zmp\" for the hybrid's parameters",
+            )),
+        }
+    }
+
     /// The hybrid reference, if on: its ZMP reference and CoM correction (trunk frame, m).
     pub fn zmp_reference(&self) -> Option<&ZmpReference> {
         self.zmp.as_ref()

@@ -146,6 +146,24 @@ impl ZmpReference {
         })
     }
 
+    /// Takes the parameters `params` (validated) from the next update on, the carts keeping
+    /// their state: the preview gains are those of the new LIPM and horizon, and the previewed
+    /// references are refilled at the next update. Nothing changes when `params` are the
+    /// ones in use.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first bad parameter; nothing changes.
+    pub fn retune(&mut self, params: ZmpReferenceParams) -> Result<(), Error> {
+        if params == self.params {
+            return Ok(());
+        }
+        params.validate()?;
+        self.gains = gains(&params.preview())?;
+        self.params = params;
+        self.predicted_for = None;
+        Ok(())
+    }
+
     /// Starts following a CPG whose time is now `time` (s).
     pub fn start_at(&mut self, time: f64) {
         self.last_time = time;

@@ -90,6 +90,14 @@ pub fn add_summary(d: &Bound<'_, PyDict>, s: &QuadTrotSummary) -> PyResult<()> {
     d.set_item("mean_power", s.mean_power)?;
     d.set_item("target_velocity", s.target_velocity)?;
     d.set_item("simulated_time", s.simulated_time)?;
+    d.set_item(
+        "min_support_margin",
+        s.min_support_margin.unwrap_or(f64::NAN),
+    )?;
+    d.set_item(
+        "mean_support_margin",
+        s.mean_support_margin.unwrap_or(f64::NAN),
+    )?;
     d.set_item("fell", s.fell)?;
     d.set_item("diverged", s.diverged)?;
     Ok(())

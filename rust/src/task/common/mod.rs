@@ -16,6 +16,7 @@ mod robot_keywords;
 mod stability_refusal;
 mod units;
 mod vector;
+mod zmp_meter;
 
 pub use env::Env;
 pub use evaluate::{evaluate_groups, evaluate_lanes, Episode, EpisodeGroup};
@@ -37,3 +38,4 @@ pub use robot_keywords::{
 pub use stability_refusal::check_stability;
 pub use units::{denormalize, normalize, Units};
 pub use vector::{thread_pool, Batch, MAX_THREADS};
+pub use zmp_meter::{zmp_sample, zmp_values, ZmpMeter, ZmpSample, ZMP_SAMPLE_PERIOD};

@@ -21,6 +21,7 @@ use crate::physics::state::{Data, State};
 use crate::physics::step::Controls;
 
 use super::units::Units;
+use super::zmp_meter::{zmp_sample, ZmpMeter, ZmpSample};
 
 /// Magnitude bound of the observation components that have no physical bound (trunk
 /// velocities and height, joint angles and rates; m, m/s, rad, rad/s), in both envs: they are
@@ -89,6 +90,8 @@ pub struct Robot {
     pub actions: Vec<f64>,
     /// Physics steps left in the decision in progress (0: its physics is over).
     pub remaining: usize,
+    /// The episode's ZMP samples ([`ZmpMeter`]), taken after every physics step's fall test.
+    pub zmp: ZmpMeter,
     switches: Switches,
 }
 
@@ -103,6 +106,7 @@ impl Robot {
         fall: FallCriterion,
         switches: Switches,
     ) -> Robot {
+        let model_dt = model.dt();
         Robot {
             base_model: model.clone(),
             model,
@@ -116,6 +120,7 @@ impl Robot {
             episode_rng: ChaCha8Rng::seed_from_u64(0),
             actions: Vec::new(),
             remaining: 0,
+            zmp: ZmpMeter::new(model_dt),
             switches,
         }
     }
@@ -160,6 +165,7 @@ impl Robot {
         self.state = state;
         self.controls.trunk_angles = None;
         self.remaining = 0;
+        self.zmp = ZmpMeter::new(self.model.dt());
         self.walker = Walker::new(&self.model, cpg, gait).expect("validated CPG parameters");
         self.walker
             .set_zmp_reference(self.switches.zmp_reference)
@@ -251,7 +257,14 @@ impl Robot {
         } else {
             self.remaining -= 1;
         }
+        self.zmp.after_step(&self.model, &self.state);
         Some((angles, fell))
+    }
+
+    /// The ZMP of the current state ([`zmp_sample`]): what a step's `info` reports at its
+    /// end; `None` when nothing pushes on the ground.
+    pub fn zmp_now(&self) -> Option<ZmpSample> {
+        zmp_sample(&self.model, &self.state)
     }
 }
 

@@ -391,6 +391,7 @@ impl Env for QuadCpgEnv {
             diverged,
             terminated,
             truncated,
+            zmp: self.robot.zmp_now(),
         }
     }
 
@@ -446,6 +447,8 @@ impl Env for QuadCpgEnv {
             },
             energy: self.energy,
             time: self.time,
+            min_support_margin: self.robot.zmp.min_margin(),
+            mean_support_margin: self.robot.zmp.mean_margin(),
             fell: self.fell,
         }
     }

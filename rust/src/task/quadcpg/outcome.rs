@@ -2,6 +2,8 @@
 //! the episode's summary ([`QuadCpgSummary`]), with the keys the bindings report them under
 //! ([`STEP_INFO_KEYS`], [`SUMMARY_KEYS`]).
 
+use crate::task::common::{zmp_values, ZmpSample};
+
 /// An episode's commands, drawn per reset.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Command {
@@ -69,6 +71,10 @@ pub struct QuadCpgStep {
     pub terminated: bool,
     /// The episode reached its duration.
     pub truncated: bool,
+    /// The ZMP of the state at the step's end ([`crate::task::common::zmp_sample`]): on the
+    /// support plane, world frame, m, and its signed margin to the support polygon, m
+    /// (positive inside); `None` when nothing pushes on the ground (NaN in `info`).
+    pub zmp: Option<ZmpSample>,
 }
 
 impl QuadCpgStep {
@@ -94,13 +100,15 @@ impl QuadCpgStep {
         diverged: false,
         terminated: false,
         truncated: false,
+        zmp: None,
     };
 }
 
 /// The keys of the per-step info, in the order of the batch's `terms` columns: the fields of
 /// [`QuadCpgStep`] of the same names (`command_velocity`, `command_yaw_rate`: its `command`;
-/// `fell` as 0/1 in the batch).
-pub const STEP_INFO_KEYS: [&str; 17] = [
+/// `fell` as 0/1 in the batch; `zmp_x`, `zmp_y`, `zmp_z`, `support_margin`: its `zmp`, NaN
+/// when `None`).
+pub const STEP_INFO_KEYS: [&str; 21] = [
     "reward_tracking",
     "reward_energy",
     "reward_balance",
@@ -118,11 +126,16 @@ pub const STEP_INFO_KEYS: [&str; 17] = [
     "y_velocity",
     "distance_from_origin",
     "fell",
+    "zmp_x",
+    "zmp_y",
+    "zmp_z",
+    "support_margin",
 ];
 
 impl QuadCpgStep {
     /// The values of [`STEP_INFO_KEYS`], in order (`fell` as 0/1).
     pub fn info_values(&self) -> [f64; STEP_INFO_KEYS.len()] {
+        let [zx, zy, zz, margin] = zmp_values(self.zmp);
         [
             self.reward_tracking,
             self.reward_energy,
@@ -141,6 +154,10 @@ impl QuadCpgStep {
             self.y_velocity,
             self.distance_from_origin,
             if self.fell { 1.0 } else { 0.0 },
+            zx,
+            zy,
+            zz,
+            margin,
         ]
     }
 }
@@ -163,13 +180,19 @@ pub struct QuadCpgSummary {
     pub energy: f64,
     /// Simulated time, s.
     pub time: f64,
+    /// The smallest support margin of the episode's ZMP samples
+    /// ([`crate::task::common::ZmpMeter`]: every 10 ms), m, positive inside; `None` (NaN in
+    /// the bindings) before the first sample with a ground reaction.
+    pub min_support_margin: Option<f64>,
+    /// The mean support margin of the same samples, m.
+    pub mean_support_margin: Option<f64>,
     /// Whether the robot fell (or the simulation diverged).
     pub fell: bool,
 }
 
 /// The episode-summary keys added to the info of an episode's last step: the fields of
 /// [`QuadCpgSummary`] (`episode_` and the field's name) but `fell`.
-pub const SUMMARY_KEYS: [&str; 7] = [
+pub const SUMMARY_KEYS: [&str; 9] = [
     "episode_mean_velocity",
     "episode_velocity_error",
     "episode_speed_error",
@@ -177,11 +200,13 @@ pub const SUMMARY_KEYS: [&str; 7] = [
     "episode_cost_of_transport",
     "episode_energy",
     "episode_time",
+    "episode_min_support_margin",
+    "episode_mean_support_margin",
 ];
 
 impl QuadCpgSummary {
     /// The values of [`SUMMARY_KEYS`], in order.
-    pub fn values(&self) -> [f64; 7] {
+    pub fn values(&self) -> [f64; SUMMARY_KEYS.len()] {
         [
             self.mean_velocity,
             self.velocity_error,
@@ -190,6 +215,8 @@ impl QuadCpgSummary {
             self.cost_of_transport,
             self.energy,
             self.time,
+            self.min_support_margin.unwrap_or(f64::NAN),
+            self.mean_support_margin.unwrap_or(f64::NAN),
         ]
     }
 }

@@ -22,11 +22,17 @@ pub enum ActionParam {
     FootSpread,
     /// Phase offsets of FR, HL, HR relative to FL (three action dimensions), rad: [−π, π].
     PhaseOffsets,
+    /// Scale of the hybrid CPG–ZMP reference's CoM correction, dimensionless: [0, 2]
+    /// (`reference="cpg_zmp"` only; [`crate::gait::zmp_reference::ZmpReferenceParams::gain`]).
+    ZmpGain,
+    /// CoM height z_c of the hybrid's cart-table (LIPM), m: [0.3, 0.8] (`reference="cpg_zmp"`
+    /// only; [`crate::gait::zmp_reference::ZmpReferenceParams::com_height`]).
+    LipmHeight,
 }
 
 impl ActionParam {
     /// Every action parameter with its Python name, in documentation order.
-    pub const ALL: [(&'static str, ActionParam); 7] = [
+    pub const ALL: [(&'static str, ActionParam); 9] = [
         ("step_height", ActionParam::StepHeight),
         ("step_frequency", ActionParam::StepFrequency),
         ("step_size", ActionParam::StepSize),
@@ -34,6 +40,8 @@ impl ActionParam {
         ("duty_factor", ActionParam::DutyFactor),
         ("foot_spread", ActionParam::FootSpread),
         ("phase_offsets", ActionParam::PhaseOffsets),
+        ("zmp_gain", ActionParam::ZmpGain),
+        ("lipm_height", ActionParam::LipmHeight),
     ];
 
     /// Parses the Python name.
@@ -48,6 +56,12 @@ impl ActionParam {
             .find(|(_, p)| *p == self)
             .map(|(n, _)| *n)
             .expect("every parameter is listed")
+    }
+
+    /// Whether it sets a parameter of the hybrid CPG–ZMP reference (valid only under
+    /// `reference="cpg_zmp"`).
+    pub fn is_hybrid(self) -> bool {
+        matches!(self, ActionParam::ZmpGain | ActionParam::LipmHeight)
     }
 
     /// Number of action dimensions it takes.
@@ -69,6 +83,8 @@ impl ActionParam {
             ActionParam::DutyFactor => (0.4, 0.8),
             ActionParam::FootSpread => (0.0, 0.1),
             ActionParam::PhaseOffsets => (-PI, PI),
+            ActionParam::ZmpGain => (0.0, 2.0),
+            ActionParam::LipmHeight => (0.3, 0.8),
         }
     }
 
@@ -76,7 +92,7 @@ impl ActionParam {
     pub fn unit(self) -> &'static str {
         match self {
             ActionParam::StepFrequency => "Hz",
-            ActionParam::DutyFactor => "-",
+            ActionParam::DutyFactor | ActionParam::ZmpGain => "-",
             ActionParam::PhaseOffsets => "rad",
             _ => "m",
         }
@@ -94,6 +110,8 @@ impl ActionParam {
             ActionParam::DutyFactor => "fraction of the cycle in stance",
             ActionParam::FootSpread => "outward toe offset",
             ActionParam::PhaseOffsets => "FR, HL, HR phase relative to FL",
+            ActionParam::ZmpGain => "cpg_zmp: scale of the CoM correction",
+            ActionParam::LipmHeight => "cpg_zmp: the cart-table's CoM height z_c",
         }
     }
 }

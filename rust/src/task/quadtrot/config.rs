@@ -138,6 +138,15 @@ impl QuadTrotConfig {
                 ));
             }
         }
+        if self.zmp_reference.is_none() {
+            if let Some(p) = self.action_params.iter().find(|p| p.is_hybrid()) {
+                return Err(Error::invalid(
+                    "action_params",
+                    format!("{:?} with reference=\"cpg\"", p.name()),
+                    "hybrid parameters only with reference=\"cpg_zmp\"",
+                ));
+            }
+        }
         self.cpg
             .validate()
             .map_err(|e| Error::invalid(e.parameter, e.value, &e.to_string()))?;

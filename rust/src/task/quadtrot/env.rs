@@ -43,6 +43,7 @@ use super::config::QuadTrotConfig;
 use super::fitness::{Fitness, FitnessAccumulator};
 use super::observation::{write_observation, OBS_DIM};
 use super::outcome::{QuadTrotStep, QuadTrotSummary};
+use crate::gait::zmp_reference::ZmpReferenceParams;
 
 /// One environment instance: state, controller and episode bookkeeping (and the record of
 /// the episode's actions, see [`QuadTrotEnv::episode_record`]).
@@ -70,6 +71,18 @@ pub struct QuadTrotEnv {
 
 /// The balance and energy terms' shares `F(t) = (t / T) f(t)` of the episode so far (module
 /// docs), N·m and J/m.
+/// What one action sets ([`QuadTrotEnv::decode_action`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decoded {
+    /// The CPG parameters (physical units, clipped to the action bounds).
+    pub cpg: CpgParams,
+    /// The phase offsets of FL, FR, HL, HR (rad), when the action sets them.
+    pub offsets: Option<[f64; 4]>,
+    /// The hybrid CPG–ZMP reference's parameters under `reference="cpg_zmp"` (the
+    /// configuration's, with the action's `zmp_gain` and `lipm_height`); `None` under "cpg".
+    pub zmp: Option<ZmpReferenceParams>,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Shares {
     balance: f64,
@@ -118,18 +131,22 @@ impl QuadTrotEnv {
         self.target_velocity
     }
 
-    /// The CPG parameters an action gives (clipped to bounds; eq. 5.1 for the step size when
-    /// it is not an action) and the phase offsets it sets, if any. `units` says whether the
-    /// action is normalised (mapped by [`denormalize`]) or physical (used as given, clipped
-    /// to the bounds).
-    pub fn action_to_cpg(&self, action: &[f64], units: Units) -> (CpgParams, Option<[f64; 4]>) {
+    /// What an action sets ([`Decoded`]): the CPG parameters (clipped to bounds; eq. 5.1
+    /// for the step size when it is not an action), the phase offsets and the hybrid's
+    /// parameters, where it sets them. `units` says whether the action is normalised (mapped
+    /// by [`denormalize`]) or physical (used as given, clipped to the bounds).
+    pub fn decode_action(&self, action: &[f64], units: Units) -> Decoded {
         let map = |a: f64, lo: f64, hi: f64| match units {
             Units::Normalized => denormalize(a, lo, hi),
             Units::Physical => a.clamp(lo, hi),
         };
         let c = &self.config;
-        let mut p = c.cpg;
-        let mut offsets = None;
+        let mut d = Decoded {
+            cpg: c.cpg,
+            offsets: None,
+            zmp: c.zmp_reference,
+        };
+        let p = &mut d.cpg;
         let mut i = 0;
         let mut has_size = false;
         for param in &c.action_params {
@@ -146,12 +163,22 @@ impl QuadTrotEnv {
                 ActionParam::DutyFactor => p.duty_factor = x,
                 ActionParam::FootSpread => p.foot_spread = x,
                 ActionParam::PhaseOffsets => {
-                    offsets = Some([
+                    d.offsets = Some([
                         0.0,
                         x,
                         map(action[i + 1], lo, hi),
                         map(action[i + 2], lo, hi),
                     ]);
+                }
+                ActionParam::ZmpGain => {
+                    if let Some(z) = &mut d.zmp {
+                        z.gain = x;
+                    }
+                }
+                ActionParam::LipmHeight => {
+                    if let Some(z) = &mut d.zmp {
+                        z.com_height = x;
+                    }
                 }
             }
             i += param.dims();
@@ -160,7 +187,7 @@ impl QuadTrotEnv {
             // Eq. 5.1: v = B ω, kept inside what the CPG accepts.
             p.step_size = step_size(self.target_velocity, p.step_frequency).clamp(0.0, 0.5);
         }
-        (p, offsets)
+        d
     }
 
     /// One step with the CPG parameters in physical units (m, Hz, rad …, clipped to the
@@ -290,10 +317,17 @@ impl Env for QuadTrotEnv {
     /// action sets the CPG parameters held for `physics_steps` physics steps.
     fn begin_step(&mut self, action: &[f64], units: Units) -> Result<(), Error> {
         check_step(action, self.config.action_dim(), self.done)?;
-        let (params, offsets) = self.action_to_cpg(action, units);
-        // Set on a copy and committed once both checks pass: on error nothing changes.
+        let Decoded {
+            cpg: params,
+            offsets,
+            zmp,
+        } = self.decode_action(action, units);
+        // Set on a copy and committed once every check passes: on error nothing changes.
         let mut walker = self.robot.walker;
         walker.set_params(params)?;
+        if let Some(z) = zmp {
+            walker.tune_zmp_reference(z)?;
+        }
         if let Some(o) = offsets {
             walker
                 .cpg
@@ -369,6 +403,7 @@ impl Env for QuadTrotEnv {
             result.x_velocity = (result.x_position - x0) / elapsed;
             result.y_velocity = (result.y_position - y0) / elapsed;
         }
+        result.zmp = self.robot.zmp_now();
         self.done = result.terminated || result.truncated;
         result
     }
@@ -437,6 +472,8 @@ impl Env for QuadTrotEnv {
             mean_power: self.acc.mean_power(),
             target_velocity: self.target_velocity,
             simulated_time: self.acc.time,
+            min_support_margin: self.robot.zmp.min_margin(),
+            mean_support_margin: self.robot.zmp.mean_margin(),
             fell: self.fell,
             diverged: self.diverged,
         }

@@ -3,6 +3,8 @@
 //! under ([`STEP_INFO_KEYS`], [`SUMMARY_KEYS`]); see [`crate::task::quadtrot::QuadTrotEnv`]
 //! for how they are computed.
 
+use crate::task::common::{zmp_values, ZmpSample};
+
 /// What one decision step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuadTrotStep {
@@ -37,11 +39,17 @@ pub struct QuadTrotStep {
     pub diverged: bool,
     /// The step size in use, m (eq. 5.1 when not an action).
     pub step_size: f64,
+    /// The ZMP of the state at the step's end ([`crate::task::common::zmp_sample`]): on the
+    /// support plane, world frame, m, and its signed margin to the support polygon, m
+    /// (positive inside); `None` when nothing pushes on the ground (NaN in `info`).
+    pub zmp: Option<ZmpSample>,
 }
 
 /// The keys of the per-step info, in every front (single env, native vector env, SB3): the
 /// fields of [`QuadTrotStep`] of the same names (the batch's `terms` columns, in this order).
-pub const STEP_INFO_KEYS: [&str; 9] = [
+/// `zmp_x`, `zmp_y`, `zmp_z` and `support_margin` are [`QuadTrotStep::zmp`]'s (NaN when
+/// `None`).
+pub const STEP_INFO_KEYS: [&str; 13] = [
     "reward_balance",
     "reward_energy",
     "reward_fall",
@@ -51,11 +59,16 @@ pub const STEP_INFO_KEYS: [&str; 9] = [
     "y_position",
     "y_velocity",
     "distance_from_origin",
+    "zmp_x",
+    "zmp_y",
+    "zmp_z",
+    "support_margin",
 ];
 
 impl QuadTrotStep {
     /// The values of [`STEP_INFO_KEYS`], in order.
     pub fn info_values(&self) -> [f64; STEP_INFO_KEYS.len()] {
+        let [zx, zy, zz, margin] = zmp_values(self.zmp);
         [
             self.reward_balance,
             self.reward_energy,
@@ -66,6 +79,10 @@ impl QuadTrotStep {
             self.y_position,
             self.y_velocity,
             self.distance_from_origin,
+            zx,
+            zy,
+            zz,
+            margin,
         ]
     }
 
@@ -84,6 +101,7 @@ impl QuadTrotStep {
         truncated: false,
         diverged: false,
         step_size: 0.0,
+        zmp: None,
     };
 }
 
@@ -113,6 +131,12 @@ pub struct QuadTrotSummary {
     pub target_velocity: f64,
     /// Simulated time, s.
     pub simulated_time: f64,
+    /// The smallest support margin of the episode's ZMP samples
+    /// ([`crate::task::common::ZmpMeter`]: every 10 ms), m, positive inside; `None` (NaN
+    /// in the bindings) before the first sample with a ground reaction.
+    pub min_support_margin: Option<f64>,
+    /// The mean support margin of the same samples, m.
+    pub mean_support_margin: Option<f64>,
     /// Whether the robot fell.
     pub fell: bool,
     /// Whether the simulation diverged.
@@ -121,7 +145,7 @@ pub struct QuadTrotSummary {
 
 /// The episode-summary keys, in the order the bindings write them: the fields of
 /// [`QuadTrotSummary`] of the same names.
-pub const SUMMARY_KEYS: [&str; 12] = [
+pub const SUMMARY_KEYS: [&str; 14] = [
     "fitness",
     "fitness_balance",
     "fitness_energy",
@@ -132,6 +156,8 @@ pub const SUMMARY_KEYS: [&str; 12] = [
     "mean_power",
     "target_velocity",
     "simulated_time",
+    "min_support_margin",
+    "mean_support_margin",
     "fell",
     "diverged",
 ];
