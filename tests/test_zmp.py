@@ -1,8 +1,10 @@
 """The ZMP and support margin of ``simulate``'s rollouts: inside a wide polygon while standing
 on four box feet, near the diagonal line in a point-toe trot's two-foot support (a segment has
-no inside, so the margin is minus the distance to it, at most 0)."""
+no inside, so the margin is minus the distance to it, at most 0); the same measurement in both
+envs' step info and episode summaries; the hybrid reference and its tunable parameters."""
 
 import numpy as np
+import pytest
 
 import quadgait_env as qg
 
@@ -126,3 +128,26 @@ def test_the_episode_margins_summarise_the_10_ms_samples():
     _, again = qg.evaluate([[0.05, 1.6]], target_velocity=0.3, fitness="energy")
     assert rows[0]["min_support_margin"] == again[0]["min_support_margin"]
     assert rows[0]["min_support_margin"] <= rows[0]["mean_support_margin"]
+
+
+def test_the_hybrids_parameters_are_action_params_of_the_tuners():
+    """``zmp_gain`` and ``lipm_height`` tune through ``evaluate`` like any CPG parameter: an
+    action gain of 0 gives the pure CPG's bits whatever the LIPM height, the keyword default
+    matches the action at the same values, and the pure CPG refuses them by name."""
+    names = ["step_height", "step_frequency", "zmp_gain", "lipm_height"]
+    kw = dict(target_velocity=0.3, fitness="energy", seeds="common")
+    pure, _ = qg.evaluate([[0.05, 1.6]], **kw)
+    zero, _ = qg.evaluate(
+        [[0.05, 1.6, 0.0, 0.4], [0.05, 1.6, 0.0, 0.7]],
+        reference="cpg_zmp",
+        action_params=names,
+        **kw,
+    )
+    assert zero[0] == pure[0] and zero[1] == pure[0]
+    tuned, _ = qg.evaluate([[0.05, 1.6, 0.5, 0.45]], reference="cpg_zmp", action_params=names, **kw)
+    keyword, _ = qg.evaluate(
+        [[0.05, 1.6]], reference="cpg_zmp", zmp_gain=0.5, lipm_height=0.45, **kw
+    )
+    assert tuned[0] == keyword[0] != pure[0]
+    with pytest.raises(ValueError, match="action_params.*cpg_zmp"):
+        qg.evaluate([[0.05, 1.6, 0.5]], action_params=names[:3], **kw)

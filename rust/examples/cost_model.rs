@@ -195,7 +195,7 @@ fn walk(config: QuadTrotConfig, model: Arc<Model>, steps: usize, action: &[f64; 
     }
     // The replica: what `QuadTrotEnv::step_in` does per decision without pushes (set the CPG
     // parameters, then `walk_step` per physics step), counting contacts after every step.
-    let (params, _) = env.action_to_cpg(action, Units::Physical);
+    let params = env.decode_action(action, Units::Physical).cpg;
     let aid = env.config().virtual_aid;
     let (mut state, mut walker, mut data) = (*env.state(), *env.walker(), env.data().clone());
     let mut count = ContactCount::new();

@@ -82,7 +82,7 @@ pub fn run(config: QuadTrotConfig, model: Arc<Model>, repeats: usize) {
     for _ in 0..WARMUP_DECISIONS {
         env.step_physical(&TROT_ACTION).expect("warm-up runs");
     }
-    let (params, _) = env.action_to_cpg(&TROT_ACTION, Units::Physical);
+    let params = env.decode_action(&TROT_ACTION, Units::Physical).cpg;
     assert_eq!(env.config().physics_steps, CHUNK, "one chunk per decision");
     // The window: states, references and walkers before every step, the env before every
     // decision (by the replica of `QuadTrotEnv::step_in`, checked bit for bit at the end).

@@ -109,6 +109,8 @@ mod tests {
         let model = Model::new(ModelParams::default()).unwrap();
         let mut state = standing_state(&model, 0.5, 0.0).unwrap();
         place_on_ground(&model, &mut state);
+        // 2 mm into the ground: the soles push (exactly on it they carry nothing).
+        state.base_position.z -= 0.002;
         let mut meter = ZmpMeter::new(model.dt());
         assert_eq!(meter.every, 10);
         for _ in 0..9 {
