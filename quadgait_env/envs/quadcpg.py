@@ -145,7 +145,10 @@ class QuadCPGEnv(NativeEnv):
     ``x_velocity`` (m/s, the step's displacement projected on the trunk heading at its start,
     over its time), ``yaw_rate`` (rad/s, the step's mean), ``tracking_velocity`` and
     ``tracking_yaw_rate`` (over the window, as scored), ``command_velocity``,
-    ``command_yaw_rate``, ``energy`` (J), ``fell`` and ``diverged``.
+    ``command_yaw_rate``, ``energy`` (J), ``fell``, ``diverged``, and the ZMP of the
+    ground reaction at the step's end: ``zmp_x``, ``zmp_y``, ``zmp_z`` (on the support plane,
+    world frame, m) and ``support_margin`` (its signed distance to the support polygon of the
+    touching contact points, m, positive inside; NaN when nothing touches; ``docs/zmp.md``).
 
     ## Starting State
 
@@ -166,7 +169,9 @@ class QuadCPGEnv(NativeEnv):
     it includes the within-stride surge), ``episode_speed_error``
     (``|episode_mean_velocity − command_velocity|``, m/s), ``episode_yaw_rate_error`` (rad/s,
     as the velocity error), ``episode_cost_of_transport`` (``E / (m g d)``, d the forward
-    distance; inf if d ≤ 0), ``episode_energy`` (J) and ``episode_time`` (s).
+    distance; inf if d ≤ 0), ``episode_energy`` (J), ``episode_time`` (s), and
+    ``episode_min_support_margin`` and ``episode_mean_support_margin`` (m, over the ZMP
+    sampled every 10 ms of the episode).
 
     ## Arguments
 

@@ -132,8 +132,11 @@ class QuadTrotEnv(NativeEnv):
       last step of a complete episode with ``f > C``, ``f − C``.
 
     Every step's ``info`` also has ``x_position`` (trunk centre x after the step, world frame,
-    m), ``x_velocity`` (its mean rate over the step, m/s), ``step_size`` (the l_s in use, m)
-    and ``diverged``. The terms telescope, so the **episode return is exactly minus the
+    m), ``x_velocity`` (its mean rate over the step, m/s), ``step_size`` (the l_s in use, m),
+    ``diverged``, and the ZMP of the ground reaction at the step's end: ``zmp_x``, ``zmp_y``,
+    ``zmp_z`` (on the support plane, world frame, m) and ``support_margin`` (its signed
+    distance to the support polygon of the touching contact points, m, positive inside; NaN
+    when nothing touches; ``docs/zmp.md``). The terms telescope, so the **episode return is exactly minus the
     episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
     thesis fitness itself (``min(f, C)``; the default ``C`` = 1e6 is ~400× the largest
@@ -164,7 +167,9 @@ class QuadTrotEnv(NativeEnv):
     At the end, ``info`` carries ``fitness`` (= −return), ``fitness_balance`` (f_B),
     ``fitness_energy`` (f_E), ``fitness_weighted`` (eq. 7.1), ``mean_velocity``,
     ``velocity_error``, ``cost_of_transport`` (P̄ / (m g V̄)), ``mean_power``,
-    ``target_velocity``, ``simulated_time``, ``fell`` and ``diverged``.
+    ``target_velocity``, ``simulated_time``, ``min_support_margin`` and
+    ``mean_support_margin`` (m, over the ZMP sampled every 10 ms of the episode), ``fell`` and
+    ``diverged``.
 
     ## Arguments
 
