@@ -134,22 +134,38 @@ class NativeEnv(gym.Env):
         self._seeded = False
 
     @property
+    def reset_options(self) -> dict[str, tuple[float, float, str]]:
+        """The keys ``reset(options=...)`` takes in this configuration, ``{name: (low, high,
+        unit)}`` (bounds inclusive)."""
+        return {
+            name: (low, high, unit)
+            for name, low, high, unit, refused in self._core.reset_options()
+            if refused is None
+        }
+
+    @property
     def config(self) -> dict[str, Any]:
         """The validated configuration (physical units), with the derived sizes and bounds."""
         return dict(self._config)
 
-    def _reset_core(self, seed: int | None) -> np.ndarray:
+    def _reset_core(self, seed: int | None, options: dict | None = None) -> np.ndarray:
         """Gymnasium's reset of the generator, then the core's: the Rust core owns the
         episode's randomness and is seeded from Gymnasium's generator (itself seeded by
         ``seed``, or from OS entropy the first time; the derivation of the vector batches
-        too). Returns the first observation (and renders it in ``"human"`` mode)."""
+        too). The core takes ``options`` (``self.reset_options`` lists them) for the episode
+        and refuses unknown keys and values out of range with ``ValueError`` before anything
+        changes. Returns the first observation (and renders it in ``"human"`` mode)."""
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options = {options!r} is invalid: expected None or a dict")
+        # Checked before Gymnasium's generator moves: a refused reset changes nothing.
+        self._core.check_reset_options(options)
         super().reset(seed=seed)
         with single_thread(self._title):
             if seed is not None or not self._seeded:
-                obs = self._core.reset(core_seed(self.np_random))
+                obs = self._core.reset(core_seed(self.np_random), options)
                 self._seeded = True
             else:
-                obs = self._core.reset(None)
+                obs = self._core.reset(None, options)
         if self.render_mode == "human":
             self.render()
         return obs
@@ -212,6 +228,7 @@ class NativeEnv(gym.Env):
             "np_random": self._np_random,
             "seeded": self._seeded,
             "record": self._core.episode_record(),
+            "options": dict(self._core.episode_options()),
         }
 
     def __setstate__(self, state):
@@ -221,4 +238,4 @@ class NativeEnv(gym.Env):
         self._np_random = state.get("np_random")
         self._seeded = state.get("seeded", False)
         if "record" in state:
-            self._core.replay(*state["record"])
+            self._core.replay(*state["record"], options=state.get("options"))

@@ -114,6 +114,11 @@ class NativeVectorEnv(VectorEnv):
         return dict(self._config)
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if options:
+            raise ValueError(
+                f"options = {options!r} is invalid: the native {self._env_id} batch takes no "
+                "reset options (a single env's reset takes them)"
+            )
         if isinstance(seed, (list, tuple)):
             if len(seed) != self.num_envs:
                 raise ValueError(f"seed has {len(seed)} entries: expected {self.num_envs}")
@@ -125,13 +130,22 @@ class NativeVectorEnv(VectorEnv):
         self._seeded = True
         with single_thread(f"this {self._env_id} batch"):
             obs = self._core.reset(seeds)
-        return obs, self._reset_info(obs)
+        return obs, self._with_privileged(self._reset_info(obs))
 
     def step(self, actions):
         a = check_actions(actions, self.action_space.shape, "actions")
         with single_thread(f"this {self._env_id} batch"):
             obs, rewards, terminated, truncated, terms, _ = self._core.step(a)
-        return obs, rewards, terminated, truncated, self._infos(terms, terminated | truncated)
+        infos = self._with_privileged(self._infos(terms, terminated | truncated))
+        return obs, rewards, terminated, truncated, infos
+
+    def _with_privileged(self, infos: dict[str, Any]) -> dict[str, Any]:
+        """``infos`` with ``privileged``, the (num_envs, privileged_dim) privileged vectors
+        of the sub-envs' current states, when the env makes them."""
+        privileged = self._core.privileged()
+        if privileged.shape[1]:
+            infos["privileged"] = privileged
+        return infos
 
     def step_infos(self, terms: np.ndarray) -> dict[str, Any]:
         """The per-step info arrays of the core's ``terms``."""

@@ -54,6 +54,14 @@ def open_loop_action(
     return np.asarray(a, dtype=np.float64)
 
 
+def privileged_space(config: dict[str, Any]) -> spaces.Box | None:
+    """The space of ``info["privileged"]`` for ``config`` (``privileged_obs=True``), or None:
+    unbounded (``±1e4`` as the observation's unbounded blocks) float64 of
+    ``config["privileged_dim"]`` components."""
+    n = config["privileged_dim"]
+    return spaces.Box(-1e4, 1e4, (n,), np.float64) if n else None
+
+
 def observation_table(config: dict[str, Any]) -> str:
     """The Markdown table of the observation blocks of ``config`` (index range, name, size)."""
     rows = ["| index | block | size |", "|---|---|---|"]
@@ -204,11 +212,34 @@ class QuadCPGEnv(NativeEnv):
             np.array(c["observation_low"]), np.array(c["observation_high"]), dtype=np.float64
         )
         self.observation_layout = [(name, int(n)) for name, n in c["observation_layout"]]
+        self.privileged_layout = [(name, int(n)) for name, n in c["privileged_layout"]]
+        self.privileged_space = privileged_space(c)
         self._set_interval(c["control_interval"])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs = self._reset_core(seed)
-        return obs, {"command_velocity": float(obs[0]), "command_yaw_rate": float(obs[1])}
+        """Gymnasium's reset; ``options`` may set ``command_velocity`` (m/s, [0, 1]),
+        ``command_yaw_rate`` (rad/s, [-1, 1]) — with the bits of an env made with that fixed
+        command — and, with a curriculum, ``terrain_level`` (integer in [0, L - 1]) for this
+        episode; other keys, values out of range and a level without a curriculum raise
+        ``ValueError``."""
+        obs = self._reset_core(seed, options)
+        info = {"command_velocity": float(obs[0]), "command_yaw_rate": float(obs[1])}
+        return obs, self._with_privileged(info)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        return obs, reward, terminated, truncated, self._with_privileged(info)
+
+    def _with_privileged(self, info: dict[str, Any]) -> dict[str, Any]:
+        privileged = self._core.privileged()
+        if privileged is not None:
+            info["privileged"] = privileged
+        return info
+
+    @property
+    def terrain_level(self) -> int:
+        """The episode's curriculum level (0 without a curriculum)."""
+        return int(self._core.level)
 
 
 #: ``inspect.signature(QuadCPGEnv)`` (and ``help``) lists every keyword with its default.

@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from quadgait_env import _core, spec
 from quadgait_env.envs.native_vector import NativeVectorEnv
-from quadgait_env.envs.quadcpg import make_config
+from quadgait_env.envs.quadcpg import make_config, privileged_space
 
 
 class QuadCPGVectorEnv(NativeVectorEnv):
@@ -24,8 +24,12 @@ class QuadCPGVectorEnv(NativeVectorEnv):
     episode's first observation. ``infos`` holds per-step arrays of the single env's keys
     (``reward_*`` weighted, summing to the reward exactly; ``fell`` and ``diverged`` as
     booleans) and, for sub-envs whose episode ended at this step, the ``episode_*`` summary
-    with its ``_episode_*`` mask. Sub-env ``i`` reset with ``seed + i`` gives the same bits
-    as a single env reset with ``seed + i``, on one thread or many.
+    with its ``_episode_*`` mask. With ``privileged_obs=True``, ``infos["privileged"]`` (after
+    every reset and step) holds the (N, privileged_dim) privileged vectors of the sub-envs'
+    current states (``single_privileged_space``, ``privileged_layout``), which the
+    observations never contain. The batch takes no reset options. Sub-env ``i`` reset with
+    ``seed + i`` gives the same bits as a single env reset with ``seed + i``, on one thread or
+    many.
     """
 
     _env_id = "QuadCPG-v0"
@@ -41,6 +45,8 @@ class QuadCPGVectorEnv(NativeVectorEnv):
             np.array(c["observation_low"]), np.array(c["observation_high"]), dtype=np.float64
         )
         self.observation_layout = [(name, int(n)) for name, n in c["observation_layout"]]
+        self.privileged_layout = [(name, int(n)) for name, n in c["privileged_layout"]]
+        self.single_privileged_space = privileged_space(c)
         return c["episode_steps"]
 
     def _reset_info(self, obs: np.ndarray) -> dict[str, Any]:

@@ -220,7 +220,10 @@ class QuadTrotEnv(NativeEnv):
         self._set_interval(self._config["decision_steps"] * self._config["dt"])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs = self._reset_core(seed)
+        """Gymnasium's reset; ``options={"target_velocity": v}`` (m/s, in [0, 1]) commands
+        ``v`` for this episode, with the bits of an env made with ``target_velocity=v``;
+        other keys raise ``ValueError``."""
+        obs = self._reset_core(seed, options)
         return obs, {"target_velocity": float(obs[0])}
 
 

@@ -425,6 +425,57 @@ impl TerrainSpec {
         }
     }
 
+    /// Builds the terrain of `self` on `extent` with its magnitude — the RMS height of
+    /// `Rough`, the inclination of `Slope`, the riser height of `Steps` — scaled at each
+    /// sample by `grade(y) ∈ [0, 1]`, a function of world y (m): bands of ground of one kind
+    /// and growing difficulty side by side (the terrain curriculum's levels). `grade ≡ 1`
+    /// gives [`TerrainSpec::build`]'s heights; [`TerrainSpec::Flat`] gives the plane.
+    pub fn build_graded(
+        &self,
+        extent: &GridExtent,
+        grade: impl Fn(f64) -> f64,
+    ) -> Result<Terrain, Error> {
+        self.validate(extent)?;
+        let (nx, ny) = extent.samples()?;
+        let d = extent.spacing;
+        let at = |i: usize, j: usize| (extent.x[0] + i as f64 * d, extent.y[0] + j as f64 * d);
+        let mut h = match *self {
+            TerrainSpec::Flat => return Ok(Terrain::Plane),
+            TerrainSpec::Rough {
+                rms,
+                correlation,
+                seed,
+            } => {
+                let mut h = rough_samples(nx, ny, d, correlation, seed);
+                h.iter_mut().for_each(|z| *z *= rms);
+                h
+            }
+            _ => vec![0.0; nx * ny],
+        };
+        for j in 0..ny {
+            let g = grade(at(0, j).1).clamp(0.0, 1.0);
+            for i in 0..nx {
+                let x = at(i, j).0;
+                let z = &mut h[j * nx + i];
+                *z = match *self {
+                    TerrainSpec::Slope { angle, start } => (g * angle).tan() * (x - start).max(0.0),
+                    TerrainSpec::Steps { height, run, start } if x >= start => {
+                        g * height * (((x - start) / run).floor() + 1.0)
+                    }
+                    TerrainSpec::Rough { .. } => *z * g,
+                    _ => 0.0,
+                };
+            }
+        }
+        Ok(Terrain::Field(Arc::new(HeightField::new(
+            [extent.x[0], extent.y[0]],
+            d,
+            nx,
+            ny,
+            h,
+        )?)))
+    }
+
     /// Builds the terrain on `extent` ([`TerrainSpec::Flat`] gives [`Terrain::Plane`]).
     pub fn build(&self, extent: &GridExtent) -> Result<Terrain, Error> {
         self.validate(extent)?;

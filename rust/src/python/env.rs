@@ -17,7 +17,10 @@ use crate::physics::model::Model;
 use crate::physics::state::{Data, State};
 use crate::python::convert::{finite_vector_arg, to_py_err};
 use crate::render::{Camera, Renderer};
-use crate::task::common::{Batch, Env, EpisodeRecord, Keyword, Kind, Units, Value};
+use crate::task::common::{
+    read_options, Batch, Env, EpisodeOptions, EpisodeRecord, Keyword, Kind, ResetOption, Units,
+    Value,
+};
 use crate::task::quadtrot::{
     self, QuadTrotBatch, QuadTrotConfig, QuadTrotEnv, QuadTrotStep, QuadTrotSummary, STEP_INFO_KEYS,
 };
@@ -95,21 +98,55 @@ pub fn add_summary(d: &Bound<'_, PyDict>, s: &QuadTrotSummary) -> PyResult<()> {
     Ok(())
 }
 
-/// A handle's `reset`: the env reset with `seed` (or continuing its generator), its
-/// observation written into `obs` and returned. Shared by the `QuadTrot-v0` and `QuadCPG-v0`
-/// handles.
+/// The options dict of Gymnasium's `reset(options=...)` as `(name, value)` pairs, read
+/// against `table` (the env's [`Env::reset_options`]): `ValueError` for a key that is not a
+/// string or not in `table` (listing the allowed ones), a value that is not a real number
+/// (booleans included), or one [`read_options`] refuses.
+pub(crate) fn episode_options(
+    options: Option<&Bound<'_, PyDict>>,
+    table: &[ResetOption],
+) -> PyResult<EpisodeOptions> {
+    let mut given = Vec::new();
+    for (key, item) in options.into_iter().flat_map(|d| d.iter()) {
+        let name: String = key.extract().map_err(|_| {
+            PyValueError::new_err(format!("options key {key} is invalid: expected a string"))
+        })?;
+        if !table.iter().any(|o| o.name == name) {
+            // read_options names the allowed keys.
+            given.push((name, f64::NAN));
+            break;
+        }
+        let bad = || {
+            PyValueError::new_err(format!(
+                "options[{name:?}] = {item} is invalid: expected a real number"
+            ))
+        };
+        if item.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(bad());
+        }
+        let value: f64 = item.extract().map_err(|_| bad())?;
+        given.push((name, value));
+    }
+    read_options(table, &given).map_err(to_py_err)
+}
+
+/// A handle's `reset`: the `options` checked ([`episode_options`]; on error nothing changes),
+/// then the env reset with `seed` (or continuing its generator) taking them, its observation
+/// written into `obs` and returned. Shared by the `QuadTrot-v0` and `QuadCPG-v0` handles.
 pub(crate) fn reset_env<'py, E: Env>(
     py: Python<'py>,
     env: &mut E,
     obs: &mut [f64],
     seed: Option<u64>,
-) -> Bound<'py, PyArray1<f64>> {
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    env.robot_mut().next_options = episode_options(options, &env.reset_options())?;
     match seed {
         Some(s) => env.reset(s),
         None => env.reset_with_rng(),
     }
     env.observation(obs);
-    PyArray1::from_slice(py, obs)
+    Ok(PyArray1::from_slice(py, obs))
 }
 
 /// The core of a handle's `step`: `action` read as [`Env::action_dim`] finite numbers
@@ -176,14 +213,53 @@ macro_rules! env_handle_methods {
                 })
             }
 
-            /// Resets with `seed` (or continuing the generator) and returns the observation.
-            #[pyo3(signature = (seed=None))]
+            /// Resets with `seed` (or continuing the generator), the episode taking
+            /// `options` (Gymnasium's `reset(options=...)`, `reset_options` lists them), and
+            /// returns the observation.
+            #[pyo3(signature = (seed=None, options=None))]
             fn reset<'py>(
                 &mut self,
                 py: Python<'py>,
                 seed: Option<u64>,
-            ) -> Bound<'py, PyArray1<f64>> {
-                reset_env(py, &mut self.inner, &mut self.obs, seed)
+                options: Option<&Bound<'py, PyDict>>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                reset_env(py, &mut self.inner, &mut self.obs, seed, options)
+            }
+
+            /// Checks `options` as `reset` would (`ValueError` if it refuses them), changing
+            /// nothing.
+            #[pyo3(signature = (options=None))]
+            fn check_reset_options(&self, options: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+                episode_options(options, &self.inner.reset_options()).map(|_| ())
+            }
+
+            /// The options `reset` takes: `[(name, low, high, unit, refused)]`, `refused`
+            /// the reason this configuration refuses the option, or None.
+            fn reset_options(&self) -> Vec<(&'static str, f64, f64, &'static str, Option<&'static str>)> {
+                self.inner
+                    .reset_options()
+                    .into_iter()
+                    .map(|o| (o.name, o.low, o.high, o.unit, o.refused))
+                    .collect()
+            }
+
+            /// What the episode's reset took as given instead of drawing (its options and
+            /// curriculum level), `{name: value}` (for pickling, with `episode_record`).
+            fn episode_options(&self) -> Vec<(&'static str, f64)> {
+                crate::task::common::option_values(
+                    &self.inner.reset_options(),
+                    &self.inner.robot().options,
+                )
+            }
+
+            /// The privileged vector of the current state (`None` when the env makes none).
+            fn privileged<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+                let n = self.inner.privileged_dim();
+                (n > 0).then(|| {
+                    let mut out = vec![0.0; n];
+                    self.inner.privileged(&mut out);
+                    PyArray1::from_vec(py, out)
+                })
             }
 
             /// One env step (a decision of `QuadTrot-v0`, a control step of `QuadCPG-v0`):
@@ -256,7 +332,9 @@ macro_rules! env_handle_methods {
                 record_tuple(&self.inner.episode_record())
             }
 
-            /// Rebuilds the episode of `episode_record` (a handle of the same configuration).
+            /// Rebuilds the episode of `episode_record` and `episode_options` (a handle of
+            /// the same configuration).
+            #[pyo3(signature = (seed, stream, word_pos, actions, options=None))]
             fn replay(
                 &mut self,
                 py: Python<'_>,
@@ -264,8 +342,10 @@ macro_rules! env_handle_methods {
                 stream: u64,
                 word_pos: (u64, u64),
                 actions: Vec<f64>,
+                options: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<()> {
-                let record = record_from_tuple(seed, stream, word_pos, actions)?;
+                let mut record = record_from_tuple(seed, stream, word_pos, actions)?;
+                record.options = episode_options(options, &self.inner.reset_options())?;
                 let inner = &mut self.inner;
                 py.detach(|| inner.replay(&record)).map_err(to_py_err)?;
                 self.inner.observation(&mut self.obs);
@@ -360,6 +440,13 @@ macro_rules! batch_handle_methods {
                 ))
             }
 
+            /// The privileged vectors of the last reset or step, `(n, privileged_dim)` (no
+            /// columns when the env makes none).
+            fn privileged<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                let (n, p) = (self.inner.len(), self.inner.privileged_dim());
+                PyArray1::from_slice(py, &self.inner.privileged).reshape([n, p])
+            }
+
             /// Same-step reset of the sub-envs whose episode just ended: `(obs,
             /// reset_mask)`.
             #[allow(clippy::type_complexity)]
@@ -443,6 +530,7 @@ pub(crate) fn record_from_tuple(
         word_pos: ((word_pos.0 as u128) << 64) | word_pos.1 as u128,
         actions,
         units: Units::Normalized,
+        options: EpisodeOptions::default(),
     })
 }
 

@@ -12,8 +12,8 @@ use pyo3::types::PyDict;
 
 use crate::python::convert::to_py_err;
 use crate::python::env::{
-    batch_actions, batch_handle_methods, env_handle_methods, keyword_values, observations,
-    record_from_tuple, record_tuple, render_frame, reset_env, step_env,
+    batch_actions, batch_handle_methods, env_handle_methods, episode_options, keyword_values,
+    observations, record_from_tuple, record_tuple, render_frame, reset_env, step_env,
 };
 use crate::python::spec::keyword_list;
 use crate::render::Renderer;
@@ -38,8 +38,9 @@ fn add_summary(d: &Bound<'_, PyDict>, s: &QuadCpgSummary) -> PyResult<()> {
 
 /// Validates `QuadCPG-v0` keywords and returns the derived values: `control_steps`,
 /// `episode_steps`, `control_interval` (s), `action_dim`, `observation_dim`,
-/// `observation_layout` [(name, size)], `observation_low`, `observation_high`, and the reward
-/// bounds `r_min`, `r_max` of a control step.
+/// `observation_layout` [(name, size)], `observation_low`, `observation_high`,
+/// `privileged_dim` and `privileged_layout` [(name, size)] (0 and empty without
+/// `privileged_obs`), and the reward bounds `r_min`, `r_max` of a control step.
 #[pyfunction]
 fn quadcpg_check_config<'py>(
     py: Python<'py>,
@@ -56,6 +57,8 @@ fn quadcpg_check_config<'py>(
     let (low, high) = quadcpg::observation_bounds(&c);
     d.set_item("observation_low", low)?;
     d.set_item("observation_high", high)?;
+    d.set_item("privileged_dim", quadcpg::privileged_dim(&c))?;
+    d.set_item("privileged_layout", quadcpg::privileged_layout(&c))?;
     let (r_min, r_max) = c.weights.bounds(c.control_interval());
     d.set_item("r_min", r_min)?;
     d.set_item("r_max", r_max)?;
@@ -118,7 +121,13 @@ env_handle_methods!(
     config = config_from_dict,
     info = step_info,
     summary = add_summary_and_fell,
-    {}
+    {
+        /// The episode's curriculum level (0 without a curriculum).
+        #[getter]
+        fn level(&self) -> usize {
+            self.inner.level()
+        }
+    }
 );
 
 /// N `QuadCPG-v0` environments stepped in parallel in Rust with the GIL released (see

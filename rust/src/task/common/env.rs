@@ -21,6 +21,7 @@ use crate::physics::model::{Model, ModelParams};
 use crate::physics::state::{Data, State};
 use crate::physics::terrain::TerrainSpec;
 
+use super::options::ResetOption;
 use super::robot::Robot;
 use super::units::Units;
 
@@ -96,6 +97,19 @@ pub trait Env: Clone + Send + Sync + Sized {
 
     /// Writes the observation into `out` ([`Env::observation_dim`] entries).
     fn observation(&self, out: &mut [f64]);
+
+    /// Components of the privileged observation, the state an asymmetric critic may see and
+    /// the policy must not (0: the env produces none).
+    fn privileged_dim(&self) -> usize {
+        0
+    }
+
+    /// Writes the privileged observation into `out` ([`Env::privileged_dim`] entries).
+    fn privileged(&self, _out: &mut [f64]) {}
+
+    /// The options Gymnasium's `reset(options=...)` takes in this configuration (read by
+    /// [`crate::task::common::read_options`] into [`Robot::next_options`]).
+    fn reset_options(&self) -> Vec<ResetOption>;
 
     /// The episode summary so far (final once the episode ended).
     fn summary(&self) -> Self::Summary;

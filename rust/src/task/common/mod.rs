@@ -9,6 +9,7 @@ mod env;
 mod evaluate;
 mod keyword;
 mod lanes;
+mod options;
 mod perturbation_keywords;
 mod physics_keywords;
 mod robot;
@@ -22,6 +23,7 @@ pub use evaluate::{evaluate_groups, evaluate_lanes, Episode, EpisodeGroup};
 pub(crate) use keyword::{concat, count_of, flag, float, numeric, pair, KeywordValues};
 pub use keyword::{find, Keyword, KeywordDefault, Kind, Value};
 pub use lanes::{step_envs, LaneCache};
+pub use options::{option_values, read_options, EpisodeOptions, OptionField, ResetOption};
 pub(crate) use perturbation_keywords::perturbations;
 pub use perturbation_keywords::{Perturbations, PERTURBATION_KEYWORDS, TERRAINS};
 pub use physics_keywords::{

@@ -20,6 +20,7 @@ use crate::physics::perturb::{PushSchedule, Pusher, Randomization};
 use crate::physics::state::{Data, State};
 use crate::physics::step::Controls;
 
+use super::options::EpisodeOptions;
 use super::units::Units;
 
 /// Magnitude bound of the observation components that have no physical bound (trunk
@@ -43,6 +44,8 @@ pub struct EpisodeRecord {
     pub actions: Vec<f64>,
     /// Their units (one per episode: the units of its last step).
     pub units: Units,
+    /// What the episode's reset set instead of drawing (and its curriculum level).
+    pub options: EpisodeOptions,
 }
 
 /// What a robot's episodes switch on.
@@ -89,6 +92,13 @@ pub struct Robot {
     pub actions: Vec<f64>,
     /// Physics steps left in the decision in progress (0: its physics is over).
     pub remaining: usize,
+    /// The options of the episode in progress (recorded with it).
+    pub options: EpisodeOptions,
+    /// The options the next [`Robot::start`] takes (then cleared: options last one episode).
+    pub next_options: EpisodeOptions,
+    /// World (x, y) offset of the standing pose at [`Robot::start`], m (the curriculum
+    /// level's band of ground; default 0).
+    pub start_offset: [f64; 2],
     switches: Switches,
 }
 
@@ -116,14 +126,19 @@ impl Robot {
             episode_rng: ChaCha8Rng::seed_from_u64(0),
             actions: Vec::new(),
             remaining: 0,
+            options: EpisodeOptions::default(),
+            next_options: EpisodeOptions::default(),
+            start_offset: [0.0; 2],
             switches,
         }
     }
 
     /// Starts an episode from the generator as it is: the standing pose
     /// ([`crate::gait::pose::standing_state`]) of the `cpg`'s stance height and foot spread
-    /// plus uniform joint-angle noise of half-width `reset_noise` (rad), then `draw_commands`
-    /// (the task's commanded values, from the same generator, returned), then — if
+    /// plus uniform joint-angle noise of half-width `reset_noise` (rad), moved by
+    /// [`Robot::start_offset`], then `draw_commands`
+    /// (the task's commanded values, from the same generator, given the episode's options
+    /// [`Robot::next_options`], which it takes; returned), then — if
     /// `randomization` is on — a fresh model drawn around `base_model.params` on its terrain,
     /// the pose placed on the ground of the model ([`crate::physics::contact::place_on_ground`])
     /// and the first push of the schedule `push` drawn. The walker restarts with `cpg` and
@@ -136,10 +151,11 @@ impl Robot {
         reset_noise: f64,
         randomization: &Randomization,
         push: PushSchedule,
-        draw_commands: impl FnOnce(&mut ChaCha8Rng) -> T,
+        draw_commands: impl FnOnce(&mut ChaCha8Rng, &EpisodeOptions) -> T,
     ) -> T {
         self.episode_rng = self.rng.clone();
         self.actions.clear();
+        self.options = std::mem::take(&mut self.next_options);
         let rng = &mut self.rng;
         let mut state =
             crate::gait::pose::standing_state(&self.base_model, cpg.stance_height, cpg.foot_spread)
@@ -149,7 +165,11 @@ impl Robot {
                 *q += rng.random_range(-reset_noise..=reset_noise);
             }
         }
-        let commands = draw_commands(rng);
+        if self.start_offset != [0.0; 2] {
+            state.base_position.x += self.start_offset[0];
+            state.base_position.y += self.start_offset[1];
+        }
+        let commands = draw_commands(rng, &self.options);
         if randomization.is_on() {
             let p = randomization.sample(&self.base_model.params, rng);
             let drawn = Model::new(p).expect("validated randomisation ranges");
@@ -182,12 +202,13 @@ impl Robot {
             word_pos: self.episode_rng.get_word_pos(),
             actions: self.actions.clone(),
             units,
+            options: self.options,
         }
     }
 
     /// The first part of a replay of `record` by an env of `dim` action components: the
-    /// generator set to the record's; the env then starts an episode continuing it and
-    /// applies the record's actions.
+    /// generator and the next episode's options set to the record's; the env then starts an
+    /// episode continuing it and applies the record's actions.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `record.actions` when their number is not a
@@ -204,6 +225,7 @@ impl Robot {
         rng.set_stream(record.stream);
         rng.set_word_pos(record.word_pos);
         self.rng = rng;
+        self.next_options = record.options;
         Ok(())
     }
 

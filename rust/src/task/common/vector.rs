@@ -48,8 +48,12 @@ pub struct Batch<E: Env> {
     /// One lane group per chunk of [`Backend::width`] sub-envs.
     lanes: Vec<LaneCache>,
     obs_dim: usize,
+    privileged_dim: usize,
     /// Observations, row-major (n, observation_dim).
     pub observations: Vec<f64>,
+    /// Privileged vectors ([`Env::privileged`]), row-major (n, privileged_dim), written
+    /// with the observations (empty when the env makes none).
+    pub privileged: Vec<f64>,
     /// Per-sub-env step results of the last call.
     pub results: Vec<E::Step>,
     /// Per-sub-env episode summaries, valid where the episode just ended.
@@ -80,6 +84,7 @@ impl<E: Env> Batch<E> {
         }
         let summary = env.summary();
         let obs_dim = env.observation_dim();
+        let privileged_dim = env.privileged_dim();
         let envs = (0..n)
             .map(|i| {
                 let mut e = env.clone();
@@ -94,7 +99,9 @@ impl<E: Env> Batch<E> {
             backend: crate::physics::lanes::backend()?,
             lanes: Vec::new(),
             obs_dim,
+            privileged_dim,
             observations: vec![0.0; n * obs_dim],
+            privileged: vec![0.0; n * privileged_dim],
             results: vec![initial; n],
             summaries: vec![summary; n],
             was_reset: vec![false; n],
@@ -128,6 +135,18 @@ impl<E: Env> Batch<E> {
         self.obs_dim
     }
 
+    /// Privileged components per sub-env (0: none).
+    pub fn privileged_dim(&self) -> usize {
+        self.privileged_dim
+    }
+
+    /// Writes sub-env `i`'s privileged vector into its row of [`Batch::privileged`].
+    fn write_privileged(env: &E, row: usize, p: usize, privileged: &mut [f64]) {
+        if p > 0 {
+            env.privileged(&mut privileged[row * p..(row + 1) * p]);
+        }
+    }
+
     /// Action components per sub-env.
     pub fn action_dim(&self) -> usize {
         self.envs[0].action_dim()
@@ -159,6 +178,10 @@ impl<E: Env> Batch<E> {
                     env.observation(o);
                 })
         });
+        let p = self.privileged_dim;
+        for (i, env) in self.envs.iter().enumerate() {
+            Self::write_privileged(env, i, p, &mut self.privileged);
+        }
         self.pending_reset.iter_mut().for_each(|p| *p = false);
         Ok(())
     }
@@ -173,6 +196,7 @@ impl<E: Env> Batch<E> {
             if self.pending_reset[i] {
                 env.reset_with_rng();
                 env.observation(&mut self.observations[i * d..(i + 1) * d]);
+                Self::write_privileged(env, i, self.privileged_dim, &mut self.privileged);
                 self.pending_reset[i] = false;
             }
         }
@@ -198,6 +222,15 @@ impl<E: Env> Batch<E> {
         self.lanes.resize_with(n.div_ceil(w), LaneCache::default);
         let lanes = &mut self.lanes;
         let obs = &mut self.observations;
+        let pdim = self.privileged_dim;
+        // One row per sub-env even without privileged vectors (empty chunks would not zip).
+        let mut unused = Vec::new();
+        let (privileged, p_row) = if pdim > 0 {
+            (&mut self.privileged, pdim)
+        } else {
+            unused.resize(n, 0.0);
+            (&mut unused, 1)
+        };
         let results = &mut self.results;
         let summaries = &mut self.summaries;
         let was_reset = &mut self.was_reset;
@@ -212,7 +245,8 @@ impl<E: Env> Batch<E> {
                 .zip(was_reset.par_chunks_mut(w))
                 .zip(pending.par_chunks_mut(w))
                 .zip(lanes.par_iter_mut())
-                .try_for_each(|(((((((envs, o), a), r), s), reset), p), cache)| {
+                .zip(privileged.par_chunks_mut(p_row * w))
+                .try_for_each(|((((((((envs, o), a), r), s), reset), p), cache), pv)| {
                     let mut stepping = Vec::with_capacity(envs.len());
                     let mut index = Vec::with_capacity(envs.len());
                     for (k, env) in envs.iter_mut().enumerate() {
@@ -238,6 +272,7 @@ impl<E: Env> Batch<E> {
                     }
                     for (k, env) in envs.iter().enumerate() {
                         env.observation(&mut o[k * d..(k + 1) * d]);
+                        Self::write_privileged(env, k, pdim, pv);
                     }
                     Ok(())
                 })

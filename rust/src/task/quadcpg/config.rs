@@ -10,6 +10,8 @@ use crate::task::common::{
     count_of, gait_defaults, model_keywords, perturbations, KeywordValues, Value,
 };
 
+use super::curriculum::Curriculum;
+use super::height_scan::ScanGrid;
 use super::reward::RewardWeights;
 use super::spec::{keyword, KEYWORDS, MAX_FREQUENCY};
 
@@ -57,6 +59,15 @@ pub struct QuadCpgConfig {
     pub virtual_aid: bool,
     /// Whether the observation ends with base linear velocity and trunk height.
     pub privileged_observation: bool,
+    /// Whether the observation ends with the height scan of `scan`.
+    pub height_scan: bool,
+    /// The height scan's grid (of the observation's and the privileged vector's scans).
+    pub scan: ScanGrid,
+    /// Whether the env produces the privileged vector for an asymmetric critic
+    /// ([`crate::task::quadcpg::privileged_layout`]).
+    pub privileged_obs: bool,
+    /// The curricula (`None`: both off).
+    pub curriculum: Option<Curriculum>,
     /// Half-width of the uniform joint-angle noise at reset, rad.
     pub reset_noise: f64,
     /// Fallen when |roll| or |pitch| exceeds this, rad.
@@ -94,6 +105,10 @@ impl Default for QuadCpgConfig {
             tracking_window: 1.0,
             virtual_aid: false,
             privileged_observation: false,
+            height_scan: false,
+            scan: ScanGrid::DEFAULT,
+            privileged_obs: false,
+            curriculum: None,
             reset_noise: 0.01,
             fall_tilt: 0.5,
             fall_height: 0.25,
@@ -186,6 +201,33 @@ impl QuadCpgConfig {
             check_range(name, value, low, high)?;
         }
         self.terrain.validate(&GridExtent::default())?;
+        let ScanGrid { nx, ny, spacing } = self.scan;
+        for (name, n) in [("height_scan_nx", nx), ("height_scan_ny", ny)] {
+            let (low, high) = range_of(name);
+            check_range(name, n as f64, low, high)?;
+        }
+        let (low, high) = range_of("height_scan_spacing");
+        check_range("height_scan_spacing", spacing, low, high)?;
+        if let Some(c) = &self.curriculum {
+            let (low, high) = range_of("curriculum_levels");
+            check_range("curriculum_levels", c.levels as f64, low, high)?;
+            if c.terrain && self.terrain == TerrainSpec::Flat {
+                return Err(Error::invalid(
+                    "terrain_curriculum",
+                    true,
+                    "terrain rough, slope or steps with it (the kind and the top level's \
+                     magnitude: terrain_rms, terrain_angle or terrain_step_height)",
+                ));
+            }
+            let ((lo, hi), (f_lo, f_hi)) = (c.command_start, self.command_velocity);
+            if c.command && !(f_lo <= lo && lo <= hi && hi <= f_hi) {
+                return Err(Error::invalid(
+                    "command_curriculum_start",
+                    format!("({lo}, {hi})"),
+                    &format!("a range (low <= high) within command_velocity ({f_lo}, {f_hi}) m/s"),
+                ));
+            }
+        }
         self.push.validate()?;
         self.randomization.validate(&self.model)?;
         let (low, high) = range_of("observation_noise");
@@ -193,9 +235,14 @@ impl QuadCpgConfig {
         Ok(())
     }
 
-    /// The model of `model` on the configured terrain.
+    /// The model of `model` on the configured terrain (with the terrain curriculum, every
+    /// level's band of it: [`Curriculum::grade`]).
     pub fn build_model(&self) -> Result<Model, Error> {
-        Ok(Model::new(self.model)?.with_terrain(self.terrain.build(&GridExtent::default())?))
+        let terrain = match self.curriculum.filter(|c| c.terrain) {
+            Some(c) => self.terrain.build_graded(&c.extent(), |y| c.grade(y))?,
+            None => self.terrain.build(&GridExtent::default())?,
+        };
+        Ok(Model::new(self.model)?.with_terrain(terrain))
     }
 }
 
@@ -245,6 +292,35 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
         ));
     }
 
+    let integer = |name: &str| -> Result<usize, Error> {
+        let x = num(name)?;
+        if x.fract() != 0.0 {
+            let k = keyword(name).expect("a listed keyword");
+            return Err(Error::invalid(
+                name,
+                x,
+                &format!("an integer in [{}, {}]", k.low, k.high),
+            ));
+        }
+        Ok(x as usize)
+    };
+    let scan = ScanGrid {
+        nx: integer("height_scan_nx")?,
+        ny: integer("height_scan_ny")?,
+        spacing: num("height_scan_spacing")?,
+    };
+    let (terrain_curriculum, command_curriculum) = (
+        boolean("terrain_curriculum")?,
+        boolean("command_curriculum")?,
+    );
+    let levels = integer("curriculum_levels")?;
+    let curriculum = (terrain_curriculum || command_curriculum).then_some(Curriculum {
+        levels,
+        terrain: terrain_curriculum,
+        command: command_curriculum,
+        command_start: range("command_curriculum_start")?,
+    });
+
     let (mut model, reading) = model_keywords(ModelParams::default(), &g)?;
     let world = perturbations(&mut model, &g)?;
 
@@ -276,6 +352,10 @@ pub fn build_config(values: &[(String, Value)]) -> Result<QuadCpgConfig, Error> 
         tracking_window: num("tracking_window")?,
         virtual_aid: boolean("virtual_aid")?,
         privileged_observation: boolean("privileged_observation")?,
+        height_scan: boolean("height_scan")?,
+        scan,
+        privileged_obs: boolean("privileged_obs")?,
+        curriculum,
         reset_noise: num("reset_noise")?,
         fall_tilt: num("fall_tilt")?,
         fall_height: num("fall_height")?,

@@ -9,6 +9,9 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
 use crate::error::Error;
 use crate::gait::closed_loop::{FallCriterion, Walker};
 use crate::gait::cpg::LegModulation;
@@ -18,14 +21,18 @@ use crate::physics::model::{Model, ModelParams};
 use crate::physics::state::State;
 use crate::physics::terrain::TerrainSpec;
 use crate::task::common::{
-    check_model, check_step, draw_in, Env, EpisodeRecord, Robot, Switches, Units,
+    check_model, check_step, draw_in, Env, EpisodeRecord, OptionField, ResetOption, Robot,
+    Switches, Units,
 };
 
 use super::action::decode;
 use super::config::QuadCpgConfig;
-use super::observation::{noisy, observation_dim, write_observation};
+use super::observation::{
+    noisy, observation_dim, privileged_dim, write_observation, write_privileged,
+};
 use super::outcome::{Command, QuadCpgStep, QuadCpgSummary};
 use super::reward::{balance_integrand, terms, StepMeasure};
+use super::spec::{COMMAND_VELOCITY_RANGE, COMMAND_YAW_RATE_RANGE};
 
 /// Velocities over the tracking window.
 struct Window {
@@ -58,6 +65,8 @@ pub struct QuadCpgEnv {
     origin: [f64; 2],
     /// The control step in progress ([`Env::begin_step`] to [`Env::finish_step`]).
     decision: ControlStep,
+    /// The curriculum level of the episode (0 without a curriculum).
+    level: usize,
 }
 
 /// What a control step in progress has measured so far.
@@ -87,6 +96,12 @@ impl QuadCpgEnv {
     /// The episode's commands.
     pub fn command(&self) -> Command {
         self.command
+    }
+
+    /// The curriculum level of the episode, 0 (easiest) to `curriculum_levels − 1` (0
+    /// without a curriculum).
+    pub fn level(&self) -> usize {
+        self.level
     }
 
     /// The last action, clipped to [−1, 1] (zeros after a reset).
@@ -204,6 +219,7 @@ impl Env for QuadCpgEnv {
             yaw_rate_error: 0.0,
             origin: [0.0; 2],
             decision: NO_STEP,
+            level: 0,
             config,
         };
         env.reset(0);
@@ -222,22 +238,61 @@ impl Env for QuadCpgEnv {
         &mut self.robot
     }
 
-    /// Starts an episode continuing the current generator: standing pose with joint noise,
-    /// then the commanded velocity and yaw rate (uniform in their ranges, in that order),
-    /// randomisation and pushes ([`Robot::start`]); the CPG starts as in
-    /// `QuadTrot-v0` (unlocked phases, zero amplitudes) modulated by the zero action.
+    /// Starts an episode with a generator seeded by `seed`; the curriculum starts afresh at
+    /// level 0 (the same seed gives the same episode, whatever came before).
+    fn reset(&mut self, seed: u64) {
+        self.robot.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.level = 0;
+        // No episode before this one for the curriculum's rule.
+        self.done = false;
+        self.reset_with_rng();
+    }
+
+    /// Starts an episode continuing the current generator: the curriculum level (the
+    /// episode's `terrain_level` option; else, after an episode that ended, the level
+    /// [`crate::task::quadcpg::Curriculum::next_level`] gives; else the level so far), the
+    /// standing pose with joint noise (on the level's band of ground with the terrain
+    /// curriculum), then the commanded velocity and yaw rate (uniform in their ranges — the
+    /// velocity's the level's with the command curriculum — in that order, each given by the
+    /// episode's option instead, drawing nothing, as a fixed range does), randomisation and
+    /// pushes ([`Robot::start`]); the CPG starts as in `QuadTrot-v0` (unlocked phases, zero
+    /// amplitudes) modulated by the zero action.
     fn reset_with_rng(&mut self) {
         let c = self.config.clone();
+        let mut velocity_range = c.command_velocity;
+        if let Some(cur) = c.curriculum {
+            let level = match self.robot.next_options.level {
+                Some(level) => level,
+                None if self.done && self.steps > 0 => cur.next_level(
+                    self.level,
+                    self.distance,
+                    self.command.velocity,
+                    c.episode_duration(),
+                    self.fell,
+                ),
+                None => self.level,
+            };
+            self.level = level;
+            self.robot.next_options.level = Some(level);
+            if cur.terrain {
+                self.robot.start_offset = [0.0, cur.band_centre(level)];
+            }
+            velocity_range = cur.command_range(level, c.command_velocity);
+        }
         self.command = self.robot.start(
             (c.cpg, c.gait),
             c.reset_noise,
             &c.randomization,
             c.push,
-            |rng| {
-                let velocity = draw_in(rng, c.command_velocity);
+            |rng, options| {
+                let velocity = options
+                    .velocity
+                    .unwrap_or_else(|| draw_in(rng, velocity_range));
                 Command {
                     velocity,
-                    yaw_rate: draw_in(rng, c.command_yaw_rate),
+                    yaw_rate: options
+                        .yaw_rate
+                        .unwrap_or_else(|| draw_in(rng, c.command_yaw_rate)),
                 }
             },
         );
@@ -416,6 +471,49 @@ impl Env for QuadCpgEnv {
 
     fn observation_dim(&self) -> usize {
         observation_dim(&self.config)
+    }
+
+    /// `command_velocity` (m/s) and `command_yaw_rate` (rad/s) within the keywords' ranges,
+    /// and `terrain_level` in [0, L − 1] where a curriculum is on (refused otherwise).
+    fn reset_options(&self) -> Vec<ResetOption> {
+        let levels = self.config.curriculum.map_or(1, |c| c.levels);
+        vec![
+            ResetOption {
+                name: "command_velocity",
+                field: OptionField::Velocity,
+                low: COMMAND_VELOCITY_RANGE.0,
+                high: COMMAND_VELOCITY_RANGE.1,
+                unit: "m/s",
+                refused: None,
+            },
+            ResetOption {
+                name: "command_yaw_rate",
+                field: OptionField::YawRate,
+                low: COMMAND_YAW_RATE_RANGE.0,
+                high: COMMAND_YAW_RATE_RANGE.1,
+                unit: "rad/s",
+                refused: None,
+            },
+            ResetOption {
+                name: "terrain_level",
+                field: OptionField::Level,
+                low: 0.0,
+                high: (levels - 1) as f64,
+                unit: "-",
+                refused: self.config.curriculum.is_none().then_some(
+                    "no level: it needs terrain_curriculum=True or command_curriculum=True",
+                ),
+            },
+        ]
+    }
+
+    fn privileged_dim(&self) -> usize {
+        privileged_dim(&self.config)
+    }
+
+    /// The privileged vector of [`write_privileged`].
+    fn privileged(&self, out: &mut [f64]) {
+        write_privileged(out, &self.config, &self.robot);
     }
 
     /// The observation of [`write_observation`].

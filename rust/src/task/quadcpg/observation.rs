@@ -15,15 +15,30 @@
 //! | `previous_action` | 12 or 24 | the last action, clipped to [−1, 1] (0 after a reset) |
 //! | `base_linear_velocity` | 3 | privileged only: trunk frame, m/s |
 //! | `trunk_height` | 1 | privileged only: trunk centre above the ground under it, m |
+//! | `height_scan` | nx · ny | `height_scan` only: trunk height minus terrain height, m ([`crate::task::quadcpg::ScanGrid`]) |
 //!
 //! Legs are in the order FL, FR, HL, HR. Observation noise (Gaussian, `observation_noise` in
 //! each block's units, drawn per control step) is added to the sensed blocks — roll/pitch,
-//! angular velocity, joint angles and rates, and the privileged blocks — and kept inside the
-//! bounds. Unbounded quantities are clamped to ±[`OBS_LIMIT`].
+//! angular velocity, joint angles and rates, the `privileged_observation` blocks and the
+//! height scan — and kept inside the bounds. Unbounded quantities are clamped to
+//! ±[`OBS_LIMIT`].
+//!
+//! With `privileged_obs`, the env also writes the *privileged vector* an asymmetric critic
+//! may see ([`privileged_layout`], [`write_privileged`]); it is never part of the observation
+//! (the policy's input), and carries no noise:
+//!
+//! | block | size | unit |
+//! |---|---|---|
+//! | `base_linear_velocity` | 3 | trunk frame, m/s |
+//! | `trunk_height` | 1 | trunk centre above the ground under it, m |
+//! | `foot_normal_force` | 4 | per foot, the ground reaction along the surface normal summed over its 8 corners, N |
+//! | `height_scan` | nx · ny | the height scan of the `height_scan_*` grid (whether or not `height_scan` is on), m |
+//! | `model_parameters` | 4 | the model in use, as the randomisation draws it: trunk mass kg, friction coefficient, servo gain scale (kp / the configured kp), contact stiffness N/m |
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::physics::model::{FOOT_POINTS, N_LEGS};
+use crate::physics::terrain::Terrain;
 use crate::task::common::{Robot, OBS_LIMIT};
 
 use super::config::QuadCpgConfig;
@@ -48,7 +63,70 @@ pub fn observation_layout(c: &QuadCpgConfig) -> Vec<(&'static str, usize)> {
         l.push(("base_linear_velocity", 3));
         l.push(("trunk_height", 1));
     }
+    if c.height_scan {
+        l.push(("height_scan", c.scan.len()));
+    }
     l
+}
+
+/// The privileged vector's blocks in order, (name, size), for `c` (empty without
+/// `privileged_obs`; module docs).
+pub fn privileged_layout(c: &QuadCpgConfig) -> Vec<(&'static str, usize)> {
+    if !c.privileged_obs {
+        return Vec::new();
+    }
+    vec![
+        ("base_linear_velocity", 3),
+        ("trunk_height", 1),
+        ("foot_normal_force", N_LEGS),
+        ("height_scan", c.scan.len()),
+        ("model_parameters", 4),
+    ]
+}
+
+/// Number of privileged components for `c` (0 without `privileged_obs`).
+pub fn privileged_dim(c: &QuadCpgConfig) -> usize {
+    privileged_layout(c).iter().map(|(_, n)| n).sum()
+}
+
+/// Writes the privileged vector of `robot` into `out` ([`privileged_dim`] entries; module
+/// docs for the layout), noise-free, each entry clamped to ±[`OBS_LIMIT`].
+pub fn write_privileged(out: &mut [f64], c: &QuadCpgConfig, robot: &Robot) {
+    let (s, model) = (&robot.state, &robot.model);
+    let p = s.base_position;
+    out[0..3].copy_from_slice(s.base_linear_velocity.as_slice());
+    out[3] = p.z - model.terrain.height(p.x, p.y);
+    for l in 0..N_LEGS {
+        out[4 + l] = (FOOT_POINTS * l..FOOT_POINTS * (l + 1))
+            .map(|i| {
+                let (f, at) = (
+                    &robot.data.contact_force[i],
+                    &robot.data.contact_position[i],
+                );
+                let (nx, ny, nz) = match &model.terrain {
+                    Terrain::Plane => (0.0, 0.0, 1.0),
+                    Terrain::Field(h) => {
+                        let g = h.surface(at.x, at.y);
+                        let k = 1.0 / (1.0 + g.dx * g.dx + g.dy * g.dy).sqrt();
+                        (-g.dx * k, -g.dy * k, k)
+                    }
+                };
+                f.x * nx + f.y * ny + f.z * nz
+            })
+            .sum();
+    }
+    let n = c.scan.len();
+    let yaw = s.roll_pitch_yaw()[2];
+    c.scan
+        .write(&mut out[8..8 + n], &model.terrain, [p.x, p.y, p.z], yaw);
+    let (m, base) = (&model.params, &robot.base_model.params);
+    out[8 + n] = m.robot.trunk_mass;
+    out[9 + n] = m.contact.friction;
+    out[10 + n] = m.servo.kp[0] / base.servo.kp[0];
+    out[11 + n] = m.contact.stiffness;
+    for x in out.iter_mut() {
+        *x = x.clamp(-OBS_LIMIT, OBS_LIMIT);
+    }
 }
 
 /// Number of observation components for `c` (the sizes of [`observation_layout`]).
@@ -87,10 +165,11 @@ pub fn observation_bounds(c: &QuadCpgConfig) -> (Vec<f64>, Vec<f64>) {
     (low, high)
 }
 
-/// The indices that carry sensor noise (see the module docs).
+/// The indices that carry sensor noise (see the module docs): the sensed blocks, then
+/// every block after the previous action.
 pub fn noisy(c: &QuadCpgConfig) -> impl Iterator<Item = usize> {
-    let privileged = PREVIOUS + c.action_dim()..observation_dim(c);
-    SENSED.chain(privileged)
+    let appended = PREVIOUS + c.action_dim()..observation_dim(c);
+    SENSED.chain(appended)
 }
 
 /// Writes the observation of `robot` under `command`, after `previous_action` (clipped), into
@@ -109,7 +188,7 @@ pub fn write_observation(
     let (v, w) = (command.velocity, command.yaw_rate);
     out[0] = v;
     out[1] = w;
-    let [roll, pitch, _] = s.roll_pitch_yaw();
+    let [roll, pitch, yaw] = s.roll_pitch_yaw();
     out[2] = roll;
     out[3] = pitch;
     out[4..7].copy_from_slice(s.base_angular_velocity.as_slice());
@@ -129,14 +208,25 @@ pub fn write_observation(
     }
     let k = c.action_dim();
     out[PREVIOUS..PREVIOUS + k].copy_from_slice(previous_action);
+    let mut p = PREVIOUS + k;
     if c.privileged_observation {
-        let p = PREVIOUS + k;
         out[p..p + 3].copy_from_slice(s.base_linear_velocity.as_slice());
         let ground = robot
             .model
             .terrain
             .height(s.base_position.x, s.base_position.y);
         out[p + 3] = s.base_position.z - ground;
+        p += 4;
+    }
+    if c.height_scan {
+        let b = s.base_position;
+        let n = c.scan.len();
+        c.scan.write(
+            &mut out[p..p + n],
+            &robot.model.terrain,
+            [b.x, b.y, b.z],
+            yaw,
+        );
     }
     for i in noisy(c) {
         out[i] = out[i].clamp(-OBS_LIMIT, OBS_LIMIT);

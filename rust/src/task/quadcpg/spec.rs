@@ -19,11 +19,15 @@ const F: Kind = Kind::Float;
 pub const MAX_FREQUENCY: f64 = 5.0;
 /// Range `command_velocity` accepts, m/s.
 pub const COMMAND_VELOCITY_RANGE: (f64, f64) = (0.0, 1.0);
+/// Most points per axis of the height scan.
+pub const MAX_SCAN_POINTS: f64 = 41.0;
+/// Most curriculum levels.
+pub const MAX_LEVELS: f64 = 20.0;
 /// Range `command_yaw_rate` accepts, rad/s.
 pub const COMMAND_YAW_RATE_RANGE: (f64, f64) = (-1.0, 1.0);
 
 /// The task's own keywords and the shared ones it reads, in documentation order.
-const TASK_KEYWORDS: [Keyword; 30] = [
+const TASK_KEYWORDS: [Keyword; 39] = [
     numeric(
         "control_frequency",
         F,
@@ -186,6 +190,70 @@ const TASK_KEYWORDS: [Keyword; 30] = [
         false,
         "append base linear velocity (3, trunk frame) and trunk height above the terrain (1)",
     ),
+    flag(
+        "height_scan",
+        false,
+        "append trunk height minus terrain height at a grid of points in the trunk's yaw frame",
+    ),
+    numeric(
+        "height_scan_nx",
+        F,
+        11.0,
+        1.0,
+        MAX_SCAN_POINTS,
+        "-",
+        "height scan: points along the heading (integer), centred on the trunk",
+    ),
+    numeric(
+        "height_scan_ny",
+        F,
+        7.0,
+        1.0,
+        MAX_SCAN_POINTS,
+        "-",
+        "height scan: points across the heading (integer), centred on the trunk",
+    ),
+    numeric(
+        "height_scan_spacing",
+        F,
+        0.2,
+        0.02,
+        0.5,
+        "m",
+        "height scan: distance between neighbouring points (default grid 2.0 m × 1.2 m)",
+    ),
+    flag(
+        "privileged_obs",
+        false,
+        "a privileged vector for an asymmetric critic beside the observation, never in it",
+    ),
+    flag(
+        "terrain_curriculum",
+        false,
+        "levels of the terrain's kind side by side along y, its magnitude 0 → keyword value",
+    ),
+    flag(
+        "command_curriculum",
+        false,
+        "the command_velocity range widens with the level from command_curriculum_start",
+    ),
+    numeric(
+        "curriculum_levels",
+        F,
+        10.0,
+        2.0,
+        MAX_LEVELS,
+        "-",
+        "levels L of the curricula (integer); a level rises or falls by the distance walked",
+    ),
+    pair(
+        "command_curriculum_start",
+        (0.2, 0.3),
+        COMMAND_VELOCITY_RANGE.0,
+        COMMAND_VELOCITY_RANGE.1,
+        "m/s",
+        "command_curriculum: the command_velocity range at level 0 (within command_velocity)",
+    ),
     RESET_NOISE,
     FALL_TILT,
     FALL_HEIGHT,
@@ -198,9 +266,9 @@ const TASK_KEYWORDS: [Keyword; 30] = [
 
 /// Every `QuadCPG-v0` keyword, in documentation order (the last ones shared with
 /// `QuadTrot-v0`: `servo_gain_scale`, [`PERTURBATION_KEYWORDS`] and [`PHYSICS_KEYWORDS`]).
-pub const KEYWORDS: [Keyword; 56] = concat(
-    concat::<31, 17, 48>(
-        concat::<30, 1, 31>(TASK_KEYWORDS, [SERVO_GAIN_SCALE]),
+pub const KEYWORDS: [Keyword; 65] = concat(
+    concat::<40, 17, 57>(
+        concat::<39, 1, 40>(TASK_KEYWORDS, [SERVO_GAIN_SCALE]),
         PERTURBATION_KEYWORDS,
     ),
     PHYSICS_KEYWORDS,

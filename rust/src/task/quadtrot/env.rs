@@ -35,7 +35,8 @@ use crate::math::standard_normal;
 use crate::physics::model::{Model, ModelParams};
 use crate::physics::terrain::TerrainSpec;
 use crate::task::common::{
-    check_model, check_step, denormalize, draw_in, Env, EpisodeRecord, Robot, Switches, Units,
+    check_model, check_step, denormalize, draw_in, Env, EpisodeRecord, OptionField, ResetOption,
+    Robot, Switches, Units,
 };
 
 use super::action::{step_size, ActionParam};
@@ -43,6 +44,7 @@ use super::config::QuadTrotConfig;
 use super::fitness::{Fitness, FitnessAccumulator};
 use super::observation::{write_observation, OBS_DIM};
 use super::outcome::{QuadTrotStep, QuadTrotSummary};
+use super::spec::keyword;
 
 /// One environment instance: state, controller and episode bookkeeping (and the record of
 /// the episode's actions, see [`QuadTrotEnv::episode_record`]).
@@ -263,7 +265,8 @@ impl Env for QuadTrotEnv {
     }
 
     /// Starts an episode continuing the current generator: standing pose with uniform
-    /// joint-angle noise of half-width `reset_noise`, commanded velocity drawn from the range.
+    /// joint-angle noise of half-width `reset_noise`, commanded velocity drawn from the range
+    /// (or the episode's `target_velocity` option, drawing nothing, as a fixed range does).
     fn reset_with_rng(&mut self) {
         self.units = Units::Normalized;
         let c = self.config.clone();
@@ -272,7 +275,11 @@ impl Env for QuadTrotEnv {
             c.reset_noise,
             &c.randomization,
             c.push,
-            |rng| draw_in(rng, c.target_velocity),
+            |rng, options| {
+                options
+                    .velocity
+                    .unwrap_or_else(|| draw_in(rng, c.target_velocity))
+            },
         );
         self.draw_observation_noise();
         let p = self.robot.state.base_position;
@@ -391,6 +398,19 @@ impl Env for QuadTrotEnv {
 
     fn action_dim(&self) -> usize {
         self.config.action_dim()
+    }
+
+    /// `target_velocity`, m/s, within the keyword's range.
+    fn reset_options(&self) -> Vec<ResetOption> {
+        let k = keyword("target_velocity").expect("a listed keyword");
+        vec![ResetOption {
+            name: "target_velocity",
+            field: OptionField::Velocity,
+            low: k.low,
+            high: k.high,
+            unit: "m/s",
+            refused: None,
+        }]
     }
 
     fn observation_dim(&self) -> usize {
