@@ -126,8 +126,9 @@ def quadcpg_check_config(config: Mapping[str, Any]) -> dict[str, Any]:
     """Validates ``QuadCPG-v0`` keywords (types converted by ``quadgait_env.spec.forward``)
     and returns the derived values: ``control_steps``, ``episode_steps``,
     ``control_interval`` (s), ``action_dim``, ``observation_dim``, ``observation_layout``
-    (list of (name, size)), ``observation_low``, ``observation_high`` (lists) and the per-step
-    reward bounds ``r_min``, ``r_max``.
+    (list of (name, size)), ``observation_low``, ``observation_high`` (lists),
+    ``privileged_dim`` and ``privileged_layout`` (0 and empty without ``privileged_obs``) and
+    the per-step reward bounds ``r_min``, ``r_max``.
 
     Raises:
         ValueError: an invalid keyword, naming it and its range.
@@ -843,12 +844,20 @@ class EnvCoreHandle:
     """
 
     def __new__(cls, config: Mapping[str, Any]) -> EnvCoreHandle: ...
-    def reset(self, seed: int | None = None) -> NDArray[np.float64]:
+    def reset(
+        self, seed: int | None = None, options: Mapping[str, float] | None = None
+    ) -> NDArray[np.float64]:
         """Starts an episode and returns its first observation, shape (:data:`OBS_DIM`,).
 
         Args:
             seed: seeds the episode's generator (joint-angle noise, commanded velocity),
                 an integer in [0, 2**64); ``None`` continues the current generator.
+            options: ``{"target_velocity": v}`` (m/s, in [0, 1]) commands ``v`` for this
+                episode instead of drawing it (the bits of an env with that fixed command).
+
+        Raises:
+            ValueError: an unknown option key (the allowed ones listed), a value that is not
+                a real number or out of its range; nothing changes.
         """
 
     def step(
@@ -906,14 +915,39 @@ class EnvCoreHandle:
         actions applied since, row-major."""
 
     def replay(
-        self, seed: Sequence[int], stream: int, word_pos: tuple[int, int], actions: Sequence[float]
+        self,
+        seed: Sequence[int],
+        stream: int,
+        word_pos: tuple[int, int],
+        actions: Sequence[float],
+        options: Mapping[str, float] | None = None,
     ) -> None:
-        """Rebuilds the episode of :meth:`episode_record` (a handle of the same keywords)
-        bit for bit.
+        """Rebuilds the episode of :meth:`episode_record` and :meth:`episode_options` (a
+        handle of the same keywords) bit for bit.
 
         Raises:
             ValueError: a malformed record.
         """
+
+    def check_reset_options(self, options: Mapping[str, float] | None = None) -> None:
+        """Checks ``options`` as :meth:`reset` would, changing nothing.
+
+        Raises:
+            ValueError: as :meth:`reset`.
+        """
+
+    def reset_options(self) -> list[tuple[str, float, float, str, str | None]]:
+        """The options :meth:`reset` takes: ``(name, low, high, unit, refused)``, bounds
+        inclusive, ``refused`` the reason this configuration refuses the option, or None."""
+
+    def episode_options(self) -> list[tuple[str, float]]:
+        """What the episode's reset took as given instead of drawing (its options, and its
+        curriculum level where a curriculum is on), ``(name, value)`` pairs (for pickling,
+        with :meth:`episode_record`)."""
+
+    def privileged(self) -> NDArray[np.float64] | None:
+        """The privileged vector of the current state (``privileged_obs``; None when the env
+        makes none)."""
 
 @final
 class BatchHandle:
@@ -964,6 +998,10 @@ class BatchHandle:
                 any sub-env is stepped).
         """
 
+    def privileged(self) -> NDArray[np.float64]:
+        """The sub-envs' privileged vectors after the last reset or step, shape (num_envs,
+        privileged_dim) (no columns when the env makes none)."""
+
     def reset_finished(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Resets at once the sub-envs whose episode ended at the last step (the same-step
         reset of Stable-Baselines3), continuing their generators: ``(obs (n, OBS_DIM),
@@ -990,13 +1028,29 @@ class QuadCpgHandle:
     """
 
     def __new__(cls, config: Mapping[str, Any]) -> QuadCpgHandle: ...
-    def reset(self, seed: int | None = None) -> NDArray[np.float64]:
+    def reset(
+        self, seed: int | None = None, options: Mapping[str, float] | None = None
+    ) -> NDArray[np.float64]:
         """Starts an episode and returns its first observation.
 
         Args:
             seed: seeds the episode's generator (joint noise, commands, randomisation,
                 pushes, observation noise), an integer in [0, 2**64); ``None`` continues it.
+                A seeded reset starts the curriculum at level 0.
+            options: for this episode, ``command_velocity`` (m/s, [0, 1]) and
+                ``command_yaw_rate`` (rad/s, [-1, 1]) instead of drawing them (the bits of an
+                env with that fixed command), and, with a curriculum, ``terrain_level``
+                (integer in [0, curriculum_levels - 1]) instead of the curriculum's rule.
+
+        Raises:
+            ValueError: an unknown option key (the allowed ones listed), a value that is not
+                a real number or out of its range, or a level without a curriculum; nothing
+                changes.
         """
+
+    @property
+    def level(self) -> int:
+        """The episode's curriculum level (0 without a curriculum)."""
 
     def step(
         self, action: ArrayLike
@@ -1044,14 +1098,39 @@ class QuadCpgHandle:
         actions applied since, row-major."""
 
     def replay(
-        self, seed: Sequence[int], stream: int, word_pos: tuple[int, int], actions: Sequence[float]
+        self,
+        seed: Sequence[int],
+        stream: int,
+        word_pos: tuple[int, int],
+        actions: Sequence[float],
+        options: Mapping[str, float] | None = None,
     ) -> None:
-        """Rebuilds the episode of :meth:`episode_record` (a handle of the same keywords)
-        bit for bit.
+        """Rebuilds the episode of :meth:`episode_record` and :meth:`episode_options` (a
+        handle of the same keywords) bit for bit.
 
         Raises:
             ValueError: a malformed record.
         """
+
+    def check_reset_options(self, options: Mapping[str, float] | None = None) -> None:
+        """Checks ``options`` as :meth:`reset` would, changing nothing.
+
+        Raises:
+            ValueError: as :meth:`reset`.
+        """
+
+    def reset_options(self) -> list[tuple[str, float, float, str, str | None]]:
+        """The options :meth:`reset` takes: ``(name, low, high, unit, refused)``, bounds
+        inclusive, ``refused`` the reason this configuration refuses the option, or None."""
+
+    def episode_options(self) -> list[tuple[str, float]]:
+        """What the episode's reset took as given instead of drawing (its options, and its
+        curriculum level where a curriculum is on), ``(name, value)`` pairs (for pickling,
+        with :meth:`episode_record`)."""
+
+    def privileged(self) -> NDArray[np.float64] | None:
+        """The privileged vector of the current state (``privileged_obs``; None when the env
+        makes none)."""
 
 @final
 class QuadCpgBatchHandle:
@@ -1104,6 +1183,10 @@ class QuadCpgBatchHandle:
             ValueError: wrong shape, not C-contiguous float64, or NaN/inf (checked before
                 any sub-env is stepped).
         """
+
+    def privileged(self) -> NDArray[np.float64]:
+        """The sub-envs' privileged vectors after the last reset or step, shape (num_envs,
+        privileged_dim) (no columns when the env makes none)."""
 
     def reset_finished(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Resets at once the sub-envs whose episode ended at the last step (same-step reset):

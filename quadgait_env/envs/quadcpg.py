@@ -111,9 +111,17 @@ class QuadCPGEnv(NativeEnv):
     ``quadgait_env.JOINT_NAMES`` order, sin and cos of the four oscillator phases, each leg's
     oscillator frequency (Hz), foot contact flags (0/1) and the previous action (clipped).
     ``privileged_observation=True`` appends the trunk's linear velocity (trunk frame, m/s) and
-    its height above the ground under it (m). Rates, joints and velocities are clamped to
-    ±10⁴. ``observation_noise`` adds Gaussian noise (their units) to the sensed blocks
-    (roll/pitch to joint rates, and the privileged blocks), drawn per control step.
+    its height above the ground under it (m); ``height_scan=True`` appends the trunk height
+    minus the terrain height (m) at ``height_scan_nx × height_scan_ny`` points
+    ``height_scan_spacing`` apart in the trunk's yaw frame (x along the heading, y left,
+    centred on the trunk; point (i, j) is component ``j · nx + i``). With
+    ``privileged_obs=True``, ``info["privileged"]`` (after every reset and step, never in the
+    observation; :attr:`privileged_space`, :attr:`privileged_layout`) holds base velocity,
+    height, per-foot vertical contact forces, the height scan and the model parameters the
+    randomisation draws, for an asymmetric critic (``docs/quadcpg.md``). Rates, joints and
+    velocities are clamped to ±10⁴. ``observation_noise`` adds Gaussian noise (their units) to
+    the sensed blocks (roll/pitch to joint rates, the ``privileged_observation`` blocks and the
+    height scan; never to ``info["privileged"]``), drawn per control step.
 
     OBSERVATION_TABLE
 
@@ -160,7 +168,12 @@ class QuadCPGEnv(NativeEnv):
     The gait's standing pose (hips 0.5 m above the ground, feet flat), at rest, with uniform
     noise of ±``reset_noise`` rad on every joint; the CPG starts unlocked with zero amplitudes
     (they rise within ~1 s, eq. 4.2) under the zero action's modulation. The commands are
-    drawn uniformly from ``command_velocity`` and ``command_yaw_rate``.
+    drawn uniformly from ``command_velocity`` and ``command_yaw_rate``, or set by
+    ``reset(options=...)`` (:meth:`reset`). With ``terrain_curriculum`` or
+    ``command_curriculum`` the episode's level (:attr:`terrain_level`) rises by one after an
+    episode that did not fall and walked at least 0.8 of the commanded distance, falls by one
+    after one that walked less than half of it; the robot starts on its level's band of ground
+    and the velocity range widens with the level (``docs/quadcpg.md``).
 
     ## Episode End
 

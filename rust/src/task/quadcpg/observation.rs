@@ -31,14 +31,13 @@
 //! |---|---|---|
 //! | `base_linear_velocity` | 3 | trunk frame, m/s |
 //! | `trunk_height` | 1 | trunk centre above the ground under it, m |
-//! | `foot_normal_force` | 4 | per foot, the ground reaction along the surface normal summed over its 8 corners, N |
+//! | `foot_vertical_force` | 4 | per foot, the vertical (world z) ground reaction of the last physics step summed over its 8 corners, N (the normal force on level ground) |
 //! | `height_scan` | nx · ny | the height scan of the `height_scan_*` grid (whether or not `height_scan` is on), m |
 //! | `model_parameters` | 4 | the model in use, as the randomisation draws it: trunk mass kg, friction coefficient, servo gain scale (kp / the configured kp), contact stiffness N/m |
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::physics::model::{FOOT_POINTS, N_LEGS};
-use crate::physics::terrain::Terrain;
 use crate::task::common::{Robot, OBS_LIMIT};
 
 use super::config::QuadCpgConfig;
@@ -78,7 +77,7 @@ pub fn privileged_layout(c: &QuadCpgConfig) -> Vec<(&'static str, usize)> {
     vec![
         ("base_linear_velocity", 3),
         ("trunk_height", 1),
-        ("foot_normal_force", N_LEGS),
+        ("foot_vertical_force", N_LEGS),
         ("height_scan", c.scan.len()),
         ("model_parameters", 4),
     ]
@@ -97,22 +96,12 @@ pub fn write_privileged(out: &mut [f64], c: &QuadCpgConfig, robot: &Robot) {
     out[0..3].copy_from_slice(s.base_linear_velocity.as_slice());
     out[3] = p.z - model.terrain.height(p.x, p.y);
     for l in 0..N_LEGS {
-        out[4 + l] = (FOOT_POINTS * l..FOOT_POINTS * (l + 1))
-            .map(|i| {
-                let (f, at) = (
-                    &robot.data.contact_force[i],
-                    &robot.data.contact_position[i],
-                );
-                let (nx, ny, nz) = match &model.terrain {
-                    Terrain::Plane => (0.0, 0.0, 1.0),
-                    Terrain::Field(h) => {
-                        let g = h.surface(at.x, at.y);
-                        let k = 1.0 / (1.0 + g.dx * g.dx + g.dy * g.dy).sqrt();
-                        (-g.dx * k, -g.dy * k, k)
-                    }
-                };
-                f.x * nx + f.y * ny + f.z * nz
-            })
+        // The vertical component: the contact forces are the last physics step's outputs,
+        // the same bits whichever way it was stepped, while the points they acted at are
+        // not kept by the lock-step lanes.
+        out[4 + l] = robot.data.contact_force[FOOT_POINTS * l..FOOT_POINTS * (l + 1)]
+            .iter()
+            .map(|f| f.z)
             .sum();
     }
     let n = c.scan.len();
