@@ -54,6 +54,14 @@ def open_loop_action(
     return np.asarray(a, dtype=np.float64)
 
 
+def privileged_space(config: dict[str, Any]) -> spaces.Box | None:
+    """The space of ``info["privileged"]`` for ``config`` (``privileged_obs=True``), or None:
+    unbounded (``±1e4`` as the observation's unbounded blocks) float64 of
+    ``config["privileged_dim"]`` components."""
+    n = config["privileged_dim"]
+    return spaces.Box(-1e4, 1e4, (n,), np.float64) if n else None
+
+
 def observation_table(config: dict[str, Any]) -> str:
     """The Markdown table of the observation blocks of ``config`` (index range, name, size)."""
     rows = ["| index | block | size |", "|---|---|---|"]
@@ -103,9 +111,17 @@ class QuadCPGEnv(NativeEnv):
     ``quadgait_env.JOINT_NAMES`` order, sin and cos of the four oscillator phases, each leg's
     oscillator frequency (Hz), foot contact flags (0/1) and the previous action (clipped).
     ``privileged_observation=True`` appends the trunk's linear velocity (trunk frame, m/s) and
-    its height above the ground under it (m). Rates, joints and velocities are clamped to
-    ±10⁴. ``observation_noise`` adds Gaussian noise (their units) to the sensed blocks
-    (roll/pitch to joint rates, and the privileged blocks), drawn per control step.
+    its height above the ground under it (m); ``height_scan=True`` appends the trunk height
+    minus the terrain height (m) at ``height_scan_nx × height_scan_ny`` points
+    ``height_scan_spacing`` apart in the trunk's yaw frame (x along the heading, y left,
+    centred on the trunk; point (i, j) is component ``j · nx + i``). With
+    ``privileged_obs=True``, ``info["privileged"]`` (after every reset and step, never in the
+    observation; :attr:`privileged_space`, :attr:`privileged_layout`) holds base velocity,
+    height, per-foot vertical contact forces, the height scan and the model parameters the
+    randomisation draws, for an asymmetric critic (``docs/quadcpg.md``). Rates, joints and
+    velocities are clamped to ±10⁴. ``observation_noise`` adds Gaussian noise (their units) to
+    the sensed blocks (roll/pitch to joint rates, the ``privileged_observation`` blocks and the
+    height scan; never to ``info["privileged"]``), drawn per control step.
 
     OBSERVATION_TABLE
 
@@ -155,7 +171,12 @@ class QuadCPGEnv(NativeEnv):
     The gait's standing pose (hips 0.5 m above the ground, feet flat), at rest, with uniform
     noise of ±``reset_noise`` rad on every joint; the CPG starts unlocked with zero amplitudes
     (they rise within ~1 s, eq. 4.2) under the zero action's modulation. The commands are
-    drawn uniformly from ``command_velocity`` and ``command_yaw_rate``.
+    drawn uniformly from ``command_velocity`` and ``command_yaw_rate``, or set by
+    ``reset(options=...)`` (:meth:`reset`). With ``terrain_curriculum`` or
+    ``command_curriculum`` the episode's level (:attr:`terrain_level`) rises by one after an
+    episode that did not fall and walked at least 0.8 of the commanded distance, falls by one
+    after one that walked less than half of it; the robot starts on its level's band of ground
+    and the velocity range widens with the level (``docs/quadcpg.md``).
 
     ## Episode End
 
@@ -209,11 +230,34 @@ class QuadCPGEnv(NativeEnv):
             np.array(c["observation_low"]), np.array(c["observation_high"]), dtype=np.float64
         )
         self.observation_layout = [(name, int(n)) for name, n in c["observation_layout"]]
+        self.privileged_layout = [(name, int(n)) for name, n in c["privileged_layout"]]
+        self.privileged_space = privileged_space(c)
         self._set_interval(c["control_interval"])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs = self._reset_core(seed)
-        return obs, {"command_velocity": float(obs[0]), "command_yaw_rate": float(obs[1])}
+        """Gymnasium's reset; ``options`` may set ``command_velocity`` (m/s, [0, 1]),
+        ``command_yaw_rate`` (rad/s, [-1, 1]) — with the bits of an env made with that fixed
+        command — and, with a curriculum, ``terrain_level`` (integer in [0, L - 1]) for this
+        episode; other keys, values out of range and a level without a curriculum raise
+        ``ValueError``."""
+        obs = self._reset_core(seed, options)
+        info = {"command_velocity": float(obs[0]), "command_yaw_rate": float(obs[1])}
+        return obs, self._with_privileged(info)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = super().step(action)
+        return obs, reward, terminated, truncated, self._with_privileged(info)
+
+    def _with_privileged(self, info: dict[str, Any]) -> dict[str, Any]:
+        privileged = self._core.privileged()
+        if privileged is not None:
+            info["privileged"] = privileged
+        return info
+
+    @property
+    def terrain_level(self) -> int:
+        """The episode's curriculum level (0 without a curriculum)."""
+        return int(self._core.level)
 
 
 #: ``inspect.signature(QuadCPGEnv)`` (and ``help``) lists every keyword with its default.
