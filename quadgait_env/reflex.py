@@ -253,6 +253,11 @@ class ReflexPolicy:
         Batch size (rows of every observation).
     duty_factor : float
         β of the gait's toe path (0.5 for the trot), in (0, 1).
+    command_speed : float, optional
+        The commanded speed (m/s) the base gait was tuned at. When given, each env's base
+        stride follows its episode's command (the observation's ``command`` block): ``B ·
+        v_cmd / command_speed``, eq. 5.1 at the tuned frequency, so that the gait tuned at
+        one speed walks at every commanded one; None (default): the stride as tuned.
     """
 
     def __init__(
@@ -262,6 +267,7 @@ class ReflexPolicy:
         layout: Sequence[tuple[str, int]],
         num_envs: int,
         duty_factor: float = 0.5,
+        command_speed: float | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise ValueError(f"num_envs = {num_envs!r} is invalid: expected an integer >= 1")
@@ -284,6 +290,13 @@ class ReflexPolicy:
         self.swing = 2.0 * math.pi * (1.0 - duty_factor)
         self.decay = math.exp(-1.0 / (action_map.control_frequency * STUMBLE_TIME))
         self.stumble = np.zeros((self.num_envs, 4))
+        if command_speed is not None and not (
+            isinstance(command_speed, (int, float)) and 0.0 < command_speed <= 1.0
+        ):
+            raise ValueError(
+                f"command_speed = {command_speed!r} is invalid: expected a speed in (0, 1] m/s"
+            )
+        self.command_speed = command_speed
 
     def reset(self, mask: Any = None) -> None:
         """Clears the stumble traces of the envs in ``mask`` (bool (n,); all if None): call it
@@ -329,10 +342,11 @@ class ReflexPolicy:
             + p["rate_to_step_height"] * spin
             + p["stumble_step_height"] * self.stumble
         )
+        base = p["step_length"]
+        if self.command_speed is not None:
+            base = base * (o[:, s["command"]][:, 0:1] / self.command_speed)
         length = np.broadcast_to(
-            p["step_length"]
-            + p["pitch_to_step_length"] * pitch
-            + p["pitch_rate_to_step_length"] * wy,
+            base + p["pitch_to_step_length"] * pitch + p["pitch_rate_to_step_length"] * wy,
             (n, 4),
         )
         toe = np.zeros((n, 4, 3))

@@ -53,10 +53,20 @@ class NativeSB3VecEnv(VecEnv):
     actions outside [−1, 1] are clipped by the core. Keywords are those of
     :class:`quadgait_env.QuadTrotEnv` (or :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`) plus
     ``num_threads``.
+
+    ``critic_observation=True`` (``QuadCPG-v0`` with ``privileged_obs=True``) appends the
+    privileged vector to every observation, for an asymmetric actor–critic
+    (:class:`quadgait_env.rl.asymmetric.AsymmetricPolicy`): columns ``[:actor_dim]`` are the
+    env's observation (what the robot senses), the rest its privileged vector.
     """
 
     def __init__(
-        self, num_envs: int = 8, num_threads: int = 0, env_id: str = "QuadTrot-v0", **kwargs: Any
+        self,
+        num_envs: int = 8,
+        num_threads: int = 0,
+        env_id: str = "QuadTrot-v0",
+        critic_observation: bool = False,
+        **kwargs: Any,
     ) -> None:
         if env_id not in VECTOR_ENVS:
             raise ValueError(
@@ -64,9 +74,25 @@ class NativeSB3VecEnv(VecEnv):
             )
         self.env_id = env_id
         self.batch = VECTOR_ENVS[env_id](num_envs=num_envs, num_threads=num_threads, **kwargs)
-        super().__init__(
-            num_envs, self.batch.single_observation_space, self.batch.single_action_space
-        )
+        space = self.batch.single_observation_space
+        #: Columns of the env's own observation (the actor's).
+        self.actor_dim = int(space.shape[0])
+        self.critic_observation = bool(critic_observation)
+        if self.critic_observation:
+            extra = getattr(self.batch, "single_privileged_space", None)
+            if extra is None or extra.shape[0] == 0:
+                raise ValueError(
+                    "critic_observation = True is invalid here: expected env_id='QuadCPG-v0' "
+                    "with privileged_obs=True"
+                )
+            import gymnasium as gym
+
+            space = gym.spaces.Box(
+                np.concatenate([space.low, extra.low]),
+                np.concatenate([space.high, extra.high]),
+                dtype=space.dtype,
+            )
+        super().__init__(num_envs, space, self.batch.single_action_space)
         self._actions: np.ndarray | None = None
         self._started = False
         self._lengths = np.zeros(num_envs, dtype=np.int64)
@@ -77,12 +103,19 @@ class NativeSB3VecEnv(VecEnv):
         seed = self._seeds[0] if self._seeds and self._seeds[0] is not None else None
         seeds = None if (seed is None and self._started) else sub_env_seeds(seed, self.num_envs)
         self._started = True
-        obs = self.batch._core.reset(seeds)
+        obs = self._with_critic(self.batch._core.reset(seeds))
         self._lengths[:] = 0
         self._returns[:] = 0.0
         self._reset_seeds()
         self._reset_options()
         return obs
+
+    def _with_critic(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with the sub-envs' privileged vectors appended, under
+        ``critic_observation``."""
+        if not self.critic_observation:
+            return obs
+        return np.concatenate([obs, self.batch._core.privileged()], axis=1).astype(obs.dtype)
 
     def step_async(self, actions: np.ndarray) -> None:
         shape = (self.num_envs, *self.action_space.shape)
@@ -94,6 +127,7 @@ class NativeSB3VecEnv(VecEnv):
     def step_wait(self):
         core = self.batch._core
         obs, rewards, terminated, truncated, terms, _ = core.step(self._actions)
+        obs = self._with_critic(obs)
         dones = terminated | truncated
         self._lengths += 1
         self._returns += rewards
@@ -115,6 +149,7 @@ class NativeSB3VecEnv(VecEnv):
                 self._lengths[i] = 0
                 self._returns[i] = 0.0
             obs, _ = core.reset_finished()
+            obs = self._with_critic(obs)
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -151,5 +186,6 @@ def make_vec_env(
 ) -> NativeSB3VecEnv:
     """The SB3 vector env of ``env_id`` (``"QuadTrot-v0"``, keywords of
     :class:`quadgait_env.QuadTrotEnv`, or ``"QuadCPG-v0"``, keywords of
-    :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`)."""
+    :class:`quadgait_env.envs.quadcpg.QuadCPGEnv`; ``critic_observation``: see
+    :class:`NativeSB3VecEnv`)."""
     return NativeSB3VecEnv(num_envs=num_envs, num_threads=num_threads, env_id=env_id, **kwargs)

@@ -104,6 +104,32 @@ RANDOMIZED_CONDITIONS: tuple[tuple[str, int, dict[str, Any]], ...] = (
     ("push", 3, {"push_force": 300.0, "push_duration": 0.2, "push_interval": (1.0, 4.0)}),
 )
 
+#: Conditions of the feedback batch (``randomize="feedback"``), where feedback should pay:
+#: the robustness benchmark's conditions (``training.robustness``: its 300 N and 1800 N pushes
+#: of 0.1 s every 2-4 s, its 0.1 rad slope), flat ground, and rough ground up to 4 cm RMS under
+#: the terrain curriculum (10 levels; an env climbs a level when it walks 0.8 of its commanded
+#: distance without a fall, and goes down one below half of it).
+FEEDBACK_CONDITIONS: tuple[tuple[str, int, dict[str, Any]], ...] = (
+    ("flat", 3, {}),
+    (
+        "rough_curriculum",
+        3,
+        {"terrain": "rough", "terrain_rms": 0.04, "terrain_curriculum": True},
+    ),
+    ("slope", 2, {"terrain": "slope", "terrain_angle": 0.1}),
+    ("push", 2, {"push_force": 300.0, "push_duration": 0.1, "push_interval": (2.0, 4.0)}),
+    (
+        "push_strong",
+        3,
+        {"push_force": 1800.0, "push_duration": 0.1, "push_interval": (2.0, 4.0)},
+    ),
+)
+#: The named condition mixes ``randomize`` takes (``True`` is ``"randomized"``).
+CONDITION_SETS: dict[str, tuple[tuple[str, int, dict[str, Any]], ...]] = {
+    "randomized": RANDOMIZED_CONDITIONS,
+    "feedback": FEEDBACK_CONDITIONS,
+}
+
 #: Model randomisation of every sub-env of the randomised batch (factors drawn per reset).
 MODEL_RANDOMIZATION: dict[str, Any] = {
     "randomize_trunk_mass": (0.9, 1.1),
@@ -119,21 +145,36 @@ MODEL_RANDOMIZATION: dict[str, Any] = {
 CRITERION = {"max_falls": 0, "max_median_abs_error": 0.05}
 
 
-def randomized_parts(num_envs: int, seed: int) -> list[tuple[str, int, dict[str, Any]]]:
-    """The randomised batch's (condition, sub-envs, keywords), ``num_envs`` shared out by
-    weight (at least one each); ValueError below one sub-env per condition."""
-    n = len(RANDOMIZED_CONDITIONS)
+def condition_set(randomize: bool | str) -> tuple[tuple[str, int, dict[str, Any]], ...]:
+    """The conditions of ``randomize``: True or a name of :data:`CONDITION_SETS`."""
+    name = "randomized" if randomize is True else randomize
+    if name not in CONDITION_SETS:
+        raise ValueError(
+            f"randomize = {randomize!r} is invalid: expected a bool or one of "
+            f"{tuple(CONDITION_SETS)}"
+        )
+    return CONDITION_SETS[name]
+
+
+def randomized_parts(
+    num_envs: int, seed: int, randomize: bool | str = True
+) -> list[tuple[str, int, dict[str, Any]]]:
+    """The randomised batch's (condition, sub-envs, keywords) of the conditions of
+    ``randomize`` (:func:`condition_set`), ``num_envs`` shared out by weight (at least one
+    each); ValueError below one sub-env per condition."""
+    conditions = condition_set(randomize)
+    n = len(conditions)
     if num_envs < n:
         raise ValueError(
             f"num_envs = {num_envs!r} is invalid with randomize: expected >= {n}, one per condition"
         )
-    weights = np.array([w for _, w, _ in RANDOMIZED_CONDITIONS], dtype=float)
+    weights = np.array([w for _, w, _ in conditions], dtype=float)
     share = 1 + (num_envs - n) * weights / weights.sum()
     counts = np.floor(share).astype(int)
     for k in np.argsort(-(share - counts), kind="stable")[: num_envs - counts.sum()]:
         counts[k] += 1
     parts = []
-    for k, ((name, _, kw), count) in enumerate(zip(RANDOMIZED_CONDITIONS, counts, strict=True)):
+    for k, ((name, _, kw), count) in enumerate(zip(conditions, counts, strict=True)):
         kw = {**MODEL_RANDOMIZATION, **kw}
         if kw.get("terrain") == "rough":
             kw["terrain_seed"] = 900_000 + 10 * seed + k
@@ -142,17 +183,24 @@ def randomized_parts(num_envs: int, seed: int) -> list[tuple[str, int, dict[str,
 
 
 def make_training_env(
-    num_envs: int, seed: int, randomize: bool, num_threads: int = 0, **env_kwargs: Any
+    num_envs: int,
+    seed: int,
+    randomize: bool,
+    num_threads: int = 0,
+    critic_observation: bool = False,
+    **env_kwargs: Any,
 ) -> VecEnv:
     """The training batch: one native batch, or with ``randomize`` a :class:`MixedVecEnv` of
     :func:`randomized_parts` (``env_kwargs`` apply to every part and win over the
-    condition's keywords)."""
+    condition's keywords); ``critic_observation`` appends the privileged vector to the
+    observations (:class:`quadgait_env.envs.sb3.NativeSB3VecEnv`)."""
+    crit = {"critic_observation": critic_observation}
     if not randomize:
-        return make_vec_env(num_envs, num_threads, env_id=ENV_ID, **env_kwargs)
+        return make_vec_env(num_envs, num_threads, env_id=ENV_ID, **crit, **env_kwargs)
     return MixedVecEnv(
         [
-            make_vec_env(count, num_threads, env_id=ENV_ID, **{**kw, **env_kwargs})
-            for _, count, kw in randomized_parts(num_envs, seed)
+            make_vec_env(count, num_threads, env_id=ENV_ID, **crit, **{**kw, **env_kwargs})
+            for _, count, kw in randomized_parts(num_envs, seed, randomize)
         ]
     )
 
@@ -161,18 +209,47 @@ def make_training_env(
 class Policy:
     """A trained deterministic policy: ``policy(obs)`` maps raw ``QuadCPG-v0`` observations,
     shape (d,) or (n, d), onto actions in [-1, 1]. ``env_kwargs`` are the keywords it was
-    trained with (without the conditions of the randomised batch); ``config`` the run's."""
+    trained with (without the conditions of the randomised batch); ``config`` the run's.
+
+    An asymmetric run's critic columns (``config["asymmetric"]``) are given zeros: its actor
+    never reads them (:mod:`quadgait_env.rl.asymmetric`). A residual run's network output is
+    the residual on the reflex controller (:mod:`quadgait_env.rl.residual`): the policy is
+    then stateful, and :meth:`reset` must be called with the envs whose observation starts a
+    new episode.
+    """
 
     model: PPO
     normalizer: VecNormalize
     env_kwargs: dict[str, Any]
     config: dict[str, Any]
 
+    def __post_init__(self) -> None:
+        self._controller: Any = None
+        if self.config.get("residual"):
+            from quadgait_env.rl.residual import ResidualPolicy
+
+            env_config = make_vec_env(1, 1, env_id=ENV_ID, **self.env_kwargs).batch.config
+            self._controller = ResidualPolicy(self._network, env_config, self.config["residual"])
+
+    def _network(self, obs: np.ndarray) -> np.ndarray:
+        batch = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        width = self.normalizer.observation_space.shape[0]
+        if batch.shape[1] < width:  # an asymmetric critic's columns: the actor ignores them
+            batch = np.hstack([batch, np.zeros((batch.shape[0], width - batch.shape[1]))])
+        actions, _ = self.model.predict(self.normalizer.normalize_obs(batch), deterministic=True)
+        return np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+
+    def reset(self, mask: Any = None) -> None:
+        """Clears the residual controller's state for the envs in ``mask`` (all if None)."""
+        if self._controller is not None:
+            self._controller.reset(mask)
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
-        batch = np.atleast_2d(obs)
-        actions, _ = self.model.predict(self.normalizer.normalize_obs(batch), deterministic=True)
-        actions = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        if self._controller is not None:
+            actions = self._controller(np.atleast_2d(obs))
+        else:
+            actions = self._network(obs)
         return actions[0] if obs.ndim == 1 else actions
 
 
@@ -185,8 +262,13 @@ def load_policy(folder: str | os.PathLike[str]) -> Policy:
         config_path = folder.parent.parent / "config.json"  # a checkpoint folder
     config = json.loads(config_path.read_text())
     kw = json_keywords(config["env_kwargs"])
+    critic = {"critic_observation": True} if config.get("asymmetric") else {}
     model, normalizer = load(
-        folder / "policy", normalizer_path=folder / "vecnormalize.pkl", env_id=ENV_ID, **kw
+        folder / "policy",
+        normalizer_path=folder / "vecnormalize.pkl",
+        env_id=ENV_ID,
+        **critic,
+        **kw,
     )
     return Policy(model, normalizer, dict(kw), config)
 
@@ -220,9 +302,11 @@ def evaluate(
     venv = make_vec_env(episodes, num_threads, env_id=ENV_ID, **{**policy.env_kwargs, **env_kwargs})
     venv.seed(int(seed))
     obs = venv.reset()
+    policy.reset(None)
     ends: list[dict[str, Any] | None] = [None] * episodes
     while any(e is None for e in ends):
         obs, _, dones, infos = venv.step(policy(obs).astype(np.float32))
+        policy.reset(dones)
         for i in np.flatnonzero(dones):
             if ends[i] is None:
                 ends[i] = infos[i]
@@ -306,7 +390,12 @@ class _Run(BaseCallback):
         due = now - self.last_eval >= self.settings["eval_seconds"]
         if (due or final) and self.settings["eval_episodes"]:
             self.last_eval = now
-            policy = Policy(self.model, self.model.get_env(), self.settings["env_kwargs"], {})
+            policy = Policy(
+                self.model,
+                self.model.get_env(),
+                self.settings["env_kwargs"],
+                self.settings["run_config"],
+            )
             ev = evaluate(policy, episodes=self.settings["eval_episodes"])
             row["eval_median_abs_error"] = ev["median_abs_error"]
             row["eval_fall_rate"] = ev["fall_rate"]
@@ -335,8 +424,13 @@ class _Run(BaseCallback):
         write_checkpoint(self.out / "checkpoints", self.model, self.model.get_env(), state)
 
 
-def _run_config(seed, num_envs, randomize, ppo_kwargs, env_kwargs) -> dict[str, Any]:
-    """The run settings saved in ``config.json``, validated."""
+def _run_config(
+    seed, num_envs, randomize, ppo_kwargs, env_kwargs, residual=None, asymmetric=False
+) -> dict[str, Any]:
+    """The run settings saved in ``config.json``, validated. ``residual``: the residual
+    settings (:func:`quadgait_env.rl.residual.check_residual`; their interface keywords join
+    ``env_kwargs``); ``asymmetric``: the critic reads the privileged vector
+    (``privileged_obs`` joins ``env_kwargs``)."""
     ppo_kwargs = {**PPO_DEFAULTS, **(ppo_kwargs or {})}
     unknown = sorted(set(ppo_kwargs) - set(_PPO_KEYS))
     if unknown:
@@ -350,14 +444,24 @@ def _run_config(seed, num_envs, randomize, ppo_kwargs, env_kwargs) -> dict[str, 
         value = ppo_kwargs[name]
         if not isinstance(value, (int, float)) or not (low < value <= high):
             raise ValueError(f"{name} = {value!r} is invalid: expected {low} < {name} <= {high}")
+    env_kwargs = dict(env_kwargs)
+    if residual is not None:
+        from quadgait_env.rl.residual import REFLEX_KEYWORDS, check_residual
+
+        residual = check_residual(residual)
+        env_kwargs = {**REFLEX_KEYWORDS, **env_kwargs}
+    if asymmetric:
+        env_kwargs["privileged_obs"] = True
     return {
         "env_id": ENV_ID,
-        "env_kwargs": dict(env_kwargs),
-        "randomize": bool(randomize),
-        "conditions": randomized_parts(num_envs, seed) if randomize else None,
+        "env_kwargs": env_kwargs,
+        "randomize": randomize if isinstance(randomize, str) else bool(randomize),
+        "conditions": randomized_parts(num_envs, seed, randomize) if randomize else None,
         "seed": seed,
         "num_envs": num_envs,
         "ppo": ppo_kwargs,
+        "residual": residual,
+        "asymmetric": bool(asymmetric),
     }
 
 
@@ -392,6 +496,8 @@ def train(
     final_episodes: int = 20,
     num_threads: int = 0,
     torch_threads: int | None = 1,
+    residual: dict[str, Any] | None = None,
+    asymmetric: bool = False,
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """Trains PPO on ``QuadCPG-v0`` into the run folder ``out`` (see the module docstring).
@@ -416,6 +522,13 @@ def train(
         Episodes of the final :func:`evaluate` (0 = none).
     num_threads, torch_threads : int
         Rust worker threads (0 = all cores) and torch threads (:func:`limited_torch_threads`).
+    residual : dict, optional
+        Learn the residual on the CPG with reflexes (:mod:`quadgait_env.rl.residual`):
+        ``{"params": reflex parameters, "scale": s, "command_speed": v}``; the network's
+        action mean starts at exactly 0.
+    asymmetric : bool
+        The critic reads the privileged vector too, the actor only the sensed observation
+        (:mod:`quadgait_env.rl.asymmetric`).
 
     Returns
     -------
@@ -432,7 +545,9 @@ def train(
     else:
         seed = 0 if seed is None else seed
         num_envs = NUM_ENVS if num_envs is None else num_envs
-        config = _run_config(seed, num_envs, randomize, ppo_kwargs, env_kwargs)
+        config = _run_config(
+            seed, num_envs, randomize, ppo_kwargs, env_kwargs, residual, asymmetric
+        )
     state: dict[str, Any] = {}
     if resume:
         name = json.loads((out / "checkpoints" / "latest.json").read_text())["checkpoint"]
@@ -458,10 +573,27 @@ def train(
                 "(past the wall time already done)"
             )
         budget["seconds"] = 60.0 * minutes
+    asym = bool(config.get("asymmetric"))
     venv = make_training_env(
-        config["num_envs"], config["seed"], config["randomize"], num_threads, **config["env_kwargs"]
+        config["num_envs"],
+        config["seed"],
+        config["randomize"],
+        num_threads,
+        critic_observation=asym,
+        **config["env_kwargs"],
     )
+    actor_dim = venv.get_attr("single_observation_space")[0].shape[0]
+    if config.get("residual"):
+        from quadgait_env.rl.residual import ResidualVecEnv, zero_action_head
+
+        venv = ResidualVecEnv(venv, config["residual"], actor_dim)
     policy_kwargs = {k: ppo_kw.pop(k) for k in _POLICY_KEYS if k in ppo_kw}
+    policy_class: Any = "MlpPolicy"
+    if asym:
+        from quadgait_env.rl.asymmetric import AsymmetricPolicy
+
+        policy_class = AsymmetricPolicy
+        policy_kwargs["actor_dim"] = int(actor_dim)
     if ppo_kw.pop("lr_decay", False):
         ppo_kw["learning_rate"] = BudgetDecay(ppo_kw["learning_rate"])
     if resume:
@@ -474,7 +606,7 @@ def train(
     else:
         normalizer = VecNormalize(venv, gamma=ppo_kw["gamma"])
         model = PPO(
-            "MlpPolicy",
+            policy_class,
             normalizer,
             seed=config["seed"],
             device="cpu",
@@ -483,12 +615,15 @@ def train(
             policy_kwargs=policy_kwargs,
             **ppo_kw,
         )
+        if config.get("residual"):
+            zero_action_head(model)
         write_atomic(out / "config.json", json.dumps(config, indent=1))
     settings = {
         "eval_seconds": 60.0 * eval_minutes,
         "eval_episodes": eval_episodes,
         "checkpoint_seconds": 60.0 * checkpoint_minutes,
         "env_kwargs": config["env_kwargs"],
+        "run_config": config,
     }
     run = _Run(out, budget, state, settings)
     with limited_torch_threads(torch_threads):
@@ -545,9 +680,37 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--num-envs", type=int, help=f"Sub-envs (default {NUM_ENVS}).")
     parser.add_argument(
         "--randomize",
-        action="store_true",
+        nargs="?",
+        const=True,
         default=None,
-        help="Train on the mixed batch of RANDOMIZED_CONDITIONS with model randomisation.",
+        choices=(True, *CONDITION_SETS),
+        metavar="SET",
+        help="Train on a mixed batch with model randomisation: RANDOMIZED_CONDITIONS, or the "
+        f"named set SET of {tuple(CONDITION_SETS)} ('feedback': FEEDBACK_CONDITIONS).",
+    )
+    parser.add_argument(
+        "--residual",
+        metavar="REFLEX_JSON",
+        help="Learn the residual on the CPG with reflexes whose tuned parameters are in "
+        "REFLEX_JSON (its 'unit' list, as training.robustness writes tuned/reflex.json).",
+    )
+    parser.add_argument(
+        "--residual-scale",
+        type=float,
+        default=0.5,
+        help="--residual: action = clip(reflex + scale * network, -1, 1).",
+    )
+    parser.add_argument(
+        "--residual-speed",
+        type=float,
+        default=0.3,
+        help="--residual: the commanded speed (m/s) the reflex gait was tuned at; its stride "
+        "follows the command (eq. 5.1).",
+    )
+    parser.add_argument(
+        "--asymmetric",
+        action="store_true",
+        help="The critic also reads the privileged vector (privileged_obs), the actor not.",
     )
     parser.add_argument("--resume", action="store_true", help="Continue from the last checkpoint.")
     parser.add_argument(
@@ -585,6 +748,16 @@ def main(argv: list[str] | None = None) -> int:
         if args.out is None or (args.timesteps is None and args.minutes is None):
             parser.error("training needs --out and one budget (--timesteps or --minutes)")
         ppo_kwargs = dict(parse_keyword(t, "--ppo") for t in args.ppo)
+        residual = None
+        if args.residual is not None:
+            from quadgait_env import reflex
+
+            unit = json.loads(Path(args.residual).read_text())["unit"]
+            residual = {
+                "params": reflex.from_unit(np.asarray(unit)),
+                "scale": args.residual_scale,
+                "command_speed": args.residual_speed,
+            }
         result = train(
             args.out,
             timesteps=args.timesteps,
@@ -599,9 +772,11 @@ def main(argv: list[str] | None = None) -> int:
             eval_episodes=args.eval_episodes,
             final_episodes=args.final_episodes,
             num_threads=args.num_threads,
+            residual=residual,
+            asymmetric=args.asymmetric,
             **env_kwargs,
         )
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, KeyError) as exc:
         parser.error(str(exc))
     ev = result["evaluation"]
     summary = {k: v for k, v in (ev or {}).items() if k != "episodes"}
