@@ -53,22 +53,6 @@ class ConstantPolicy:
         return self.actions
 
 
-class SB3Policy:
-    """A Stable-Baselines3 policy with its ``VecNormalize`` observation statistics (frozen),
-    deterministic actions."""
-
-    def __init__(self, model: Any, normalizer: Any | None) -> None:
-        self.model = model
-        self.normalizer = normalizer
-        if normalizer is not None:
-            normalizer.training = False
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        o = obs if self.normalizer is None else self.normalizer.normalize_obs(obs)
-        actions, _ = self.model.predict(o, deterministic=True)
-        return np.asarray(actions, dtype=np.float64)
-
-
 @dataclass
 class Episodes:
     """Per-episode results of one batch, arrays (n,): see :data:`EPISODE_KEYS`."""

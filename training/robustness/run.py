@@ -99,25 +99,16 @@ def _tuples(kw: dict[str, Any]) -> dict[str, Any]:
 def load_ppo(folder: str) -> tuple[Any, dict[str, Any], dict[str, Any]]:
     """(policy, interface keywords, description) of a PPO run folder holding ``policy.zip``,
     ``vecnormalize.pkl`` and ``config.json`` (with ``env_kwargs``), the layout of
-    ``quadgait_env.rl.quadcpg`` runs; loaded with SB3 directly."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from quadgait_env.envs.sb3 import make_vec_env
-    from training.robustness.rollout import SB3Policy
+    ``quadgait_env.rl.quadcpg`` runs, loaded by its ``load_policy`` (which rebuilds a
+    residual or asymmetric run's controller)."""
+    from quadgait_env.rl.quadcpg import load_policy
 
     root = Path(folder)
-    config_path = root / "config.json"
-    if not config_path.exists():
-        config_path = root.parent.parent / "config.json"  # a checkpoint folder
-    config = json.loads(config_path.read_text(encoding="utf-8"))
-    kw = _tuples(dict(config.get("env_kwargs", {})))
+    policy = load_policy(root)
+    kw = _tuples(dict(policy.config.get("env_kwargs", {})))
     kw = {k: v for k, v in kw.items() if k not in _TRAINING_ONLY}
-    venv = make_vec_env(num_envs=1, num_threads=1, env_id="QuadCPG-v0", **{**kw, **TASK})
-    normalizer = VecNormalize.load(str(root / "vecnormalize.pkl"), venv)
-    model = PPO.load(str(root / "policy.zip"), device="cpu")
     describe = {"folder": str(root), "env_kwargs": kw}
-    return SB3Policy(model, normalizer), kw, describe
+    return policy, kw, describe
 
 
 def _cell_problem(n: int):
