@@ -26,6 +26,7 @@ Command line: ``python -m quadgait_env.rl --env QuadCPG-v0 --out runs/cpg --minu
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -37,8 +38,10 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from quadgait_env import spec
 from quadgait_env.envs.sb3 import make_vec_env
 from quadgait_env.results import HelpFormatter, check_out_dir, write_atomic
+from quadgait_env.rl.cli import TORCH_THREADS
 from quadgait_env.rl.common import (
     PPO,
     BaseCallback,
@@ -69,7 +72,7 @@ NUM_ENVS = 64
 #: falls, against 0.099 (lr 3e-4, 5 epochs, 16 envs x 256 steps), 0.110 (lr 1e-3 there),
 #: 0.106 (64 envs, lr 3e-4, 5 epochs), 0.187 (log_std_init 0) and 0.352 (gSDE). Plus linear
 #: lr decay over the budget, added after the sweep: the winner's 30-min run at constant lr
-#: peaked at ~9 min and drifted back to 0.069 m/s (docs/results/ppo_cpg/flat), with decay it
+#: peaked at ~9 min and drifted back to 0.060 m/s (docs/results/ppo_cpg/flat), with decay it
 #: ended at 0.030 m/s, 0.025 on held-out seeds (docs/results/ppo_cpg/flat_decay). Rollouts of
 #: 64 x 64 = 4096 control steps (82 s simulated); gamma 0.99 at 50 Hz is a 2 s horizon.
 PPO_DEFAULTS: dict[str, Any] = {
@@ -157,6 +160,10 @@ def make_training_env(
     )
 
 
+#: Rows per forward pass of :class:`Policy` (a batch is padded to whole blocks).
+POLICY_BLOCK = 64
+
+
 @dataclass
 class Policy:
     """A trained deterministic policy: ``policy(obs)`` maps raw ``QuadCPG-v0`` observations,
@@ -171,8 +178,19 @@ class Policy:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
         batch = np.atleast_2d(obs)
-        actions, _ = self.model.predict(self.normalizer.normalize_obs(batch), deterministic=True)
-        actions = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        # Rows go through the network in zero-padded blocks of POLICY_BLOCK: torch picks its
+        # matmul kernel by the batch size, so unpadded a row's action (and the episode it
+        # drives) would change in the last bits with the number of rows beside it.
+        chunks = []
+        for start in range(0, len(batch), POLICY_BLOCK):
+            rows = batch[start : start + POLICY_BLOCK]
+            block = np.zeros((POLICY_BLOCK, batch.shape[1]))
+            block[: len(rows)] = rows
+            actions, _ = self.model.predict(
+                self.normalizer.normalize_obs(block), deterministic=True
+            )
+            chunks.append(np.asarray(actions, dtype=np.float64)[: len(rows)])
+        actions = np.clip(np.concatenate(chunks), -1.0, 1.0)
         return actions[0] if obs.ndim == 1 else actions
 
 
@@ -198,16 +216,57 @@ EPISODE_KEYS = (
 )
 
 
+def env_fingerprint(**env_kwargs: Any) -> str:
+    """A short hash of the env's bits: SHA-256 (first 16 hex digits) of the observations and
+    rewards of a fixed 2-sub-env, 50-step native-batch rollout (seed 0, actions from
+    ``default_rng(0)``) with ``env_kwargs``. It changes whenever the physics, the CPG, the
+    observation or the reward change what an evaluation sees, so an evaluation file that
+    records it can tell it is stale (``tests/test_committed_evaluations.py``)."""
+    venv = make_vec_env(2, 1, env_id=ENV_ID, **env_kwargs)
+    venv.seed(0)
+    digest = hashlib.sha256(np.ascontiguousarray(venv.reset(), dtype=np.float64).tobytes())
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        actions = rng.uniform(-1.0, 1.0, (2, venv.action_space.shape[0])).astype(np.float32)
+        obs, rewards, _, _ = venv.step(actions)
+        digest.update(np.ascontiguousarray(obs, dtype=np.float64).tobytes())
+        digest.update(np.ascontiguousarray(rewards, dtype=np.float64).tobytes())
+    venv.close()
+    return digest.hexdigest()[:16]
+
+
+def provenance(**env_kwargs: Any) -> dict[str, str]:
+    """What an evaluation ran on: :func:`env_fingerprint` of its keywords and the versions of
+    the packages whose numbers it depends on."""
+    from importlib import metadata
+
+    versions = {
+        name: metadata.version(name)
+        for name in ("quadgait-env", "numpy", "torch", "stable-baselines3")
+    }
+    return {"env_fingerprint": env_fingerprint(**env_kwargs), **versions}
+
+
 def evaluate(
-    policy: Policy, *, episodes: int = 20, seed: int = 10_000, num_threads: int = 0, **env_kwargs
+    policy: Policy,
+    *,
+    episodes: int = 20,
+    seed: int = 10_000,
+    num_threads: int = 0,
+    torch_threads: int | None = TORCH_THREADS,
+    **env_kwargs,
 ) -> dict[str, Any]:
     """Scores the deterministic policy: ``episodes`` episodes, episode ``i`` from
     ``reset(seed=seed + i)`` (one native batch), keywords ``policy.env_kwargs`` updated by
-    ``env_kwargs`` (e.g. ``terrain="rough"``).
+    ``env_kwargs`` (e.g. ``terrain="rough"``), with ``num_threads`` Rust threads (0 = one per
+    core) and ``torch_threads`` torch threads (None = torch's setting as it is). Episode ``i``
+    does not depend on how many others run beside it, so a prefix of the episodes (or one
+    episode, ``seed=seed + i``) re-checks an evaluation.
 
     Returns
     -------
     dict
+        ``seed``, ``env_kwargs`` (the keywords used), ``evaluated_on`` (:func:`provenance`),
         ``episodes``: per-episode lists of :data:`EPISODE_KEYS` and ``abs_error`` =
         |episode_mean_velocity − command_velocity| (m/s); and the summary: ``falls``,
         ``fall_rate``, medians (``median_abs_error`` m/s, ``median_relative_error``,
@@ -217,15 +276,17 @@ def evaluate(
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes = {episodes!r} is invalid: expected an integer >= 1")
-    venv = make_vec_env(episodes, num_threads, env_id=ENV_ID, **{**policy.env_kwargs, **env_kwargs})
+    kw = {**policy.env_kwargs, **env_kwargs}
+    venv = make_vec_env(episodes, num_threads, env_id=ENV_ID, **kw)
     venv.seed(int(seed))
     obs = venv.reset()
     ends: list[dict[str, Any] | None] = [None] * episodes
-    while any(e is None for e in ends):
-        obs, _, dones, infos = venv.step(policy(obs).astype(np.float32))
-        for i in np.flatnonzero(dones):
-            if ends[i] is None:
-                ends[i] = infos[i]
+    with limited_torch_threads(torch_threads):
+        while any(e is None for e in ends):
+            obs, _, dones, infos = venv.step(policy(obs).astype(np.float32))
+            for i in np.flatnonzero(dones):
+                if ends[i] is None:
+                    ends[i] = infos[i]
     venv.close()
     per = {k: [float(e[k]) if k != "fell" else bool(e[k]) for e in ends] for k in EPISODE_KEYS}
     v_cmd = np.array(per["command_velocity"])
@@ -234,6 +295,9 @@ def evaluate(
     falls = int(np.sum(per["fell"]))
     median = float(np.median(err))
     return {
+        "seed": int(seed),
+        "env_kwargs": json.loads(json.dumps(kw)),
+        "evaluated_on": provenance(**kw),
         "episodes": per,
         "falls": falls,
         "fall_rate": falls / episodes,
@@ -268,6 +332,8 @@ class _Run(BaseCallback):
         # A resumed run starts where its checkpoint was written (and evaluated).
         self.last_eval = self.last_checkpoint = self.offset if state else -math.inf
         self.t0 = time.perf_counter()
+        self.last_rate: tuple[float, int] | None = None
+        self.postfix: dict[str, str] = {}
         unit = "steps" if "timesteps" in budget else "s"
         self.bar = tqdm(total=budget.get("timesteps") or budget["seconds"], unit=unit)
         self.bar.update(int(state.get("timesteps", 0)) if unit == "steps" else int(self.offset))
@@ -292,7 +358,18 @@ class _Run(BaseCallback):
         if "seconds" in self.budget:
             self.stop = now >= self.budget["seconds"]
             self.bar.n = int(min(now, self.budget["seconds"]))
-            self.bar.refresh()
+        self._postfix(now, steps)
+        if final:
+            self.logger.dump(steps)
+
+    def _postfix(self, now: float, steps: int) -> None:
+        """The progress bar's control steps per wall second (since the previous record) and
+        the latest periodic evaluation."""
+        if self.last_rate is not None and now > self.last_rate[0]:
+            rate = (steps - self.last_rate[1]) / (now - self.last_rate[0])
+            self.postfix["steps/s"] = f"{rate:.0f}"
+        self.last_rate = (now, steps)
+        self.bar.set_postfix(self.postfix, refresh=True)
 
     def _row(self, now: float, steps: int, final: bool) -> None:
         row: dict[str, Any] = {"wall_seconds": round(now, 2), "timesteps": steps}
@@ -307,10 +384,14 @@ class _Run(BaseCallback):
         if (due or final) and self.settings["eval_episodes"]:
             self.last_eval = now
             policy = Policy(self.model, self.model.get_env(), self.settings["env_kwargs"], {})
-            ev = evaluate(policy, episodes=self.settings["eval_episodes"])
+            ev = evaluate(policy, episodes=self.settings["eval_episodes"], torch_threads=None)
             row["eval_median_abs_error"] = ev["median_abs_error"]
             row["eval_fall_rate"] = ev["fall_rate"]
             row["eval_median_cost_of_transport"] = ev["median_cost_of_transport"]
+            self.postfix["eval err"] = f"{ev['median_abs_error']:.3f} m/s"
+            self.postfix["falls"] = f"{ev['falls']}/{len(ev['episodes']['fell'])}"
+            for key in ("median_abs_error", "fall_rate", "median_cost_of_transport"):
+                self.logger.record(f"eval/{key}", ev[key])
         row["load1"] = round(os.getloadavg()[0], 2)
         self.rows.append(row)
         write_atomic(self.out / "curve.csv", rows_csv(self.rows, CURVE_COLUMNS))
@@ -391,7 +472,7 @@ def train(
     eval_episodes: int = 8,
     final_episodes: int = 20,
     num_threads: int = 0,
-    torch_threads: int | None = 1,
+    torch_threads: int | None = TORCH_THREADS,
     **env_kwargs: Any,
 ) -> dict[str, Any]:
     """Trains PPO on ``QuadCPG-v0`` into the run folder ``out`` (see the module docstring).
@@ -427,6 +508,8 @@ def train(
     out = check_out_dir(out, "out")
     if resume:
         config = _resumed_config(out, seed, num_envs, randomize, ppo_kwargs, env_kwargs)
+        if config.get("backend", "sb3") != "sb3":
+            raise ValueError(f"resume = True is invalid: {str(out)!r} holds an RLlib run")
     elif (out / "config.json").exists():
         raise ValueError(f"out = {str(out)!r} holds a run: pass resume=True or a new folder")
     else:
@@ -514,24 +597,28 @@ def train(
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    """The command line (``python -m quadgait_env.rl --env QuadCPG-v0 --help``): trains a run,
-    or with ``--evaluate RUN`` scores a trained one."""
+def parser():
+    """The ``QuadCPG-v0`` command line's parser (``python -m quadgait_env.rl --env QuadCPG-v0
+    --help``)."""
     import argparse
-    import sys
 
-    argv = sys.argv[1:] if argv is None else list(argv)
+    from quadgait_env.rl.cli import add_common_arguments
+
     parser = argparse.ArgumentParser(
         prog="python -m quadgait_env.rl --env QuadCPG-v0",
         description=(
-            "Train PPO (Stable-Baselines3) on QuadCPG-v0 through the native Rust batch, with "
-            "VecNormalize, TensorBoard, checkpoints (--resume) and a final evaluation on flat "
-            "ground (--out and a budget); or score a trained run (--evaluate RUN, with "
-            "--episodes, --seed, --json and KEY=VALUE); prints JSON. Needs the 'rl' extra: "
-            "pip install 'quadgait-env[rl]'."
+            "Train PPO on QuadCPG-v0 through the native Rust batch (--out and a budget): on "
+            "Stable-Baselines3 (--backend sb3: VecNormalize, TensorBoard with the periodic "
+            "evaluations, checkpoints and --resume, a final evaluation on flat ground) or on "
+            "Ray RLlib (--backend rllib: env runners on a local Ray or a cluster, "
+            "--ray-address, --num-workers; checkpoints and --resume). Or score a trained SB3 "
+            "run (--evaluate RUN, with --episodes, --seed, --json and KEY=VALUE). Prints "
+            "JSON. Needs the 'rl' extra (pip install 'quadgait-env[rl]'), RLlib the 'rllib' "
+            "extra."
         ),
         formatter_class=HelpFormatter,
     )
+    add_common_arguments(parser, ENV_ID)
     parser.add_argument("--out", help="Training: the run folder.")
     budget = parser.add_mutually_exclusive_group()
     budget.add_argument("--timesteps", type=int, help="Training budget: total control steps.")
@@ -542,12 +629,18 @@ def main(argv: list[str] | None = None) -> int:
         help="Seed of PPO and the envs (training, default 0), or of episode 0 (--evaluate, "
         "default 10000).",
     )
-    parser.add_argument("--num-envs", type=int, help=f"Sub-envs (default {NUM_ENVS}).")
+    parser.add_argument(
+        "--num-envs",
+        type=int,
+        help=f"Sub-envs (default {NUM_ENVS}); with --backend rllib shared evenly by the env "
+        "runners, one native batch each.",
+    )
     parser.add_argument(
         "--randomize",
         action="store_true",
         default=None,
-        help="Train on the mixed batch of RANDOMIZED_CONDITIONS with model randomisation.",
+        help="Train on the mixed batch of RANDOMIZED_CONDITIONS with model randomisation "
+        "(--backend sb3 only).",
     )
     parser.add_argument("--resume", action="store_true", help="Continue from the last checkpoint.")
     parser.add_argument(
@@ -555,12 +648,32 @@ def main(argv: list[str] | None = None) -> int:
     )
     for flag, kind, default, text in (
         ("--checkpoint-minutes", float, 2.0, "Wall minutes between checkpoints."),
-        ("--eval-minutes", float, 1.0, "Wall minutes between curve evaluations."),
-        ("--eval-episodes", int, 8, "Flat episodes per curve evaluation (0: none)."),
-        ("--final-episodes", int, 20, "Flat episodes of the final evaluation (0: none)."),
+        ("--eval-minutes", float, 1.0, "Wall minutes between curve evaluations (sb3)."),
+        ("--eval-episodes", int, 8, "Flat episodes per curve evaluation (sb3; 0: none)."),
+        ("--final-episodes", int, 20, "Flat episodes of the final evaluation (sb3; 0: none)."),
     ):
         parser.add_argument(flag, type=kind, default=default, help=text)
-    parser.add_argument("--num-threads", type=int, default=0, help="Rust threads (0: all cores).")
+    parser.add_argument(
+        "--num-threads", type=int, default=0, help="Rust threads per native batch (0: all cores)."
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("sb3", "rllib"),
+        default="sb3",
+        help="Training engine: Stable-Baselines3 in this process, or Ray RLlib's PPO with the "
+        "native batch as each env runner's vector env (quadgait_env.rl.rllib).",
+    )
+    parser.add_argument(
+        "--ray-address",
+        help="--backend rllib: the Ray cluster to join ('auto' or HEAD_IP:6379; default: "
+        "start a local Ray on this machine).",
+    )
+    parser.add_argument(
+        "--num-workers",
+        type=int,
+        default=2,
+        help="--backend rllib: env runners (Ray actors, 0: the driver samples itself).",
+    )
     parser.add_argument(
         "--evaluate", metavar="RUN", help="Score the trained run folder RUN instead of training."
     )
@@ -569,22 +682,43 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "keywords", nargs="*", metavar="KEY=VALUE", help="QuadCPG-v0 keywords, e.g. terrain=rough."
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line (``python -m quadgait_env.rl --env QuadCPG-v0 --help``): trains a run,
+    or with ``--evaluate RUN`` scores a trained one."""
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    cli = parser()
+    args = cli.parse_args(argv)
     try:
         env_kwargs = dict(parse_keyword(t, "keyword") for t in args.keywords)
         if args.evaluate is not None:
             seed = 10_000 if args.seed is None else args.seed
             ev = evaluate(
-                load_policy(args.evaluate), episodes=args.episodes, seed=seed, **env_kwargs
+                load_policy(args.evaluate),
+                episodes=args.episodes,
+                seed=seed,
+                num_threads=args.num_threads,
+                torch_threads=args.torch_threads,
+                **env_kwargs,
             )
             if args.json:
-                record = {"seed": seed, "keywords": env_kwargs, **ev}
+                record = {"keywords": env_kwargs, **ev}
                 write_atomic(args.json, json.dumps(record, indent=1))
             print(json.dumps({k: v for k, v in ev.items() if k != "episodes"}))
             return 0
         if args.out is None or (args.timesteps is None and args.minutes is None):
-            parser.error("training needs --out and one budget (--timesteps or --minutes)")
+            cli.error("training needs --out and one budget (--timesteps or --minutes)")
         ppo_kwargs = dict(parse_keyword(t, "--ppo") for t in args.ppo)
+        if args.backend == "rllib":
+            result = _train_rllib(args, ppo_kwargs, env_kwargs)
+            print(json.dumps(result))
+            return 0
+        if args.ray_address is not None:
+            cli.error("--ray-address is an option of --backend rllib")
         result = train(
             args.out,
             timesteps=args.timesteps,
@@ -599,14 +733,61 @@ def main(argv: list[str] | None = None) -> int:
             eval_episodes=args.eval_episodes,
             final_episodes=args.final_episodes,
             num_threads=args.num_threads,
+            torch_threads=args.torch_threads,
             **env_kwargs,
         )
     except (ValueError, FileNotFoundError) as exc:
-        parser.error(str(exc))
+        cli.error(str(exc))
     ev = result["evaluation"]
     summary = {k: v for k, v in (ev or {}).items() if k != "episodes"}
     print(json.dumps({**{k: v for k, v in result.items() if k != "evaluation"}, **summary}))
     return 0
+
+
+def _train_rllib(args, ppo_kwargs: dict[str, Any], env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``--backend rllib``: the run settings validated as for SB3, then
+    :func:`quadgait_env.rl.rllib.train`."""
+    if args.randomize:
+        raise ValueError("--randomize is invalid with --backend rllib (SB3's mixed batch only)")
+    try:
+        from quadgait_env.rl import rllib
+    except ImportError as exc:
+        raise SystemExit(str(exc)) from None
+    out = check_out_dir(args.out, "out")
+    spec.checked_int("num_threads", args.num_threads, 0, 256)
+    if args.resume:
+        config = _resumed_config(out, args.seed, args.num_envs, None, ppo_kwargs, env_kwargs)
+        if config.get("backend") != "rllib":
+            raise ValueError(f"--backend rllib is invalid: {str(out)!r} holds an SB3 run")
+    elif (out / "config.json").exists():
+        raise ValueError(f"out = {str(out)!r} holds a run: pass --resume or a new folder")
+    else:
+        seed = 0 if args.seed is None else args.seed
+        num_envs = NUM_ENVS if args.num_envs is None else args.num_envs
+        config = _run_config(seed, num_envs, False, ppo_kwargs, env_kwargs)
+    done = 0
+    if args.resume:
+        latest = json.loads((out / "checkpoints" / "latest.json").read_text())["checkpoint"]
+        done = int(latest)
+    if args.timesteps is not None and args.timesteps <= done:
+        raise ValueError(
+            f"timesteps = {args.timesteps!r} is invalid: expected an integer > {done} (the "
+            "steps already done)"
+        )
+    if args.minutes is not None and not 0 < args.minutes <= 1440:
+        raise ValueError(f"minutes = {args.minutes!r} is invalid: expected 0 < minutes <= 1440")
+    return rllib.train(
+        out,
+        config,
+        timesteps=args.timesteps,
+        minutes=args.minutes,
+        num_workers=args.num_workers,
+        ray_address=args.ray_address,
+        resume=args.resume,
+        checkpoint_minutes=args.checkpoint_minutes,
+        num_threads=args.num_threads,
+        torch_threads=args.torch_threads,
+    )
 
 
 if __name__ == "__main__":

@@ -170,11 +170,17 @@ class _Trace(BaseCallback):
         self.episodes = 0
         self.trace: list[dict[str, Any]] = []
 
-    def record(self) -> None:
+    def record(self, final: bool = False) -> None:
+        """Scores the policy at each velocity, appends the trace row and records the fitness
+        to TensorBoard (``eval/fitness_V``; written at SB3's next dump, or now if ``final``)."""
         fitness = {
             v: float(policy_fitness(self.model, self.normalizer, v, **self.env_kwargs)[0][0])
             for v in self.velocities
         }
+        for v, f in fitness.items():
+            self.logger.record(f"eval/fitness_{v:g}", f)
+        if final:
+            self.logger.dump(self.num_timesteps)
         self.trace.append(
             {
                 "steps": int(self.num_timesteps),
@@ -311,7 +317,7 @@ def train(
         model.learn(total_timesteps=steps, callback=trace, progress_bar=progress_bar)
     normalizer.training = False
     normalizer.norm_reward = False
-    trace.record()
+    trace.record(final=True)
     return PPOResult(
         model=model,
         normalizer=normalizer,
@@ -323,27 +329,24 @@ def train(
     )
 
 
-def main(argv: list[str] | None = None) -> int:
-    """The ``QuadTrot-v0`` command line (``python -m quadgait_env.rl --help``)."""
+def parser():
+    """The ``QuadTrot-v0`` command line's parser (``python -m quadgait_env.rl --env QuadTrot-v0
+    --help``)."""
     import argparse
-    import sys
 
-    argv = sys.argv[1:] if argv is None else list(argv)
+    from quadgait_env.rl.cli import add_common_arguments
+
     parser = argparse.ArgumentParser(
-        prog="python -m quadgait_env.rl",
+        prog="python -m quadgait_env.rl --env QuadTrot-v0",
         description=(
             "Train PPO (Stable-Baselines3) on QuadTrot-v0 through the native Rust batch and "
-            "score the deterministic policy by the episode fitness. Needs the 'rl' extra: "
-            "pip install 'quadgait-env[rl]'."
+            "score the deterministic policy by the episode fitness; the deterministic policy's "
+            "fitness at each rollout start goes to TensorBoard (eval/fitness_V). Needs the "
+            "'rl' extra: pip install 'quadgait-env[rl]'."
         ),
         formatter_class=HelpFormatter,
     )
-    parser.add_argument(
-        "--env",
-        choices=("QuadTrot-v0", "QuadCPG-v0"),
-        default="QuadTrot-v0",
-        help="The env; QuadCPG-v0 has its own options (--env QuadCPG-v0 --help).",
-    )
+    add_common_arguments(parser, "QuadTrot-v0")
     parser.add_argument(
         "--velocity",
         type=float,
@@ -375,9 +378,18 @@ def main(argv: list[str] | None = None) -> int:
         required=True,
         help="The folder for the policy, its normaliser and the TensorBoard logs.",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``QuadTrot-v0`` command line (``python -m quadgait_env.rl --help``)."""
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    cli = parser()
+    args = cli.parse_args(argv)
     if len(args.velocity) > 2:
-        parser.error("--velocity takes one value or (low, high)")
+        cli.error("--velocity takes one value or (low, high)")
     target = args.velocity[0] if len(args.velocity) == 1 else tuple(args.velocity)
     try:
         result = train(
@@ -386,11 +398,12 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             tensorboard_log=str(Path(args.out) / "tensorboard"),
             progress_bar=True,
+            torch_threads=args.torch_threads,
             fitness=args.fitness,
             action_params=args.action_params,
         )
     except ValueError as exc:
-        parser.error(str(exc))
+        cli.error(str(exc))
     result.save(Path(args.out) / "policy")
     print(
         json.dumps(
