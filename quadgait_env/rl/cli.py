@@ -11,8 +11,8 @@ ENVS = ("QuadTrot-v0", "QuadCPG-v0")
 
 #: Torch's intra-op threads in the RL entry points. One, measured on the 2-core machine
 #: (BENCHMARKS.md, "Torch and Rust threads in the RL entry points"): the policy MLPs are too
-#: small to gain from a second thread, and a second torch thread spin-waits on the core the
-#: native batch's Rust threads step on, which made ``--evaluate`` several times slower.
+#: small to gain from a second thread, and a second torch thread competes with the native
+#: batch's Rust threads for the cores: ``--evaluate`` 3.5x and SB3 training 9x slower.
 TORCH_THREADS = 1
 
 

@@ -21,7 +21,11 @@ Command line: ``python -m quadgait_env.rl --env QuadCPG-v0 --out runs/cpg --minu
 [--randomize] [--resume] [KEY=VALUE …]`` (``KEY=VALUE`` are ``QuadCPG-v0`` keywords, e.g.
 ``command_velocity=0.3``; ``--ppo KEY=VALUE`` overrides :data:`PPO_DEFAULTS`);
 ``python -m quadgait_env.rl --env QuadCPG-v0 --evaluate RUN [--episodes 20] [--seed 10000]
-[--json FILE] [KEY=VALUE …]`` evaluates a trained run (:func:`evaluate`).
+[--json FILE] [KEY=VALUE …]`` evaluates a trained run (:func:`evaluate`); ``--backend rllib
+[--ray-address ADDR] [--num-workers N]`` trains on Ray RLlib instead (:mod:`.rllib`). The
+progress bar shows control steps per second and the latest periodic evaluation, which also
+goes to TensorBoard (``eval/…``). Torch runs on ``--torch-threads`` threads (default
+:data:`quadgait_env.rl.cli.TORCH_THREADS`). Every option: ``--env QuadCPG-v0 --help``.
 """
 
 from __future__ import annotations
