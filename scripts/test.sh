@@ -5,3 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --profile ci
 python3 -m pytest
+# The RLlib smoke test (marked rllib, deselected above): a local Ray with 2 env runners.
+python3 -m pytest -m rllib

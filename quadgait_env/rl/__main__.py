@@ -7,7 +7,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from quadgait_env.rl.cli import ENVS, env_parser, top_parser
+from quadgait_env.rl.cli import ENVS, top_parser
+
+
+def env_parser(env: str) -> argparse.ArgumentParser:
+    """The full parser of ``env``'s command line."""
+    if env == "QuadCPG-v0":
+        from quadgait_env.rl.quadcpg import parser
+    else:
+        from quadgait_env.rl.quadtrot import parser
+    return parser()
 
 
 def main(argv: list[str] | None = None) -> int:

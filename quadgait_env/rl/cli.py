@@ -64,12 +64,3 @@ def top_parser() -> argparse.ArgumentParser:
     add_common_arguments(parser, None)
     parser.add_argument("--help-all", action="store_true", help="Print every env's options.")
     return parser
-
-
-def env_parser(env: str) -> argparse.ArgumentParser:
-    """The full parser of ``env``'s command line."""
-    if env == "QuadCPG-v0":
-        from quadgait_env.rl.quadcpg import parser
-    else:
-        from quadgait_env.rl.quadtrot import parser
-    return parser()

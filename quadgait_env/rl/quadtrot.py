@@ -12,6 +12,9 @@ Why not Ray rollout workers: one ``VecEnv`` step already runs all sub-envs in pa
 Rust with the GIL released, so a machine's cores are used without process hops; Ray would add
 a serialisation round trip per 0.25 s decision for ~61 floats per env. Ray pays off for
 black-box methods, whose unit of work is a whole episode (:mod:`quadgait_env.parallel`).
+For ``QuadCPG-v0``, whose PPO runs longer, :mod:`.rllib` trains on Ray RLlib's env runners
+(one native batch each) for more cores than one machine has; on one machine it is about 3x
+slower than SB3 in-process (BENCHMARKS.md).
 
 Command line: ``python -m quadgait_env.rl --velocity 0.3 --out runs/ppo`` (``--velocity 0.0125
 0.6`` for the conditioned policy): SB3 progress bar, TensorBoard logs in ``runs/ppo/tensorboard``,
