@@ -136,8 +136,8 @@ class QuadTrotEnv(NativeEnv):
     ``diverged``, and the ZMP of the ground reaction at the step's end: ``zmp_x``, ``zmp_y``,
     ``zmp_z`` (on the support plane, world frame, m) and ``support_margin`` (its signed
     distance to the support polygon of the touching contact points, m, positive inside; NaN
-    when nothing touches; ``docs/zmp.md``). The terms telescope, so the **episode return is exactly minus the
-    episode fitness**
+    when nothing touches; ``docs/zmp.md``). The terms telescope, so the **episode return is
+    exactly minus the episode fitness**
     ``info["fitness"]`` reported at the end: for an episode that runs its full duration, the
     thesis fitness itself (``min(f, C)``; the default ``C`` = 1e6 is ~400× the largest
     complete-episode fitness of the thesis's action box, so it never binds there). GA,
