@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 __all__ = [
@@ -92,6 +93,33 @@ def write_atomic(path: str | os.PathLike[str], text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_checkpoint_folder(
+    root: str | os.PathLike[str],
+    name: str,
+    fill: Callable[[Path], None],
+    state: dict,
+    keep: int = 2,
+) -> None:
+    """Writes the checkpoint ``root/name/`` — what ``fill(folder)`` writes, plus
+    ``state.json`` — into a temporary folder renamed into place, so an interrupted run leaves
+    whole checkpoints only; points ``root/latest.json`` at it and keeps the newest ``keep``
+    numbered checkpoints."""
+    import shutil
+
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = root / f".tmp-{name}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    fill(tmp)
+    write_atomic(tmp / "state.json", json.dumps(state))
+    shutil.rmtree(root / name, ignore_errors=True)
+    os.replace(tmp, root / name)
+    write_atomic(root / "latest.json", json.dumps({"checkpoint": name}))
+    for old in sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())[:-keep]:
+        shutil.rmtree(old)
 
 
 def _probe_writable(folder: Path, what: str) -> None:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import ast
 import csv
 import io
-import json
 import os
 import shutil
 from collections.abc import Iterator, Sequence
@@ -32,7 +31,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the rl e
     raise ImportError(_NEEDS_RL) from exc
 
 from quadgait_env.envs.sb3 import make_vec_env  # noqa: E402 (after the rl-extra check)
-from quadgait_env.results import write_atomic  # noqa: E402 (after the rl-extra check)
+from quadgait_env.results import write_checkpoint_folder  # noqa: E402
 
 __all__ = [
     "PPO",
@@ -160,17 +159,13 @@ def write_checkpoint(
     """Writes ``root/<timesteps>/`` (:func:`save_pair` + ``state.json``) into a temporary folder
     renamed into place, so an interrupted run leaves whole checkpoints only; points
     ``root/latest.json`` at it and keeps the newest ``keep``."""
-    name = f"{int(model.num_timesteps):012d}"
-    tmp = root / f".tmp-{name}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    save_pair(tmp, model, normalizer)
-    write_atomic(tmp / "state.json", json.dumps(state))
-    shutil.rmtree(root / name, ignore_errors=True)
-    os.replace(tmp, root / name)
-    write_atomic(root / "latest.json", json.dumps({"checkpoint": name}))
-    for old in sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())[:-keep]:
-        shutil.rmtree(old)
+    write_checkpoint_folder(
+        root,
+        f"{int(model.num_timesteps):012d}",
+        lambda folder: save_pair(folder, model, normalizer),
+        state,
+        keep,
+    )
 
 
 def json_keywords(kw: dict[str, Any]) -> dict[str, Any]:

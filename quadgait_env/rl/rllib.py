@@ -54,7 +54,7 @@ try:
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError(_NEEDS_RLLIB) from exc
 
-from quadgait_env.results import check_out_dir, write_atomic  # noqa: E402
+from quadgait_env.results import check_out_dir, write_atomic, write_checkpoint_folder  # noqa: E402
 from quadgait_env.rl.cli import TORCH_THREADS  # noqa: E402
 
 ENV_ID = "QuadCPG-v0"
@@ -372,15 +372,10 @@ def _checkpoint(root: Path, algo: Any, state: dict[str, Any], keep: int = 2) -> 
     """``root/<timesteps>/`` holding ``algorithm/`` (RLlib's ``save_to_path``) and
     ``state.json``, written into a temporary folder renamed into place; ``latest.json``
     points at it; the newest ``keep`` are kept."""
-    root.mkdir(parents=True, exist_ok=True)
-    name = f"{int(state['timesteps']):012d}"
-    tmp = root / f".tmp-{name}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    algo.save_to_path(str((tmp / "algorithm").resolve()))
-    write_atomic(tmp / "state.json", json.dumps(state))
-    shutil.rmtree(root / name, ignore_errors=True)
-    os.replace(tmp, root / name)
-    write_atomic(root / "latest.json", json.dumps({"checkpoint": name}))
-    for old in sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit())[:-keep]:
-        shutil.rmtree(old)
+    write_checkpoint_folder(
+        root,
+        f"{int(state['timesteps']):012d}",
+        lambda folder: algo.save_to_path(str((folder / "algorithm").resolve())),
+        state,
+        keep,
+    )

@@ -428,8 +428,8 @@ impl TerrainSpec {
     /// Builds the terrain of `self` on `extent` with its magnitude — the RMS height of
     /// `Rough`, the inclination of `Slope`, the riser height of `Steps` — scaled at each
     /// sample by `grade(y) ∈ [0, 1]`, a function of world y (m): bands of ground of one kind
-    /// and growing difficulty side by side (the terrain curriculum's levels). `grade ≡ 1`
-    /// gives [`TerrainSpec::build`]'s heights; [`TerrainSpec::Flat`] gives the plane.
+    /// and growing difficulty side by side (the terrain curriculum's levels). `grade ≡ 1` is
+    /// [`TerrainSpec::build`]; [`TerrainSpec::Flat`] gives the plane.
     pub fn build_graded(
         &self,
         extent: &GridExtent,
@@ -478,31 +478,6 @@ impl TerrainSpec {
 
     /// Builds the terrain on `extent` ([`TerrainSpec::Flat`] gives [`Terrain::Plane`]).
     pub fn build(&self, extent: &GridExtent) -> Result<Terrain, Error> {
-        self.validate(extent)?;
-        let field = match *self {
-            TerrainSpec::Flat => return Ok(Terrain::Plane),
-            TerrainSpec::Rough {
-                rms,
-                correlation,
-                seed,
-            } => {
-                let (nx, ny) = extent.samples()?;
-                let mut h = rough_samples(nx, ny, extent.spacing, correlation, seed);
-                h.iter_mut().for_each(|z| *z *= rms);
-                HeightField::new([extent.x[0], extent.y[0]], extent.spacing, nx, ny, h)?
-            }
-            TerrainSpec::Slope { angle, start } => {
-                let t = angle.tan();
-                HeightField::from_fn(extent, |x, _| t * (x - start).max(0.0))?
-            }
-            TerrainSpec::Steps { height, run, start } => HeightField::from_fn(extent, |x, _| {
-                if x >= start {
-                    height * (((x - start) / run).floor() + 1.0)
-                } else {
-                    0.0
-                }
-            })?,
-        };
-        Ok(Terrain::Field(Arc::new(field)))
+        self.build_graded(extent, |_| 1.0)
     }
 }
