@@ -417,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="3 speeds, 3 generations, 16 CMA-ES episodes, 3 seeds (about a minute).",
+        help="3 speeds, 3 generations, 8 CMA-ES episodes, 2 seeds (about half a minute).",
     )
     parser.add_argument("--no-progress", action="store_true", help="Hide the progress bar.")
     args = parser.parse_args(argv)
@@ -426,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     velocities = QUICK_VELOCITIES if args.quick else VELOCITIES
-    generations, seeds, budget = (3, 3, 16) if args.quick else (20, 10, 400)
+    generations, seeds, budget = (3, 2, 8) if args.quick else (20, 10, 400)
     meta = {
         "velocities": list(velocities),
         "generations": generations,
