@@ -4,7 +4,7 @@
 use crate::physics::coefficients::{Coefficients, ContactCoefficients};
 use crate::physics::model::{Model, N_CONTACTS};
 use crate::physics::real::Real;
-use crate::physics::spatial::{Force, Vec3};
+use crate::physics::spatial::{Force, Motion, Placement, Vec3};
 use crate::physics::state::{ContactMemory, Data, State};
 use crate::physics::terrain::{HeightField, Terrain};
 
@@ -42,6 +42,18 @@ pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
     memory: &ContactMemory<T>,
     data: &mut Data<T>,
 ) {
+    apply_contact_points(coefficients, memory, data, 0..N_CONTACTS);
+}
+
+/// [`apply_contacts_at`] on the contact points `points` only (the leg lanes run the trunk's
+/// points with it and the legs' in lanes).
+#[inline(always)]
+pub fn apply_contact_points<T: Real, M: Coefficients<T>>(
+    coefficients: &M,
+    memory: &ContactMemory<T>,
+    data: &mut Data<T>,
+    points: std::ops::Range<usize>,
+) {
     let model = coefficients.structure();
     let c = coefficients.contact();
     let cone = model.params.contact.friction_cone;
@@ -49,52 +61,139 @@ pub fn apply_contacts_at<T: Real, M: Coefficients<T>>(
         Terrain::Plane => None,
         Terrain::Field(f) => Some(&**f),
     };
-    for i in 0..N_CONTACTS {
+    for i in points {
         let b = model.contact_body[i];
-        let r = coefficients.contact_point(i);
-        let placement = &data.world_placement[b];
-        let p = placement.point(&r);
+        let was = PointMemory {
+            active: memory.active[i],
+            anchor: memory.anchor[i],
+            anchor_height: memory.anchor_height[i],
+        };
+        let point = contact_at(
+            &c,
+            cone,
+            field,
+            model.contact_enabled[i],
+            &coefficients.contact_point(i),
+            &data.world_placement[b],
+            &data.velocity[b],
+            &was,
+        );
         if M::ALL_CONTACT_OUTPUTS {
-            data.contact_position[i] = p;
+            data.contact_position[i] = point.position;
         }
-        let (touching, ground) = match field {
-            _ if !model.contact_enabled[i] => (T::mask_splat(false), Ground::LEVEL),
-            None => (p.z.le(T::ZERO), Ground::LEVEL),
-            Some(f) => Ground::under(f, &p),
-        };
-        let contact = touching & !p.z.gt(ground.height);
         let next = &mut data.contact_next;
-        if !T::any(contact) {
-            next.active[i] = contact;
-            if M::ALL_CONTACT_OUTPUTS {
-                next.anchor[i] = memory.anchor[i];
-                next.anchor_height[i] = memory.anchor_height[i];
-                data.contact_force[i] = Vec3::zeros();
+        next.active[i] = point.next.active;
+        match point.wrench {
+            None => {
+                if M::ALL_CONTACT_OUTPUTS {
+                    next.anchor[i] = was.anchor;
+                    next.anchor_height[i] = was.anchor_height;
+                    data.contact_force[i] = Vec3::zeros();
+                }
             }
-            continue;
+            Some(wrench) => {
+                next.anchor[i] = point.next.anchor;
+                next.anchor_height[i] = point.next.anchor_height;
+                data.contact_force[i] = point.force;
+                data.external_force[b] =
+                    add_where(point.next.active, &data.external_force[b], &wrench);
+            }
         }
-        let twist = &data.velocity[b];
-        let vel = placement.rot * (twist.lin + twist.ang.cross(&r));
-        let (f, anchor, anchor_z) = if field.is_none() && !cone {
-            plane_force(&c, memory, i, &p, &vel)
-        } else {
-            surface_force(&c, cone, &ground, memory, i, &p, &vel)
+    }
+}
+
+/// One contact point's memory (eq. 3.19): whether it was in contact, its anchor (x̂, ŷ)
+/// (world, m) and the ground height ẑ under it (m).
+#[derive(Clone, Copy, Debug)]
+pub struct PointMemory<T: Real> {
+    /// Whether the point was in contact.
+    pub active: T::Mask,
+    /// Anchor (x̂, ŷ), world, m.
+    pub anchor: [T; 2],
+    /// Ground height under the anchor, m.
+    pub anchor_height: T,
+}
+
+/// One contact point's step ([`contact_at`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PointContact<T: Real> {
+    /// The point's world position, m.
+    pub position: Vec3<T>,
+    /// Its memory after the step; the anchor and height only where `wrench` is `Some`
+    /// (elsewhere it keeps its memory).
+    pub next: PointMemory<T>,
+    /// Its ground reaction, world, N (zero per lane where not in contact); only where `wrench`
+    /// is `Some`, else zero.
+    pub force: Vec3<T>,
+    /// The wrench on its body (body coordinates) to add per lane where `next.active`, or
+    /// `None` when no lane is in contact.
+    pub wrench: Option<Force<T>>,
+}
+
+/// Eqs. 3.17–3.19 for one contact point at `r` (m, body frame) on a body of world placement
+/// `placement` and twist `twist` (body coordinates), with memory `was`; `enabled` false: the
+/// point never touches. The one code of every layout: the scalar step and the lanes
+/// (environments or legs) call it per point.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn contact_at<T: Real>(
+    c: &ContactCoefficients<T>,
+    cone: bool,
+    field: Option<&HeightField>,
+    enabled: bool,
+    r: &Vec3<T>,
+    placement: &Placement<T>,
+    twist: &Motion<T>,
+    was: &PointMemory<T>,
+) -> PointContact<T> {
+    let p = placement.point(r);
+    let (touching, ground) = match field {
+        _ if !enabled => (T::mask_splat(false), Ground::LEVEL),
+        None => (p.z.le(T::ZERO), Ground::LEVEL),
+        Some(f) => Ground::under(f, &p),
+    };
+    let contact = touching & !p.z.gt(ground.height);
+    if !T::any(contact) {
+        return PointContact {
+            position: p,
+            next: PointMemory {
+                active: contact,
+                anchor: was.anchor,
+                anchor_height: was.anchor_height,
+            },
+            force: Vec3::zeros(),
+            wrench: None,
         };
-        next.active[i] = contact;
-        next.anchor[i] = [0, 1].map(|k| T::select(contact, anchor[k], memory.anchor[i][k]));
-        next.anchor_height[i] = T::select(contact, anchor_z, memory.anchor_height[i]);
-        data.contact_force[i] = select3(contact, &f, &Vec3::zeros());
-        let f_body = placement.rot.tr_mul(&f);
-        let pushed = data.external_force[b]
-            + Force {
-                ang: r.cross(&f_body),
-                lin: f_body,
-            };
-        let e = &mut data.external_force[b];
-        *e = Force {
-            ang: select3(contact, &pushed.ang, &e.ang),
-            lin: select3(contact, &pushed.lin, &e.lin),
-        };
+    }
+    let vel = placement.rot * (twist.lin + twist.ang.cross(r));
+    let (f, anchor, anchor_z) = if field.is_none() && !cone {
+        plane_force(c, was, &p, &vel)
+    } else {
+        surface_force(c, cone, &ground, was, &p, &vel)
+    };
+    let f_body = placement.rot.tr_mul(&f);
+    PointContact {
+        position: p,
+        next: PointMemory {
+            active: contact,
+            anchor: [0, 1].map(|k| T::select(contact, anchor[k], was.anchor[k])),
+            anchor_height: T::select(contact, anchor_z, was.anchor_height),
+        },
+        force: select3(contact, &f, &Vec3::zeros()),
+        wrench: Some(Force {
+            ang: r.cross(&f_body),
+            lin: f_body,
+        }),
+    }
+}
+
+/// Per lane, `e + w` where `m`, else `e`.
+#[inline(always)]
+pub fn add_where<T: Real>(m: T::Mask, e: &Force<T>, w: &Force<T>) -> Force<T> {
+    let pushed = *e + *w;
+    Force {
+        ang: select3(m, &pushed.ang, &e.ang),
+        lin: select3(m, &pushed.lin, &e.lin),
     }
 }
 
@@ -157,16 +256,14 @@ fn lane_mask<T: Real>(l: usize) -> T::Mask {
 #[inline(always)]
 fn plane_force<T: Real>(
     c: &ContactCoefficients<T>,
-    memory: &ContactMemory<T>,
-    i: usize,
+    was: &PointMemory<T>,
     p: &Vec3<T>,
     vel: &Vec3<T>,
 ) -> (Vec3<T>, [T; 2], T) {
     let fz = (-c.stiffness * p.z - c.damping * vel.z).max(T::ZERO);
-    let was = memory.active[i];
     let anchor = [
-        T::select(was, memory.anchor[i][0], p.x),
-        T::select(was, memory.anchor[i][1], p.y),
+        T::select(was.active, was.anchor[0], p.x),
+        T::select(was.active, was.anchor[1], p.y),
     ];
     let speed = (vel.x * vel.x + vel.y * vel.y).sqrt();
     let scale = fz * c.friction / (speed + c.friction_epsilon);
@@ -187,8 +284,7 @@ fn surface_force<T: Real>(
     c: &ContactCoefficients<T>,
     cone: bool,
     ground: &Ground<T>,
-    memory: &ContactMemory<T>,
-    i: usize,
+    was: &PointMemory<T>,
     p: &Vec3<T>,
     vel: &Vec3<T>,
 ) -> (Vec3<T>, [T; 2], T) {
@@ -197,12 +293,11 @@ fn surface_force<T: Real>(
     let depth = (ground.height - p.z) * nz;
     let vn = vel.x * n.x + vel.y * n.y + vel.z * n.z;
     let fn_ = (c.stiffness * depth - c.damping * vn).max(T::ZERO);
-    let was = memory.active[i];
     let anchor = [
-        T::select(was, memory.anchor[i][0], p.x),
-        T::select(was, memory.anchor[i][1], p.y),
+        T::select(was.active, was.anchor[0], p.x),
+        T::select(was.active, was.anchor[1], p.y),
     ];
-    let anchor_z = T::select(was, memory.anchor_height[i], ground.height);
+    let anchor_z = T::select(was.active, was.anchor_height, ground.height);
     let vt = vel - n * vn;
     let d = Vec3::new(p.x - anchor[0], p.y - anchor[1], p.z - anchor_z);
     let dn = d.x * n.x + d.y * n.y + d.z * n.z;

@@ -20,7 +20,7 @@ use crate::physics::coefficients::Coefficients;
 use crate::physics::model::{Model, N_BODIES, N_DOF, N_JOINTS};
 use crate::physics::real::Real;
 use crate::physics::spatial::{
-    AxisRotation, Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3,
+    AxisRotation, Force, JointPlacement, Mat3, Motion, OffsetKind, Placement, SpatialInertia, Vec3,
 };
 use crate::physics::state::{Data, State};
 
@@ -61,11 +61,12 @@ impl Configuration {
     }
 }
 
-/// Motion subspace (joint twist per unit rate) of joint `j` in its child frame.
+/// Motion subspace (joint twist per unit rate) of a revolute joint about `axis` (its child
+/// frame), times `rate`.
 #[inline(always)]
-fn joint_motion<T: Real>(model: &Model, j: usize, rate: T) -> Motion<T> {
+fn joint_motion<T: Real>(axis: usize, rate: T) -> Motion<T> {
     let mut m = Motion::ZERO;
-    m.ang[model.joint_axis[j]] = rate;
+    m.ang[axis] = rate;
     m
 }
 
@@ -90,22 +91,66 @@ pub fn forward_kinematics_at<T: Real, M: Coefficients<T>>(
     for i in 1..N_BODIES {
         let j = i - 1;
         let p = model.parent[i];
-        let x = JointPlacement {
-            rot: AxisRotation::new(model.joint_axis[j], config.q[j]),
-            trans: coefficients.joint_origin(j),
-            kind: model.joint_offset_kind[j],
-        };
-        data.joint_placement[i] = x;
-        let parent = &data.world_placement[p];
-        data.world_placement[i] = Placement {
-            rot: x.rot.right_multiply(&parent.rot),
-            trans: parent.trans + parent.rot * x.trans,
-        };
-        let vj = joint_motion(model, j, config.qd[j]);
-        let v = x.inv_act_motion(&data.velocity[p]) + vj;
-        data.velocity[i] = v;
-        data.bias_acceleration[i] = v.cross_motion(&vj);
+        let body = body_kinematics(
+            model.joint_axis[j],
+            coefficients.joint_origin(j),
+            model.joint_offset_kind[j],
+            config.q[j],
+            config.qd[j],
+            &data.world_placement[p],
+            &data.velocity[p],
+        );
+        data.joint_placement[i] = body.joint;
+        data.world_placement[i] = body.world;
+        data.velocity[i] = body.velocity;
+        data.bias_acceleration[i] = body.bias_acceleration;
         data.external_force[i] = Force::ZERO;
+    }
+}
+
+/// One body's kinematics across its joint (the first ABA pass for one body).
+#[derive(Clone, Copy, Debug)]
+pub struct BodyKinematics<T: Real> {
+    /// Placement of the body in its parent.
+    pub joint: JointPlacement<T>,
+    /// Placement of the body in the world.
+    pub world: Placement<T>,
+    /// Twist of the body, body coordinates.
+    pub velocity: Motion<T>,
+    /// Velocity-product acceleration `c = v × S q̇`, body coordinates.
+    pub bias_acceleration: Motion<T>,
+}
+
+/// The kinematics of a body on a revolute joint about `axis` (its child frame) at `origin`
+/// (m, parent frame; shape `kind`), angle `q` (rad) and rate `qd` (rad/s), from its parent's
+/// world placement and twist (parent coordinates). The one code of every layout: the scalar
+/// step and the lanes (environments or legs) call it per body.
+#[inline(always)]
+pub fn body_kinematics<T: Real>(
+    axis: usize,
+    origin: Vec3<T>,
+    kind: OffsetKind,
+    q: T,
+    qd: T,
+    parent: &Placement<T>,
+    parent_velocity: &Motion<T>,
+) -> BodyKinematics<T> {
+    let x = JointPlacement {
+        rot: AxisRotation::new(axis, q),
+        trans: origin,
+        kind,
+    };
+    let world = Placement {
+        rot: x.rot.right_multiply(&parent.rot),
+        trans: parent.trans + parent.rot * x.trans,
+    };
+    let vj = joint_motion(axis, qd);
+    let v = x.inv_act_motion(parent_velocity) + vj;
+    BodyKinematics {
+        joint: x,
+        world,
+        velocity: v,
+        bias_acceleration: v.cross_motion(&vj),
     }
 }
 
@@ -153,94 +198,184 @@ pub fn aba_at<T: Real, M: Coefficients<T>>(
     let mut gathered = [false; N_BODIES];
     for i in (1..N_BODIES).rev() {
         let j = i - 1;
-        let k = model.joint_axis[j];
         if !gathered[i] {
-            data.bias_force[i] = rigid_bias(coefficients, data, i);
+            data.bias_force[i] = rigid_bias(
+                coefficients.inertia(i),
+                &data.velocity[i],
+                &data.external_force[i],
+            );
         }
         let ia = if gathered[i] {
             &data.articulated_inertia[slot[i]]
         } else {
             coefficients.inertia(i)
         };
-        let u_col = Force {
-            ang: ia.a.column(k).into_owned(),
-            lin: ia.b.row(k).transpose(),
-        };
-        let d = u_col.ang[k];
-        let u = tau[j] - data.bias_force[i].ang[k];
-        let inv_d = T::ONE / d;
-        let projected = SpatialInertia {
-            a: ia.a - u_col.ang * u_col.ang.transpose() * inv_d,
-            b: ia.b - u_col.ang * u_col.lin.transpose() * inv_d,
-            c: ia.c - u_col.lin * u_col.lin.transpose() * inv_d,
-        };
-        let mut pa = data.bias_force[i] + projected.mul_motion(&data.bias_acceleration[i]);
-        pa.ang += u_col.ang * (u * inv_d);
-        pa.lin += u_col.lin * (u * inv_d);
-        data.u_column[i] = u_col;
-        data.d[i] = d;
-        data.u[i] = u;
         let x = &data.joint_placement[i];
+        let body = articulate(
+            model.joint_axis[j],
+            ia,
+            &data.bias_force[i],
+            tau[j],
+            &data.bias_acceleration[i],
+            x,
+        );
+        data.u_column[i] = body.u_column;
+        data.d[i] = body.d;
+        data.u[i] = body.u;
         let p = model.parent[i];
-        let to_parent = x.inertia_to_parent(&projected);
         let so_far = if gathered[p] {
             &data.articulated_inertia[slot[p]]
         } else {
             coefficients.inertia(p)
         };
-        data.articulated_inertia[slot[p]] = sum(so_far, &to_parent);
-        let pa_parent = x.act_force(&pa);
+        data.articulated_inertia[slot[p]] = sum(so_far, &body.inertia_in_parent);
         if gathered[p] {
-            data.bias_force[p] += pa_parent;
+            data.bias_force[p] += body.bias_in_parent;
         } else {
-            data.bias_force[p] = rigid_bias(coefficients, data, p) + pa_parent;
+            data.bias_force[p] = rigid_bias(
+                coefficients.inertia(p),
+                &data.velocity[p],
+                &data.external_force[p],
+            ) + body.bias_in_parent;
         }
         gathered[p] = true;
     }
-    let base = &data.articulated_inertia[0];
+    let (a0, ok) = solve_base(&data.articulated_inertia[0], &data.bias_force[0]);
+    data.acceleration[0] = a0;
+    for i in 1..N_BODIES {
+        let j = i - 1;
+        let (a, qdd) = body_acceleration(
+            model.joint_axis[j],
+            &data.joint_placement[i],
+            &data.acceleration[model.parent[i]],
+            &data.bias_acceleration[i],
+            &data.u_column[i],
+            data.u[i],
+            data.d[i],
+        );
+        data.acceleration[i] = a;
+        data.joint_acceleration[j] = qdd;
+    }
+    data.base_acceleration =
+        with_gravity(&a0, &data.world_placement[0].rot, coefficients.gravity());
+    ok
+}
+
+/// One body of the ABA's backward pass (Featherstone §7.3): its joint's `U`, `D`, `u`, and
+/// its articulated inertia and bias force projected across the joint and expressed in the
+/// parent frame (what the parent gathers).
+#[derive(Clone, Copy, Debug)]
+pub struct Articulated<T: Real> {
+    /// `U = I^A S`.
+    pub u_column: Force<T>,
+    /// `D = Sᵀ I^A S`.
+    pub d: T,
+    /// `u = τ − Sᵀ p^A`.
+    pub u: T,
+    /// `X* (I^A − U D⁻¹ Uᵀ) X*ᵀ`, parent coordinates.
+    pub inertia_in_parent: SpatialInertia<T>,
+    /// `X* (p^A + I^a c + U D⁻¹ u)`, parent coordinates.
+    pub bias_in_parent: Force<T>,
+}
+
+/// The backward-pass step of a body on a revolute joint about `axis`: from its gathered
+/// articulated inertia `ia` and bias force `pa` (body coordinates), its joint torque `tau`
+/// (N·m), its velocity-product acceleration `c` and its placement `x` in the parent. The one
+/// code of every layout (scalar, lanes of environments, lanes of legs).
+#[inline(always)]
+pub fn articulate<T: Real>(
+    axis: usize,
+    ia: &SpatialInertia<T>,
+    pa: &Force<T>,
+    tau: T,
+    c: &Motion<T>,
+    x: &JointPlacement<T>,
+) -> Articulated<T> {
+    let k = axis;
+    let u_col = Force {
+        ang: ia.a.column(k).into_owned(),
+        lin: ia.b.row(k).transpose(),
+    };
+    let d = u_col.ang[k];
+    let u = tau - pa.ang[k];
+    let inv_d = T::ONE / d;
+    let projected = SpatialInertia {
+        a: ia.a - u_col.ang * u_col.ang.transpose() * inv_d,
+        b: ia.b - u_col.ang * u_col.lin.transpose() * inv_d,
+        c: ia.c - u_col.lin * u_col.lin.transpose() * inv_d,
+    };
+    let mut p = *pa + projected.mul_motion(c);
+    p.ang += u_col.ang * (u * inv_d);
+    p.lin += u_col.lin * (u * inv_d);
+    Articulated {
+        u_column: u_col,
+        d,
+        u,
+        inertia_in_parent: x.inertia_to_parent(&projected),
+        bias_in_parent: x.act_force(&p),
+    }
+}
+
+/// The forward-pass step of a body on a revolute joint about `axis`: its spatial acceleration
+/// (body coordinates, without gravity) and its joint acceleration (rad/s²), from its
+/// placement `x` in the parent, the parent's acceleration, its velocity-product acceleration
+/// `c` and its joint's `U`, `u`, `D` ([`articulate`]).
+#[inline(always)]
+pub fn body_acceleration<T: Real>(
+    axis: usize,
+    x: &JointPlacement<T>,
+    parent: &Motion<T>,
+    c: &Motion<T>,
+    u_column: &Force<T>,
+    u: T,
+    d: T,
+) -> (Motion<T>, T) {
+    let mut a = x.inv_act_motion(parent) + *c;
+    let qdd = (u - (u_column.ang.dot(&a.ang) + u_column.lin.dot(&a.lin))) / d;
+    a.ang[axis] += qdd;
+    (a, qdd)
+}
+
+/// The base's acceleration without gravity (base frame) from its articulated inertia and
+/// bias force, by [`cholesky_solve`]; and, per lane, whether the inertia was positive
+/// definite.
+#[inline(always)]
+pub fn solve_base<T: Real>(inertia: &SpatialInertia<T>, bias: &Force<T>) -> (Motion<T>, T::Mask) {
     let mut m = [[T::ZERO; 6]; 6];
     for r in 0..3 {
         for c in 0..3 {
-            m[r][c] = base.a[(r, c)];
-            m[r][c + 3] = base.b[(r, c)];
-            m[r + 3][c] = base.b[(c, r)];
-            m[r + 3][c + 3] = base.c[(r, c)];
+            m[r][c] = inertia.a[(r, c)];
+            m[r][c + 3] = inertia.b[(r, c)];
+            m[r + 3][c] = inertia.b[(c, r)];
+            m[r + 3][c + 3] = inertia.c[(r, c)];
         }
     }
-    let pb = &data.bias_force[0];
-    let mut sol = [pb.ang.x, pb.ang.y, pb.ang.z, pb.lin.x, pb.lin.y, pb.lin.z].map(|x| -x);
+    let mut sol = [
+        bias.ang.x, bias.ang.y, bias.ang.z, bias.lin.x, bias.lin.y, bias.lin.z,
+    ]
+    .map(|x| -x);
     let ok = cholesky_solve(&mut m, &mut sol);
     let a0 = Motion {
         ang: Vec3::new(sol[0], sol[1], sol[2]),
         lin: Vec3::new(sol[3], sol[4], sol[5]),
     };
-    data.acceleration[0] = a0;
-    for i in 1..N_BODIES {
-        let j = i - 1;
-        let k = model.joint_axis[j];
-        let a = data.joint_placement[i].inv_act_motion(&data.acceleration[model.parent[i]])
-            + data.bias_acceleration[i];
-        let u_col = &data.u_column[i];
-        let qdd = (data.u[i] - (u_col.ang.dot(&a.ang) + u_col.lin.dot(&a.lin))) / data.d[i];
-        let mut a = a;
-        a.ang[k] += qdd;
-        data.acceleration[i] = a;
-        data.joint_acceleration[j] = qdd;
-    }
-    let g = coefficients.gravity();
-    let g_base = data.world_placement[0]
-        .rot
-        .tr_mul(&Vec3::new(T::ZERO, T::ZERO, -g));
-    data.base_acceleration = Motion {
+    (a0, ok)
+}
+
+/// The base acceleration `a0` (base frame) with uniform gravity `g` (m/s², along world −z)
+/// added: `R_Bᵀ g` on its linear part (`world_r_base` = `R_B`).
+#[inline(always)]
+pub fn with_gravity<T: Real>(a0: &Motion<T>, world_r_base: &Mat3<T>, g: T) -> Motion<T> {
+    let g_base = world_r_base.tr_mul(&Vec3::new(T::ZERO, T::ZERO, -g));
+    Motion {
         ang: a0.ang,
         lin: a0.lin + g_base,
-    };
-    ok
+    }
 }
 
 /// `a + b`, block by block (the same sums as `let mut r = *a; r += *b`).
 #[inline(always)]
-fn sum<T: Real>(a: &SpatialInertia<T>, b: &SpatialInertia<T>) -> SpatialInertia<T> {
+pub fn sum<T: Real>(a: &SpatialInertia<T>, b: &SpatialInertia<T>) -> SpatialInertia<T> {
     SpatialInertia {
         a: a.a + b.a,
         b: a.b + b.b,
@@ -248,12 +383,15 @@ fn sum<T: Real>(a: &SpatialInertia<T>, b: &SpatialInertia<T>) -> SpatialInertia<
     }
 }
 
-/// The rigid bias force `v ×* I v − f_ext` of body `i` (body coordinates), where the
-/// backward pass starts `p^A_i`.
+/// The rigid bias force `v ×* I v − f_ext` of a body of inertia `inertia`, twist `v` and
+/// external wrench `f_ext` (body coordinates), where the backward pass starts `p^A`.
 #[inline(always)]
-fn rigid_bias<T: Real, M: Coefficients<T>>(coefficients: &M, data: &Data<T>, i: usize) -> Force<T> {
-    let v = data.velocity[i];
-    v.cross_force(&coefficients.inertia(i).mul_motion(&v)) - data.external_force[i]
+pub fn rigid_bias<T: Real>(
+    inertia: &SpatialInertia<T>,
+    v: &Motion<T>,
+    f_ext: &Force<T>,
+) -> Force<T> {
+    v.cross_force(&inertia.mul_motion(v)) - *f_ext
 }
 
 /// Solves `M x = b` for the symmetric 6×6 `m` (row-major; its lower triangle is read and
@@ -338,7 +476,7 @@ pub fn rnea(model: &Model, state: &State, acc: &[f64; N_DOF], with_gravity: bool
     for i in 1..N_BODIES {
         let j = i - 1;
         a[i] = data.joint_placement[i].inv_act_motion(&a[model.parent[i]])
-            + joint_motion(model, j, acc[6 + j])
+            + joint_motion(model.joint_axis[j], acc[6 + j])
             + data.bias_acceleration[i];
         let v = data.velocity[i];
         f[i] = model.inertia[i].mul_motion(&a[i]) + v.cross_force(&model.inertia[i].mul_motion(&v));

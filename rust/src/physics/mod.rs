@@ -1,7 +1,8 @@
 //! The physics layer (thesis Chapter 3): the robot [`model`] (Table 3.1), 6-D [`spatial`]
 //! algebra, [`state`] and scratch data, rigid-body [`dynamics`] (ABA, RNEA, eq. 3.16),
 //! penalty ground [`contact`] (eqs. 3.17–3.19) on a [`terrain`], seeded [`perturb`]ations (pushes, randomisation), PD [`servo`]s, the walking [`aid`]
-//! (eq. 5.3), one integrator [`step`] and the [`stability`] bounds on its time step, the
+//! (eq. 5.3), one integrator [`step`] (its batches in [`lanes`] across environments, one
+//! environment's legs in [`legs`] lanes) and the [`stability`] bounds on its time step, the
 //! ground reaction's [`zmp`] and support margin, and the [`urdf`] and [`mjcf`] (MuJoCo) exports.
 
 pub mod aid;
@@ -9,6 +10,7 @@ pub mod coefficients;
 pub mod contact;
 pub mod dynamics;
 pub mod lanes;
+pub mod legs;
 pub mod mjcf;
 pub mod model;
 pub mod perturb;

@@ -423,7 +423,12 @@ pub struct Model {
     /// The ground the contacts act on (default: the thesis's plane z = 0). Set with
     /// [`Model::with_terrain`]; a height field is shared (`Arc`) by every clone.
     pub terrain: Terrain,
+    /// Identity of the numbers above ([`Model::id`]).
+    id: u64,
 }
+
+/// The next [`Model::id`].
+static NEXT_MODEL_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 /// Sign of the hip x offset (+1 front, −1 hind) and y offset (+1 left, −1 right) of leg `l`.
 pub fn leg_signs(l: usize) -> (f64, f64) {
@@ -633,6 +638,7 @@ impl Model {
             contact_enabled,
             total_mass,
             terrain: Terrain::Plane,
+            id: NEXT_MODEL_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         };
         Ok(model)
     }
@@ -641,6 +647,15 @@ impl Model {
     pub fn with_terrain(mut self, terrain: Terrain) -> Model {
         self.terrain = terrain;
         self
+    }
+
+    /// Identity of this model's numbers: new at every construction, the same in every clone.
+    /// A model's numbers are fixed once built (a change is a new [`Model::new`]), so what is
+    /// derived from them can be cached by it (the leg lanes' gathered coefficients,
+    /// [`crate::physics::legs`]); the terrain is not part of it.
+    #[inline]
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// Joint kind index (0 hip1, 1 hip2, 2 knee, 3 ankle) of joint `j`.

@@ -41,29 +41,67 @@ pub fn joint_torques_at<T: Real, M: Coefficients<T>>(
     servos_on: T::Mask,
     data: &mut Data<T>,
 ) -> [T; N_JOINTS] {
-    let (joint_damping, limit_stiffness, limit_damping) = coefficients.joint_passive();
+    let passive = coefficients.joint_passive();
     let mut tau = [T::ZERO; N_JOINTS];
     for j in 0..N_JOINTS {
-        let (kp, kd, lim) = coefficients.servo_gains(Model::joint_kind(j));
-        let (q, qd) = (q[j], qd[j]);
-        let servo = T::select(
+        let joint = joint_torque(
+            coefficients.servo_gains(Model::joint_kind(j)),
+            passive,
+            coefficients.joint_limits(j),
+            q[j],
+            qd[j],
+            reference[j],
             servos_on,
-            (kp * (reference[j] - q) - kd * qd).clamp(-lim, lim),
-            T::ZERO,
         );
-        data.joint_torque[j] = servo;
-        data.joint_power[j] = servo * qd;
-        let (lower, upper) = coefficients.joint_limits(j);
-        let stop = T::select(
-            q.lt(lower),
-            (limit_stiffness * (lower - q) - limit_damping * qd).max(T::ZERO),
-            T::select(
-                q.gt(upper),
-                (limit_stiffness * (upper - q) - limit_damping * qd).min(T::ZERO),
-                T::ZERO,
-            ),
-        );
-        tau[j] = servo - joint_damping * qd + stop;
+        data.joint_torque[j] = joint.servo;
+        data.joint_power[j] = joint.power;
+        tau[j] = joint.total;
     }
     tau
+}
+
+/// One joint's torques ([`joint_torque`]), N·m, and the servo's power, W.
+#[derive(Clone, Copy, Debug)]
+pub struct JointTorque<T: Real> {
+    /// The servo's torque after clipping (zero with the servos off).
+    pub servo: T,
+    /// Its mechanical power `τ_s q̇`.
+    pub power: T,
+    /// The torque on the joint: servo, passive friction and limit stop.
+    pub total: T,
+}
+
+/// The torques of one joint (as [`joint_torques`] documents) from its servo gains
+/// `(K_p, K_d, τ_max)`, the passive coefficients `(joint damping, limit stiffness, limit
+/// damping)`, its limits `(lower, upper)` (rad), its angle `q`, rate `qd` and reference (rad,
+/// rad/s). The one code of every layout.
+#[inline(always)]
+pub fn joint_torque<T: Real>(
+    (kp, kd, lim): (T, T, T),
+    (joint_damping, limit_stiffness, limit_damping): (T, T, T),
+    (lower, upper): (T, T),
+    q: T,
+    qd: T,
+    reference: T,
+    servos_on: T::Mask,
+) -> JointTorque<T> {
+    let servo = T::select(
+        servos_on,
+        (kp * (reference - q) - kd * qd).clamp(-lim, lim),
+        T::ZERO,
+    );
+    let stop = T::select(
+        q.lt(lower),
+        (limit_stiffness * (lower - q) - limit_damping * qd).max(T::ZERO),
+        T::select(
+            q.gt(upper),
+            (limit_stiffness * (upper - q) - limit_damping * qd).min(T::ZERO),
+            T::ZERO,
+        ),
+    );
+    JointTorque {
+        servo,
+        power: servo * qd,
+        total: servo - joint_damping * qd + stop,
+    }
 }

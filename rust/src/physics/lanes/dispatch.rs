@@ -120,10 +120,53 @@ impl Backend {
     }
 }
 
-/// The backend the environment variable `QUADGAIT_SIMD` asks for (default `auto`).
+/// The instruction set the environment variable `QUADGAIT_SIMD` asks for (default `auto`),
+/// whatever the layout.
 ///
 /// # Errors
 /// As [`Backend::parse`].
-pub fn backend() -> Result<Backend, Error> {
+pub fn simd_backend() -> Result<Backend, Error> {
     Backend::parse(std::env::var("QUADGAIT_SIMD").unwrap_or_default().trim())
+}
+
+/// Where the lanes go, as the environment variable `QUADGAIT_LAYOUT` asks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayoutChoice {
+    /// `auto` (the default): batches put environments in lanes, and an environment stepped
+    /// alone puts its legs in lanes.
+    Auto,
+    /// `envs`: lanes across environments only (an environment alone runs scalar).
+    Envs,
+    /// `legs`: every environment steps alone, its legs in lanes (batches too).
+    Legs,
+}
+
+/// The `QUADGAIT_LAYOUT` choice.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a value other than `auto`, `envs` or `legs`.
+pub fn layout_choice() -> Result<LayoutChoice, Error> {
+    match std::env::var("QUADGAIT_LAYOUT").unwrap_or_default().trim() {
+        "auto" | "" => Ok(LayoutChoice::Auto),
+        "envs" => Ok(LayoutChoice::Envs),
+        "legs" => Ok(LayoutChoice::Legs),
+        other => Err(Error::invalid(
+            "QUADGAIT_LAYOUT",
+            other,
+            "one of auto, envs, legs",
+        )),
+    }
+}
+
+/// The backend batches use: `QUADGAIT_SIMD`'s ([`simd_backend`]), or [`Backend::Scalar`]
+/// (each environment alone, in [`crate::physics::legs::layout`]) with `QUADGAIT_LAYOUT=legs`.
+///
+/// # Errors
+/// As [`simd_backend`] and [`layout_choice`].
+pub fn backend() -> Result<Backend, Error> {
+    let simd = simd_backend()?;
+    Ok(match layout_choice()? {
+        LayoutChoice::Legs => Backend::Scalar,
+        LayoutChoice::Auto | LayoutChoice::Envs => simd,
+    })
 }

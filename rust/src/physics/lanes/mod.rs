@@ -18,12 +18,14 @@
 //! (the build's baseline, AVX2, AVX-512F), all giving the same bits; which one, and the lane
 //! count (4, or 8 for AVX-512), is chosen at run time ([`backend`]: the environment variable
 //! `QUADGAIT_SIMD=auto|off|baseline|avx2|avx512`, default `auto` = AVX2 where the CPU has it,
-//! else the baseline; `off` is the scalar path, one environment at a time).
+//! else the baseline; `off` is the scalar path, one environment at a time). With
+//! `QUADGAIT_LAYOUT=legs` batches step each environment alone, its legs in lanes
+//! ([`crate::physics::legs`]).
 
 mod dispatch;
 mod step;
 
-pub use dispatch::{backend, Backend, Isa};
+pub use dispatch::{backend, layout_choice, simd_backend, Backend, Isa, LayoutChoice};
 pub use step::{step_lanes, Lane, LaneScratch};
 
 use crate::error::Error;
