@@ -1118,13 +1118,15 @@ class QuadCpgBatchHandle:
         """
 
 def simd_backend() -> tuple[str, int]:
-    """The physics backend of batches and ``evaluate``, and its lanes per group: ``("off", 1)``
-    (scalar) or the SIMD instruction set (``"baseline"``, ``"avx2"``, ``"avx512"``) with 4 or 8
-    lanes, from the environment variable ``QUADGAIT_SIMD`` (``auto`` by default: AVX2 where
-    the CPU has it). Every backend gives the same bits.
+    """The physics backend and the environments a batch steps per lane group: ``("off", 1)``
+    (scalar) or the SIMD instruction set (``"baseline"``, ``"avx2"``, ``"avx512"``) from the
+    environment variable ``QUADGAIT_SIMD`` (``auto`` by default: AVX2 where the CPU has it),
+    with 4 or 8 environments per group, or 1 with ``QUADGAIT_LAYOUT=legs`` (each environment
+    alone, its four legs in the lanes). Every backend and layout gives the same bits.
 
     Raises:
-        ValueError: ``QUADGAIT_SIMD`` names no backend, or one this CPU lacks.
+        ValueError: ``QUADGAIT_SIMD`` names no backend, or one this CPU lacks, or
+            ``QUADGAIT_LAYOUT`` is not ``auto``, ``envs`` or ``legs``.
     """
 
 def evaluate_groups(

@@ -28,5 +28,6 @@ pub mod task;
 
 pub use error::Error;
 pub use physics::model::{Model, ModelParams};
+pub use physics::simulator::Simulator;
 pub use physics::state::{Data, State};
-pub use physics::step::{step, Controls, Simulator};
+pub use physics::step::{step, Controls};

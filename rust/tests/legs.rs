@@ -192,3 +192,27 @@ fn a_long_standing_run_keeps_the_scalar_bits() {
         assert_eq!(bits(&a), bits(&b), "{layout:?}");
     }
 }
+
+#[test]
+fn a_walking_trot_with_the_aid_keeps_the_scalar_bits() {
+    use quadgait::gait::closed_loop::{thesis_params, walk_step, walk_step_in, Walker};
+    use quadgait::gait::cpg::Gait;
+    use quadgait::gait::scenario::initial_state;
+    let model = Model::thesis();
+    let params = thesis_params(Gait::Trot);
+    let start = initial_state(&model, &params, 0, 0.005).unwrap();
+    for layout in layouts() {
+        let mut a = (
+            start,
+            Data::default(),
+            Walker::new(&model, params, Gait::Trot).unwrap(),
+        );
+        let mut b = a.clone();
+        for _ in 0..3000 {
+            walk_step(&model, &mut a.0, &mut a.1, &mut a.2, true).unwrap();
+            walk_step_in(layout, &model, &mut b.0, &mut b.1, &mut b.2, true).unwrap();
+        }
+        assert_eq!(bits(&a.0), bits(&b.0), "{layout:?}");
+        assert_eq!(output_bits(&a.1), output_bits(&b.1), "{layout:?}");
+    }
+}

@@ -5,7 +5,7 @@
 //! [`Cpg::toe_targets`], hip frames) into 16 servo reference angles with the closed-form leg
 //! IK of §3.1 (eqs. 3.1–3.15, [`crate::gait::ik::leg_ik`]) at the foot pitch target `mu = 0`
 //! ([`FOOT_PITCH_TARGET`]: the foot stays parallel to the trunk, so it lands flat when the
-//! trunk is level). Each [`walk_step`] of `dt` (s) runs one physics step ([`step`]: contacts
+//! trunk is level). Each [`walk_step`] of `dt` (s) runs one physics step ([`crate::physics::step::step`]: contacts
 //! eqs. 3.17–3.19, PD servos, optional walking aid eq. 5.3, dynamics eq. 3.16) with the
 //! references of the CPG at the state's time `t`, which act during `[t, t + dt]` (consistent
 //! with the explicit force evaluation of the step), then advances the CPG by the same `dt`
@@ -35,10 +35,11 @@ use crate::gait::cpg::{Cpg, CpgError, CpgParams, Gait, FOOT_PITCH_TARGET};
 use crate::gait::ik::{leg_fk, legs_ik};
 use crate::gait::pose::leg_geometry;
 use crate::gait::zmp_reference::{ZmpReference, ZmpReferenceParams};
+use crate::physics::legs::{step_with, Layout};
 use crate::physics::model::{Model, N_JOINTS, N_LEGS};
 use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
-use crate::physics::step::{step, Controls};
+use crate::physics::step::Controls;
 use crate::physics::terrain::Terrain;
 
 /// The thesis's manually tuned parameters of §4.2 for `gait`: [`CpgParams::CRAWL`] (0.025 m,
@@ -256,8 +257,23 @@ pub fn walk_step(
     walker: &mut Walker,
     aid: bool,
 ) -> Result<(), Error> {
+    walk_step_in(Layout::Scalar, model, state, data, walker, aid)
+}
+
+/// [`walk_step`] with its physics step in `layout` (same bits in every layout).
+///
+/// # Errors
+/// As [`walk_step`].
+pub fn walk_step_in(
+    layout: Layout,
+    model: &Model,
+    state: &mut State,
+    data: &mut Data,
+    walker: &mut Walker,
+    aid: bool,
+) -> Result<(), Error> {
     let controls = Controls::holding(walker.joint_reference, aid);
-    step(model, state, data, &controls)?;
+    step_with(layout, model, state, data, &controls)?;
     walker.cpg.step(model.dt());
     walker.update_references(model);
     Ok(())

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::{check_range, Error};
 use crate::gait::closed_loop::{
-    cpg_error, thesis_params, toe_positions_hip, toe_positions_world, walk_step, FallCriterion,
+    cpg_error, thesis_params, toe_positions_hip, toe_positions_world, walk_step_in, FallCriterion,
     Walker,
 };
 use crate::gait::cpg::{CpgParams, Gait};
@@ -354,7 +354,8 @@ pub fn initial_state(
     Ok(state)
 }
 
-/// Runs a walking scenario from [`initial_state`]: [`walk_step`] at every physics step, the
+/// Runs a walking scenario from [`initial_state`]: [`walk_step_in`] at every physics step (in
+/// the layout of [`crate::physics::legs::layout`]), the
 /// optional gait switch and parameter changes applied at the first step starting at or after
 /// their times, a sample
 /// recorded every `record_interval` from t = 0 (the last one before `duration`), and the fall
@@ -363,8 +364,10 @@ pub fn initial_state(
 /// [`Rollout::diverged`] say why.
 ///
 /// # Errors
-/// [`Error::InvalidParameter`] from [`WalkConfig::validate`].
+/// [`Error::InvalidParameter`] from [`WalkConfig::validate`] or for a bad `QUADGAIT_SIMD` /
+/// `QUADGAIT_LAYOUT`.
 pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
+    let layout = crate::physics::legs::layout()?;
     let dt = model.dt();
     let stride = config.validate(dt)?;
     let mut state = initial_state(model, &config.params, config.seed, config.reset_noise)?;
@@ -421,7 +424,16 @@ pub fn simulate(model: &Model, config: &WalkConfig) -> Result<Rollout, Error> {
             walker.set_params(change.params)?;
         }
         let (before, before_walker) = (state, walker);
-        if walk_step(model, &mut state, &mut data, &mut walker, config.aid).is_err() {
+        if walk_step_in(
+            layout,
+            model,
+            &mut state,
+            &mut data,
+            &mut walker,
+            config.aid,
+        )
+        .is_err()
+        {
             rollout.diverged = true;
             break;
         }

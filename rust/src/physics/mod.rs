@@ -16,6 +16,7 @@ pub mod model;
 pub mod perturb;
 pub mod real;
 pub mod servo;
+pub mod simulator;
 pub mod spatial;
 pub mod stability;
 pub mod state;

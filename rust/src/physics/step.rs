@@ -5,8 +5,8 @@ use nalgebra::UnitQuaternion;
 
 use crate::error::Error;
 use crate::physics::aid::apply_aid_to;
-use crate::physics::contact::{apply_contacts, apply_contacts_at};
-use crate::physics::dynamics::{aba_at, forward_kinematics, forward_kinematics_at, Configuration};
+use crate::physics::contact::apply_contacts_at;
+use crate::physics::dynamics::{aba_at, forward_kinematics_at, Configuration};
 use crate::physics::model::{Model, N_JOINTS};
 use crate::physics::servo::joint_torques_at;
 use crate::physics::spatial::{Force, Mat3, Vec3};
@@ -182,49 +182,4 @@ pub fn integrate(model: &Model, state: &mut State, data: &Data) -> Result<(), Er
     state.contact = data.contact_next;
     state.time += dt;
     Ok(())
-}
-
-/// A model, a state, its scratch data and the current controls together: the convenient
-/// handle behind the Python `Simulator`.
-#[derive(Clone, Debug)]
-pub struct Simulator {
-    /// The robot model (immutable once built).
-    pub model: Model,
-    /// The current state.
-    pub state: State,
-    /// Scratch and outputs of the last step.
-    pub data: Data,
-    /// Controls applied at every step until changed.
-    pub controls: Controls,
-}
-
-impl Simulator {
-    /// A simulator at `state` with servos holding the state's joint angles and the aid off.
-    pub fn new(model: Model, state: State) -> Simulator {
-        let controls = Controls::holding(state.joint_positions, false);
-        let mut sim = Simulator {
-            model,
-            state,
-            data: Data::default(),
-            controls,
-        };
-        sim.refresh();
-        sim
-    }
-
-    /// Recomputes kinematics-dependent outputs (contact positions) for the current state
-    /// without stepping.
-    pub fn refresh(&mut self) {
-        forward_kinematics(&self.model, &self.state, &mut self.data);
-        apply_contacts(&self.model, &self.state, &mut self.data);
-    }
-
-    /// Runs `n` steps; stops at the first divergence and returns it, the state being the one
-    /// before the failing step.
-    pub fn step_n(&mut self, n: usize) -> Result<(), Error> {
-        for _ in 0..n {
-            step(&self.model, &mut self.state, &mut self.data, &self.controls)?;
-        }
-        Ok(())
-    }
 }

@@ -513,17 +513,20 @@ batch_handle_methods!(
     summary = add_summary
 );
 
-/// The physics backend batches use: `"off"` (scalar) or the instruction set of the lock-step
-/// SIMD lanes (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable
-/// `QUADGAIT_SIMD` (`auto`, the default, picks AVX2 where the CPU has it). Every backend gives
-/// the same bits.
+/// The physics backend: `"off"` (scalar) or the instruction set of the SIMD lanes
+/// (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable `QUADGAIT_SIMD`
+/// (`auto`, the default, picks AVX2 where the CPU has it), and the environments a batch steps
+/// per lane group (1: each alone, as with `off` or `QUADGAIT_LAYOUT=legs`). Every backend and
+/// layout gives the same bits.
 ///
 /// Raises:
-///     ValueError: `QUADGAIT_SIMD` names no backend, or one this CPU lacks.
+///     ValueError: `QUADGAIT_SIMD` names no backend, or one this CPU lacks, or
+///         `QUADGAIT_LAYOUT` is not `auto`, `envs` or `legs`.
 #[pyfunction]
 fn simd_backend() -> PyResult<(&'static str, usize)> {
-    let b = crate::physics::lanes::backend().map_err(to_py_err)?;
-    Ok((b.name(), b.width()))
+    let simd = crate::physics::lanes::simd_backend().map_err(to_py_err)?;
+    let batches = crate::physics::lanes::backend().map_err(to_py_err)?;
+    Ok((simd.name(), batches.width()))
 }
 
 /// Registers the env classes and functions in the native module.

@@ -14,9 +14,10 @@ use crate::physics::dynamics::{
 };
 use crate::physics::mjcf::robot_mjcf as mjcf;
 use crate::physics::model::{Model, ModelParams, N_CONTACTS, N_DOF, N_JOINTS, N_LEGS};
+use crate::physics::simulator::Simulator as RustSimulator;
 use crate::physics::spatial::Vec3;
 use crate::physics::state::{Data, State};
-use crate::physics::step::{check_state_bounds, Simulator as RustSimulator};
+use crate::physics::step::check_state_bounds;
 use crate::physics::urdf::robot_urdf as urdf;
 use crate::python::convert::{finite_vector_arg, run_interruptible, to_py_err, vector_arg};
 use crate::python::terrain::TerrainConfig;
@@ -258,6 +259,7 @@ impl Simulator {
         let mut state = standing_state(&model, stance_height, 0.0).map_err(to_py_err)?;
         place_on_ground(&model, &mut state);
         let mut inner = RustSimulator::new(model, state);
+        inner.layout = crate::physics::legs::layout().map_err(to_py_err)?;
         inner.controls.aid = virtual_aid;
         Ok(Simulator {
             inner,
@@ -579,6 +581,7 @@ impl Simulator {
         let stance_height: f64 = get("stance_height")?.extract()?;
         crate::error::check_range("stance_height", stance_height, 0.3, 0.56).map_err(to_py_err)?;
         let mut inner = RustSimulator::new(model, state);
+        inner.layout = crate::physics::legs::layout().map_err(to_py_err)?;
         inner.controls.joint_reference = reference;
         inner.controls.servos = servos;
         inner.controls.aid = aid;

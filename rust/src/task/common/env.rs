@@ -114,15 +114,22 @@ pub trait Env: Clone + Send + Sync + Sized {
         self.step_in(action, Units::Normalized)
     }
 
-    /// One step with `action` in `units`, its physics steps run alone.
+    /// One step with `action` in `units`, its physics steps run alone, in the layout of
+    /// [`crate::physics::legs::layout`].
     ///
     /// # Errors
     /// As [`Env::begin_step`]; nothing is simulated then.
     fn step_in(&mut self, action: &[f64], units: Units) -> Result<Self::Step, Error> {
+        let layout = crate::physics::legs::layout()?;
         self.begin_step(action, units)?;
         while let Some(lane) = self.next_lane() {
-            let stepped =
-                crate::physics::step::step(lane.model, lane.state, lane.data, lane.controls);
+            let stepped = crate::physics::legs::step_with(
+                layout,
+                lane.model,
+                lane.state,
+                lane.data,
+                lane.controls,
+            );
             self.after_physics(stepped);
         }
         Ok(self.finish_step())
