@@ -4,6 +4,8 @@
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyString;
 
 use crate::error::Error;
 
@@ -102,4 +104,14 @@ pub fn finite_vector_arg(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyRe
     let v = vector_arg(obj, name, len)?;
     crate::error::check_finite(name, &v).map_err(to_py_err)?;
     Ok(v)
+}
+
+/// The Python strings of `keys`, interned once per process in `cell`: a dict filled from them
+/// at every step neither builds nor hashes its keys again.
+pub fn key_strings<const N: usize>(
+    py: Python<'_>,
+    cell: &'static PyOnceLock<[Py<PyString>; N]>,
+    keys: &[&str; N],
+) -> &'static [Py<PyString>; N] {
+    cell.get_or_init(py, || keys.map(|k| PyString::intern(py, k).unbind()))
 }

@@ -10,12 +10,13 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyString};
 
 use crate::error::Error;
 use crate::physics::model::Model;
 use crate::physics::state::{Data, State};
-use crate::python::convert::{finite_vector_arg, to_py_err};
+use crate::python::convert::{finite_vector_arg, key_strings, to_py_err};
 use crate::render::{Camera, Renderer};
 use crate::task::common::{Batch, Env, EpisodeRecord, Keyword, Kind, Units, Value};
 use crate::task::quadtrot::{
@@ -70,11 +71,15 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<QuadTrotConfig> {
 
 /// A `QuadTrot-v0` step's info dict: [`STEP_INFO_KEYS`], then `diverged`.
 fn step_info<'py>(py: Python<'py>, r: &QuadTrotStep) -> PyResult<Bound<'py, PyDict>> {
+    static KEYS: PyOnceLock<[Py<PyString>; STEP_INFO_KEYS.len()]> = PyOnceLock::new();
     let d = PyDict::new(py);
-    for (key, value) in STEP_INFO_KEYS.iter().zip(r.info_values()) {
-        d.set_item(*key, value)?;
+    for (key, value) in key_strings(py, &KEYS, &STEP_INFO_KEYS)
+        .iter()
+        .zip(r.info_values())
+    {
+        d.set_item(key.bind(py), value)?;
     }
-    d.set_item("diverged", r.diverged)?;
+    d.set_item(pyo3::intern!(py, "diverged"), r.diverged)?;
     Ok(d)
 }
 

@@ -8,9 +8,10 @@ use std::sync::Arc;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyString};
 
-use crate::python::convert::to_py_err;
+use crate::python::convert::{key_strings, to_py_err};
 use crate::python::env::{
     batch_actions, batch_handle_methods, env_handle_methods, keyword_values, observations,
     record_from_tuple, record_tuple, render_frame, reset_env, step_env,
@@ -77,15 +78,17 @@ fn quadcpg_open_loop_action(
 
 /// A step's info dict: [`STEP_INFO_KEYS`] (`fell` as a flag), then `diverged`.
 fn step_info<'py>(py: Python<'py>, r: &QuadCpgStep) -> PyResult<Bound<'py, PyDict>> {
+    static KEYS: PyOnceLock<[Py<PyString>; STEP_INFO_KEYS.len()]> = PyOnceLock::new();
     let info = PyDict::new(py);
-    for (key, value) in STEP_INFO_KEYS.iter().zip(r.info_values()) {
-        if *key == "fell" {
-            info.set_item(*key, r.fell)?;
+    let keys = key_strings(py, &KEYS, &STEP_INFO_KEYS);
+    for ((name, key), value) in STEP_INFO_KEYS.iter().zip(keys).zip(r.info_values()) {
+        if *name == "fell" {
+            info.set_item(key.bind(py), r.fell)?;
         } else {
-            info.set_item(*key, value)?;
+            info.set_item(key.bind(py), value)?;
         }
     }
-    info.set_item("diverged", r.diverged)?;
+    info.set_item(pyo3::intern!(py, "diverged"), r.diverged)?;
     Ok(info)
 }
 

@@ -202,9 +202,9 @@ fn step_generic(
     let qd: [L; LEG_BODIES] = std::array::from_fn(|k| gather(|l| config.qd[leg_body(l, k) - 1]));
     for k in 0..LEG_BODIES {
         let (parent, parent_twist) = if k == 0 {
-            (trunk, trunk_twist)
+            (&trunk, &trunk_twist)
         } else {
-            (s.world[k - 1], s.velocity[k - 1])
+            (&s.world[k - 1], &s.velocity[k - 1])
         };
         let body = body_kinematics(
             legs.axis[k],
@@ -212,8 +212,8 @@ fn step_generic(
             legs.kind[k],
             q[k],
             qd[k],
-            &parent,
-            &parent_twist,
+            parent,
+            parent_twist,
         );
         s.joint[k] = body.joint;
         s.world[k] = body.world;
@@ -235,7 +235,7 @@ fn step_generic(
         Terrain::Plane => None,
         Terrain::Field(f) => Some(&**f),
     };
-    let memory = state.contact;
+    let memory = &state.contact;
     for p in 0..LEG_POINTS {
         let k = leg_point_body(p);
         let idx: [usize; N_LEGS] = std::array::from_fn(|l| leg_point(l, p));
@@ -280,7 +280,7 @@ fn step_generic(
             }
         }
     }
-    apply_contact_points(model, &memory, data, TRUNK_POINTS_START..N_CONTACTS);
+    apply_contact_points(model, memory, data, TRUNK_POINTS_START..N_CONTACTS);
     let rot = data.world_placement[0].rot;
     apply_trunk_controls(
         model,
@@ -321,15 +321,16 @@ fn step_generic(
     // ABA backward pass over every leg at once, foot first.
     let mut hip = None;
     for k in (0..LEG_BODIES).rev() {
+        // By reference: a copied inertia of lanes (864 B) is a `memcpy` call.
         let (ia, pa) = if k == LEG_BODIES - 1 {
             let i = &legs.inertia[k];
-            (*i, rigid_bias(i, &s.velocity[k], &s.external[k]))
+            (i, rigid_bias(i, &s.velocity[k], &s.external[k]))
         } else {
-            (s.gathered[k], s.bias_force[k])
+            (&s.gathered[k], s.bias_force[k])
         };
         let body = articulate(
             legs.axis[k],
-            &ia,
+            ia,
             &pa,
             tau[k],
             &s.bias_acceleration[k],
@@ -371,14 +372,14 @@ fn step_generic(
     let a0_lanes = splat_motion(&a0);
     for k in 0..LEG_BODIES {
         let parent = if k == 0 {
-            a0_lanes
+            &a0_lanes
         } else {
-            s.acceleration[k - 1]
+            &s.acceleration[k - 1]
         };
         let (a, qdd) = body_acceleration(
             legs.axis[k],
             &s.joint[k],
-            &parent,
+            parent,
             &s.bias_acceleration[k],
             &s.u_column[k],
             s.u[k],
