@@ -81,7 +81,10 @@ def worker(sim_seconds: float) -> int:
     import quadgait_env
 
     runs = build_runs(sim_seconds)
-    hello = {"backend": quadgait_env.simd_backend(), "amounts": {n: a for n, (_, a) in runs.items()}}
+    hello = {
+        "backend": quadgait_env.simd_backend(),
+        "amounts": {n: a for n, (_, a) in runs.items()},
+    }
     print(json.dumps(hello), flush=True)
     for line in sys.stdin:
         name = line.strip()
