@@ -76,7 +76,8 @@ def build_runs(sim_seconds: float) -> dict[str, tuple[Callable[[], float], float
 
 
 def worker(sim_seconds: float) -> int:
-    """Serves timed runs: one run name a line on stdin, its wall seconds a line on stdout;
+    """Serves timed runs: one run name a line on stdin, its wall and CPU seconds a line on
+    stdout;
     ``overhead <repeats>`` answers ``bench_env.bench_overhead``."""
     import quadgait_env
 
@@ -95,7 +96,9 @@ def worker(sim_seconds: float) -> int:
 
             print(json.dumps(bench_overhead(int(name.split()[1]), sim_seconds)), flush=True)
         else:
-            print(json.dumps(runs[name][0]()), flush=True)
+            cpu = time.process_time()
+            wall = runs[name][0]()
+            print(json.dumps([wall, time.process_time() - cpu]), flush=True)
     return 0
 
 
@@ -129,8 +132,9 @@ class Worker:
 
 
 def measure(repeats: int, sim_seconds: float) -> dict[str, object]:
-    """Per layout, the median rate of every run (steps or simulated s per wall s), the
-    ratios of the targets, and the Python-side overhead of the legs layout."""
+    """Per layout, the median rate of every run (steps or simulated s per wall s, and per CPU
+    s of the worker), the ratios of the targets, and the Python-side overhead of the legs
+    layout."""
     workers = {name: Worker(v, sim_seconds) for name, v in LAYOUTS.items()}
     try:
         names = list(workers["legs"].hello["amounts"])
@@ -143,28 +147,37 @@ def measure(repeats: int, sim_seconds: float) -> dict[str, object]:
                 for lay, w in workers.items():
                     walls[lay][name].append(w.ask(name))
         overhead = workers["legs"].ask(f"overhead {repeats}")
-        rates = {
-            lay: {n: w.hello["amounts"][n] / statistics.median(walls[lay][n]) for n in names}
-            for lay, w in workers.items()
-        }
+        rates, cpu_rates = (
+            {
+                lay: {
+                    n: w.hello["amounts"][n] / statistics.median(t[k] for t in walls[lay][n])
+                    for n in names
+                }
+                for lay, w in workers.items()
+            }
+            for k in (0, 1)
+        )
         backends = {lay: w.hello["backend"] for lay, w in workers.items()}
     finally:
         for w in workers.values():
             w.close()
-    ratios = {
-        lay: {
-            "Simulator.step / MuJoCo": r[STAND] / r[MUJOCO],
-            "QuadTrot-v0 / Ant-v5": r[TROT] / r[ANT],
-            "QuadCPG-v0 / Ant-v5": r[CPG] / r[ANT],
-        }
-        for lay, r in rates.items()
-    }
-    legs_vs_scalar = {n: rates["legs"][n] / rates["scalar"][n] for n in (STAND, TROT, CPG)}
+
+    def ratios(r: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+        return {
+            lay: {
+                "Simulator.step / MuJoCo": x[STAND] / x[MUJOCO],
+                "QuadTrot-v0 / Ant-v5": x[TROT] / x[ANT],
+                "QuadCPG-v0 / Ant-v5": x[CPG] / x[ANT],
+            }
+            for lay, x in r.items()
+        } | {"legs / scalar": {n: r["legs"][n] / r["scalar"][n] for n in (STAND, TROT, CPG)}}
+
     return {
         "backends": backends,
-        "rates": rates,
-        "ratios": ratios,
-        "legs_over_scalar": legs_vs_scalar,
+        "per_wall_second": rates,
+        "per_cpu_second": cpu_rates,
+        "ratios_wall": ratios(rates),
+        "ratios_cpu": ratios(cpu_rates),
         "overhead_legs": overhead,
         "repeats": repeats,
         "sim_seconds": sim_seconds,

@@ -27,7 +27,7 @@ pub struct Simulator {
 
 impl Simulator {
     /// A simulator at `state` with servos holding the state's joint angles and the aid off,
-    /// its legs in lanes with the fastest instruction set of this CPU ([`Isa::detect`]).
+    /// its legs in lanes where this CPU has AVX2 ([`Isa::detect`]), else scalar.
     pub fn new(model: Model, state: State) -> Simulator {
         let controls = Controls::holding(state.joint_positions, false);
         let mut sim = Simulator {
@@ -35,7 +35,10 @@ impl Simulator {
             state,
             data: Data::default(),
             controls,
-            layout: Layout::Legs(Isa::detect()),
+            layout: match Isa::detect() {
+                Isa::Baseline => Layout::Scalar,
+                isa => Layout::Legs(isa),
+            },
         };
         sim.refresh();
         sim

@@ -168,16 +168,22 @@ impl Layout {
 
 /// The layout of an environment stepped alone (a `Simulator`, one env, `simulate`, and every
 /// environment a batch steps alone) that the environment variables ask for:
-/// `QUADGAIT_SIMD=off` is [`Layout::Scalar`]; otherwise `QUADGAIT_LAYOUT=auto` (the default)
-/// or `legs` is [`Layout::Legs`] with `QUADGAIT_SIMD`'s instruction set, and `envs` (lanes
-/// across environments only) is [`Layout::Scalar`].
+/// `QUADGAIT_SIMD=off` is [`Layout::Scalar`]; otherwise `QUADGAIT_LAYOUT=legs` is
+/// [`Layout::Legs`] with `QUADGAIT_SIMD`'s instruction set, `auto` (the default) likewise
+/// where that is AVX2 or AVX-512 (with the baseline it is [`Layout::Scalar`]), and `envs`
+/// (lanes across environments only) is [`Layout::Scalar`].
 ///
 /// # Errors
 /// [`Error::InvalidParameter`] naming the variable, for a value it does not take.
 pub fn layout() -> Result<Layout, Error> {
     let backend = crate::physics::lanes::simd_backend()?;
     Ok(match (backend, layout_choice()?) {
-        (crate::physics::lanes::Backend::Lanes(isa), LayoutChoice::Auto | LayoutChoice::Legs) => {
+        (crate::physics::lanes::Backend::Lanes(isa), LayoutChoice::Legs) => Layout::Legs(isa),
+        // Two lanes per SSE2 instruction do not pay for the legs' packing (0.75–0.8× the
+        // scalar step, `examples/legs_loop.rs`): `auto` puts the legs in lanes from AVX2 on.
+        (crate::physics::lanes::Backend::Lanes(isa), LayoutChoice::Auto)
+            if isa != Isa::Baseline =>
+        {
             Layout::Legs(isa)
         }
         _ => Layout::Scalar,
