@@ -10,12 +10,13 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyString};
 
 use crate::error::Error;
 use crate::physics::model::Model;
 use crate::physics::state::{Data, State};
-use crate::python::convert::{finite_vector_arg, to_py_err};
+use crate::python::convert::{finite_vector_arg, key_strings, to_py_err};
 use crate::render::{Camera, Renderer};
 use crate::task::common::{
     read_options, Batch, Env, EpisodeOptions, EpisodeRecord, Keyword, Kind, ResetOption, Units,
@@ -73,11 +74,15 @@ pub fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<QuadTrotConfig> {
 
 /// A `QuadTrot-v0` step's info dict: [`STEP_INFO_KEYS`], then `diverged`.
 fn step_info<'py>(py: Python<'py>, r: &QuadTrotStep) -> PyResult<Bound<'py, PyDict>> {
+    static KEYS: PyOnceLock<[Py<PyString>; STEP_INFO_KEYS.len()]> = PyOnceLock::new();
     let d = PyDict::new(py);
-    for (key, value) in STEP_INFO_KEYS.iter().zip(r.info_values()) {
-        d.set_item(*key, value)?;
+    for (key, value) in key_strings(py, &KEYS, &STEP_INFO_KEYS)
+        .iter()
+        .zip(r.info_values())
+    {
+        d.set_item(key.bind(py), value)?;
     }
-    d.set_item("diverged", r.diverged)?;
+    d.set_item(pyo3::intern!(py, "diverged"), r.diverged)?;
     Ok(d)
 }
 
@@ -601,17 +606,20 @@ batch_handle_methods!(
     summary = add_summary
 );
 
-/// The physics backend batches use: `"off"` (scalar) or the instruction set of the lock-step
-/// SIMD lanes (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable
-/// `QUADGAIT_SIMD` (`auto`, the default, picks AVX2 where the CPU has it). Every backend gives
-/// the same bits.
+/// The physics backend: `"off"` (scalar) or the instruction set of the SIMD lanes
+/// (`"baseline"`, `"avx2"`, `"avx512"`), from the environment variable `QUADGAIT_SIMD`
+/// (`auto`, the default, picks AVX2 where the CPU has it), and the environments a batch steps
+/// per lane group (1: each alone, as with `off` or `QUADGAIT_LAYOUT=legs`). Every backend and
+/// layout gives the same bits.
 ///
 /// Raises:
-///     ValueError: `QUADGAIT_SIMD` names no backend, or one this CPU lacks.
+///     ValueError: `QUADGAIT_SIMD` names no backend, or one this CPU lacks, or
+///         `QUADGAIT_LAYOUT` is not `auto`, `envs` or `legs`.
 #[pyfunction]
 fn simd_backend() -> PyResult<(&'static str, usize)> {
-    let b = crate::physics::lanes::backend().map_err(to_py_err)?;
-    Ok((b.name(), b.width()))
+    let simd = crate::physics::lanes::simd_backend().map_err(to_py_err)?;
+    let batches = crate::physics::lanes::backend().map_err(to_py_err)?;
+    Ok((simd.name(), batches.width()))
 }
 
 /// Registers the env classes and functions in the native module.
