@@ -42,7 +42,7 @@ METHOD_LABELS: dict[str, str] = {
     "cmaes_retuned": "(c) CMA-ES re-tuned per condition",
     "reflex_open": "(d0) reflex base gait, gains 0",
     "reflex": "(d) CPG + reflexes (CMA-ES, randomised)",
-    "ppo": "(e) PPO closed loop (randomised)",
+    "ppo": "(e) PPO closed loop",
 }
 OPEN_LOOP = ("thesis_ga", "cmaes_flat", "cmaes_retuned")
 FEEDBACK = ("reflex", "ppo")
@@ -220,9 +220,14 @@ SHORT = {
 #: then re-tuning against the flat optimum and the reflexes against their own base gait.
 PAIRS: tuple[tuple[str, str], ...] = (
     *((f, o) for f in FEEDBACK for o in OPEN_LOOP),
+    ("ppo", "reflex"),
     ("cmaes_retuned", "cmaes_flat"),
     ("reflex", "reflex_open"),
 )
+#: The learned controller's criterion against the reflexes, fixed before its runs: by the
+#: verdict rule above, (e) at least as good as (d) on every condition ("better" or "as good")
+#: and "better" on at least this many.
+PPO_BETTER_AT_LEAST = 2
 
 
 def _pairs(cells: dict[str, dict[str, dict]], conditions: Sequence[str]):
@@ -268,6 +273,30 @@ def tally(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[
                 f"against some) on {len(rest)} ({', '.join(rest) or '–'})."
             )
     return lines
+
+
+def ppo_criterion(cells: dict[str, dict[str, dict]], conditions: Sequence[str]) -> list[str]:
+    """Markdown bullet: (e) against (d) on every condition, and whether the learned
+    controller's criterion (:data:`PPO_BETTER_AT_LEAST`) is met."""
+    verdicts = {
+        cond: compare(cells[cond]["ppo"], cells[cond]["reflex"])[0]
+        for cond in conditions
+        if "ppo" in cells.get(cond, {}) and "reflex" in cells.get(cond, {})
+    }
+    if not verdicts:
+        return []
+    by: dict[str, list[str]] = {}
+    for cond, v in verdicts.items():
+        by.setdefault(v, []).append(cond)
+    met = set(verdicts.values()) <= {"better", "as good"} and len(by.get("better", [])) >= (
+        PPO_BETTER_AT_LEAST
+    )
+    parts = "; ".join(f"{v} on {', '.join(c)}" for v, c in sorted(by.items()))
+    return [
+        f"- The learned controller's criterion (stated before its runs): (e) at least as good "
+        f"as (d) on every condition and better on at least {PPO_BETTER_AT_LEAST}. (e) vs (d): "
+        f"{parts} — **{'met' if met else 'not met'}**."
+    ]
 
 
 def _best_open_loop(c: dict[str, dict], key: str) -> tuple[float, str]:

@@ -378,8 +378,8 @@ class Run:
             "QuadCPG-v0 return, constant (f, B, h_s) re-tuned on each condition from (b); "
             "**(d)** the CPG with reflexes (`quadgait_env/reflex.py`), base gait and ten gains "
             "tuned by CMA-ES on all conditions at once with model randomisation, and **(d0)** "
-            "its base gait with every gain 0; **(e)** the PPO policy trained with "
-            "randomisation.",
+            "its base gait with every gain 0; **(e)** the PPO policy of the run folder named "
+            "below (its config.json: conditions, residual, asymmetric critic).",
             "",
             "Metrics: **fall rate** = fraction of episodes ending in a fall, with its 95 % "
             "Wilson interval; **velocity error** = per episode the mean over control steps of "
@@ -401,6 +401,7 @@ class Run:
             *report.verdict_table(cells, names),
             "",
             *report.tally(cells, names),
+            *report.ppo_criterion(cells, names),
             "",
             "Reading (numbers: medians; 'best open-loop value' = the lowest of (a), (b), (c) on "
             "that measure alone, so each comparison is against the strongest open-loop number; "
