@@ -27,8 +27,9 @@ def regenerate(path):
 
 
 def test_every_committed_policy_has_its_evaluations():
-    assert [r.name for r in RUNS] == ["flat", "flat_decay", "randomized"]
-    assert len(FILES) == 2 * len(RUNS)
+    assert [r.name for r in RUNS] == ["feedback", "flat", "flat_decay", "randomized"]
+    # Flat and held-out seeds for each, plus the feedback run's 2 cm rough ground.
+    assert len(FILES) == 2 * len(RUNS) + 1
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: f"{p.parent.name}/{p.name}")
