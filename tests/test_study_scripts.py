@@ -28,7 +28,7 @@ def test_cpg_zmp_quick_tunes_both_references_and_states_its_verdicts(tmp_path):
     assert md.index("## Criteria") < md.index("## Thesis GA") < md.index("Verdicts (ga)")
     assert md.index("Verdicts (ga)") < md.index("## CMA-ES") < md.index("Verdicts (cmaes)")
     rows = list(csv.DictReader((tmp_path / "cpg_zmp.csv").open()))
-    assert len(rows) == 3 * 3 * 2 * 2  # speeds × tasks × references × methods
+    assert len(rows) == 2 * 3 * 2 * 2  # speeds × tasks × references × methods
     assert {(r["reference"], r["method"]) for r in rows} == {
         (ref, m) for ref in ("cpg", "cpg_zmp") for m in ("ga", "cmaes")
     }

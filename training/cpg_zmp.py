@@ -44,7 +44,7 @@ from quadgait_env.tuning import tune
 from training.findings import share_verdict
 
 VELOCITIES = (0.0125, 0.025, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
-QUICK_VELOCITIES = (0.05, 0.3, 0.6)
+QUICK_VELOCITIES = (0.05, 0.6)
 REFERENCES = ("cpg", "cpg_zmp")
 #: (fitness, aid) pairs tuned.
 TASKS = (("energy", True), ("energy", False), ("balance", True))
@@ -191,7 +191,7 @@ def walk(cell: dict, duration: float = 20.0) -> dict:
     }
 
 
-def robustness(cells: list[dict], seeds: int) -> dict[str, dict[str, Any]]:
+def robustness(cells: list[dict], seeds: int, duration: float = 20.0) -> dict[str, dict[str, Any]]:
     """Falls and median speed of every tuned energy gait (aid on when tuned) per condition,
     aid off, ``seeds`` seeded 20 s episodes each (one native batch)."""
     picked = [c for c in cells if c["fitness"] == "energy" and c["aid"]]
@@ -207,7 +207,7 @@ def robustness(cells: list[dict], seeds: int) -> dict[str, dict[str, Any]]:
                     target_velocity=c["velocity"],
                     virtual_aid=False,
                     fitness="energy",
-                    episode_duration=20.0,
+                    episode_duration=duration,
                     seed=0,
                     reference=c["reference"],
                     action_params=list(names),
@@ -417,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="3 speeds, 3 generations, 8 CMA-ES episodes, 2 seeds (about half a minute).",
+        help="2 speeds, 3 generations, 8 CMA-ES episodes, 2 seeds, 10 s walks (seconds).",
     )
     parser.add_argument("--no-progress", action="store_true", help="Hide the progress bar.")
     args = parser.parse_args(argv)
@@ -427,11 +427,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     velocities = QUICK_VELOCITIES if args.quick else VELOCITIES
     generations, seeds, budget = (3, 2, 8) if args.quick else (20, 10, 400)
+    #: Walks and robustness episodes, s (the tilt and margin are read from 5 s on).
+    duration = 10.0 if args.quick else 20.0
     meta = {
         "velocities": list(velocities),
         "generations": generations,
         "seeds": seeds,
         "cmaes_budget": budget,
+        "duration": duration,
     }
     meta_path = out / "run.json"
     if meta_path.exists() and json.loads(meta_path.read_text()) != meta:
@@ -454,14 +457,14 @@ def main(argv: list[str] | None = None) -> int:
                 cell = tune_cell(v, fitness, aid, reference, generations)
             else:
                 cell = tune_cmaes_cell(v, fitness, aid, reference, budget)
-            cell["walk"] = walk(cell)
+            cell["walk"] = walk(cell, duration)
             write_atomic(path, json.dumps(cell))
         cells.append(cell)
     robust_path = out / "robustness.json"
     if robust_path.exists():
         robust = json.loads(robust_path.read_text())
     else:
-        robust = robustness(cells, seeds)
+        robust = robustness(cells, seeds, duration)
         write_atomic(robust_path, json.dumps(robust))
     write_csv(cells, out / "cpg_zmp.csv")
     write_atomic(out / "cpg_zmp.md", report(cells, robust, velocities, budget))
