@@ -22,7 +22,7 @@ use crate::physics::step::Controls;
 
 use super::options::EpisodeOptions;
 use super::units::Units;
-use super::zmp_meter::{zmp_sample, ZmpMeter, ZmpSample};
+use super::zmp_meter::{ZmpMeter, ZmpSample};
 
 /// Magnitude bound of the observation components that have no physical bound (trunk
 /// velocities and height, joint angles and rates; m, m/s, rad, rad/s), in both envs: they are
@@ -283,10 +283,11 @@ impl Robot {
         Some((angles, fell))
     }
 
-    /// The ZMP of the current state ([`zmp_sample`]): what a step's `info` reports at its
-    /// end; `None` when nothing pushes on the ground.
+    /// The ZMP of the current state ([`super::zmp_sample`], reusing the meter's sample of it when
+    /// the last step was sampled): what a step's `info` reports at its end; `None` when
+    /// nothing pushes on the ground.
     pub fn zmp_now(&self) -> Option<ZmpSample> {
-        zmp_sample(&self.model, &self.state)
+        self.zmp.now(&self.model, &self.state)
     }
 }
 

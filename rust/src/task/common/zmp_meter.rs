@@ -55,6 +55,9 @@ pub struct ZmpMeter {
     samples: usize,
     min_margin: f64,
     sum_margin: f64,
+    /// The sample of the last counted step, if that step was sampled (`Some(None)`: sampled,
+    /// nothing touching), so that the state's ZMP is not computed twice.
+    latest: Option<Option<ZmpSample>>,
 }
 
 impl ZmpMeter {
@@ -68,6 +71,7 @@ impl ZmpMeter {
             samples: 0,
             min_margin: f64::INFINITY,
             sum_margin: 0.0,
+            latest: None,
         }
     }
 
@@ -76,13 +80,25 @@ impl ZmpMeter {
     pub fn after_step(&mut self, model: &Model, state: &State) {
         self.countdown -= 1;
         if self.countdown > 0 {
+            self.latest = None;
             return;
         }
         self.countdown = self.every;
-        if let Some(s) = zmp_sample(model, state) {
+        let sample = zmp_sample(model, state);
+        if let Some(s) = sample {
             self.samples += 1;
             self.min_margin = self.min_margin.min(s.margin);
             self.sum_margin += s.margin;
+        }
+        self.latest = Some(sample);
+    }
+
+    /// The ZMP of `state`, the state of the last counted step: that step's sample when it was
+    /// sampled, else [`zmp_sample`] computed now.
+    pub fn now(&self, model: &Model, state: &State) -> Option<ZmpSample> {
+        match self.latest {
+            Some(sample) => sample,
+            None => zmp_sample(model, state),
         }
     }
 
