@@ -32,6 +32,7 @@
 
 use crate::math::wrap_pi;
 use crate::physics::model::RobotParams;
+use crate::physics::transcendental::{atan2, sin_cos};
 
 /// Distance (m) from the toe point down to the sole of the foot, measured in
 /// the foot frame (vertical when `mu = 0` and the trunk is level): the
@@ -179,7 +180,7 @@ pub fn legs_ik(geom: &LegGeometry, toes: &[[f64; 3]; 4], mu: f64) -> [IkSolution
 /// Eq. (3.1): `q1` and the distance `rho` (m) of the toe from the hip's x axis; in the leg
 /// plane the toe sits at `(x, -rho)`. A toe below the hip axis in the hip's x–z plane
 /// (`y = ±0`, `z < 0`, `rho > 0`) has `q1 = atan2(±0, -z) = ±0` exactly (IEEE 754 §9.2.1,
-/// C Annex F.10.1.4), taken without the libm call.
+/// C Annex F.10.1.4), taken without evaluating [`atan2`].
 #[inline]
 fn leg_plane(y: f64, z: f64) -> (f64, f64) {
     let rho = norm2(y, z);
@@ -187,7 +188,7 @@ fn leg_plane(y: f64, z: f64) -> (f64, f64) {
         if y == 0.0 && z < 0.0 {
             y
         } else {
-            wrap_pi(y.atan2(-z))
+            wrap_pi(atan2(y, -z))
         }
     } else {
         0.0
@@ -207,7 +208,7 @@ impl FootPitch {
     #[inline]
     fn new(mu: f64) -> FootPitch {
         let mu = wrap_pi(mu);
-        let (sin, cos) = mu.sin_cos();
+        let (sin, cos) = sin_cos(mu);
         FootPitch { mu, sin, cos }
     }
 }
@@ -230,16 +231,16 @@ fn sagittal(geom: &LegGeometry, x: f64, rho: f64, pitch: &FootPitch) -> ([f64; 3
     let ray = if degenerate {
         0.0
     } else {
-        (-ankle_x).atan2(-ankle_z)
+        atan2(-ankle_x, -ankle_z)
     };
     let reach = distance.clamp(min_reach, max_reach);
 
     // (3.6)–(3.9); the clamp only absorbs rounding at the boundary.
     let cos_q3 = ((reach * reach - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
     let sin_q3 = ((1.0 - cos_q3) * (1.0 + cos_q3)).sqrt();
-    let q3 = sin_q3.atan2(cos_q3);
+    let q3 = atan2(sin_q3, cos_q3);
     // (3.10)–(3.11).
-    let alpha = (b * sin_q3).atan2(a + b * cos_q3);
+    let alpha = atan2(b * sin_q3, a + b * cos_q3);
     let q2 = wrap_pi(ray - alpha);
     // (3.13)–(3.15) with gamma = mu.
     let q4 = wrap_pi(pitch.mu - q2 - q3);
@@ -258,9 +259,12 @@ pub fn leg_fk(geom: &LegGeometry, q: [f64; 4]) -> ([f64; 3], f64) {
     let knee_angle = q2 + q3;
     let mu = knee_angle + q4;
     // Toe in the leg plane before the abduction rotation Rx(q1).
-    let planar_x = -a * q2.sin() - b * knee_angle.sin() + c * mu.cos();
-    let planar_z = -a * q2.cos() - b * knee_angle.cos() - c * mu.sin();
-    let (sin_q1, cos_q1) = q1.sin_cos();
+    let (sin_q2, cos_q2) = sin_cos(q2);
+    let (sin_knee, cos_knee) = sin_cos(knee_angle);
+    let (sin_mu, cos_mu) = sin_cos(mu);
+    let planar_x = -a * sin_q2 - b * sin_knee + c * cos_mu;
+    let planar_z = -a * cos_q2 - b * cos_knee - c * sin_mu;
+    let (sin_q1, cos_q1) = sin_cos(q1);
     (
         [planar_x, -planar_z * sin_q1, planar_z * cos_q1],
         wrap_pi(mu),
@@ -491,10 +495,10 @@ mod tests {
     }
 
     #[test]
-    fn toe_in_the_hip_x_z_plane_gets_libm_atan2_bits_for_q1() {
+    fn toe_in_the_hip_x_z_plane_gets_atan2_bits_for_q1() {
         for (y, z) in [(0.0, -0.45), (-0.0, -0.45), (-0.0, -1e-150), (0.0, -1e300)] {
             let q1 = leg_ik(&GEOM, [0.1, y, z], 0.0).q[0];
-            assert_eq!(q1.to_bits(), y.atan2(-z).to_bits(), "{y} {z}");
+            assert_eq!(q1.to_bits(), atan2(y, -z).to_bits(), "{y} {z}");
         }
         // `rho = sqrt(z²)` underflows to 0: `q1 = +0` as for a toe on the hip axis.
         let q1 = leg_ik(&GEOM, [0.1, -0.0, -1e-300], 0.0).q[0];

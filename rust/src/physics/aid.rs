@@ -4,6 +4,7 @@
 use crate::physics::model::Model;
 use crate::physics::spatial::{Force, Vec3};
 use crate::physics::state::{Data, State};
+use crate::physics::transcendental::sin_cos;
 
 /// Roll, pitch and yaw angles (rad) and their rates (rad/s) of the trunk.
 ///
@@ -26,8 +27,8 @@ struct TrunkAngles {
 impl TrunkAngles {
     /// From `state` and its `angles` ([`State::roll_pitch_yaw`]).
     fn of(state: &State, angles: [f64; 3]) -> TrunkAngles {
-        let (sb, cb) = angles[1].sin_cos();
-        let (sg, cg) = angles[2].sin_cos();
+        let (sb, cb) = sin_cos(angles[1]);
+        let (sg, cg) = sin_cos(angles[2]);
         let w = state.base_orientation * state.base_angular_velocity;
         let a = cg * w.x + sg * w.y;
         let roll_rate = a / guard_cos(cb);

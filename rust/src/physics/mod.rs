@@ -1,7 +1,7 @@
 //! The physics layer (thesis Chapter 3): the robot [`model`] (Table 3.1), 6-D [`spatial`]
 //! algebra, [`state`] and scratch data, rigid-body [`dynamics`] (ABA, RNEA, eq. 3.16),
 //! penalty ground [`contact`] (eqs. 3.17–3.19) on a [`terrain`], seeded [`perturb`]ations (pushes, randomisation), PD [`servo`]s, the walking [`aid`]
-//! (eq. 5.3), one integrator [`step`] and the [`stability`] bounds on its time step, the
+//! (eq. 5.3), the [`transcendental`] functions shared by one environment and the SIMD lanes, one integrator [`step`] and the [`stability`] bounds on its time step, the
 //! ground reaction's [`zmp`] and support margin, and the [`urdf`] and [`mjcf`] (MuJoCo) exports.
 
 pub mod aid;
@@ -19,5 +19,6 @@ pub mod stability;
 pub mod state;
 pub mod step;
 pub mod terrain;
+pub mod transcendental;
 pub mod urdf;
 pub mod zmp;

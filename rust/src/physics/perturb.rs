@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::{check_range, Error};
 use crate::physics::model::ModelParams;
 use crate::physics::spatial::Vec3;
+use crate::physics::transcendental::sin_cos;
 
 /// Pushes: a horizontal force of magnitude `force` (N) in a uniformly random direction, at
 /// the trunk's centre of mass, for `duration` (s), starting at random times: the gaps between
@@ -88,11 +89,8 @@ impl Pusher {
 
     fn direction(&self, rng: &mut ChaCha8Rng) -> Vec3 {
         let phi = rng.random_range(0.0..std::f64::consts::TAU);
-        Vec3::new(
-            self.schedule.force * phi.cos(),
-            self.schedule.force * phi.sin(),
-            0.0,
-        )
+        let (sin, cos) = sin_cos(phi);
+        Vec3::new(self.schedule.force * cos, self.schedule.force * sin, 0.0)
     }
 
     /// The push force (world frame, N) acting during the physics step that starts at time

@@ -6,9 +6,10 @@
 //! batched physics runs the *same* source as the scalar one. A [`Lanes`] operation applies
 //! the `f64` operation lane by lane (`+ − × ÷`, `sqrt`, `max`, comparisons: each correctly
 //! rounded in IEEE 754, so identical whether done in a vector register or not), and the
-//! transcendental functions (`sin_cos`) call the same libm routine per lane. The batched
-//! results are therefore bit-identical to the scalar ones (tested in `rust/tests/lanes.rs`),
-//! and no fused multiply–add is ever formed (Rust never contracts `a * b + c`).
+//! transcendental functions ([`crate::physics::transcendental`]) are polynomials written once
+//! over these operations. The batched results are therefore bit-identical to the scalar ones
+//! (tested in `rust/tests/lanes.rs`), and no fused multiply–add is ever formed (Rust never
+//! contracts `a * b + c`).
 //!
 //! Branches on data become masks: a comparison gives a [`Real::Mask`] (`bool` for `f64`) and
 //! [`Real::select`] picks per lane, so a lane whose foot is in the air and one whose foot is
@@ -20,7 +21,7 @@
 
 use std::fmt::Debug;
 use std::ops::{
-    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+    Add, AddAssign, BitAnd, BitOr, BitXor, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
 };
 
 use nalgebra::Scalar;
@@ -50,6 +51,7 @@ pub trait Real:
         + PartialEq
         + BitAnd<Output = Self::Mask>
         + BitOr<Output = Self::Mask>
+        + BitXor<Output = Self::Mask>
         + Not<Output = Self::Mask>
         + Send
         + Sync
@@ -74,8 +76,11 @@ pub trait Real:
     fn min(self, o: Self) -> Self;
     /// `f64::clamp` per lane (`lo ≤ hi`).
     fn clamp(self, lo: Self, hi: Self) -> Self;
-    /// `(sin, cos)` per lane, by `f64::sin_cos` (libm).
-    fn sin_cos(self) -> (Self, Self);
+    /// `|self|` per lane (clears the sign bit; exact).
+    fn abs(self) -> Self;
+    /// Per lane: whether any bit of `bits` is set in the IEEE 754 representation (e.g.
+    /// `1 << 63`: the sign, `-0.0` included).
+    fn bits_set(self, bits: u64) -> Self::Mask;
     /// `self <= o` per lane.
     fn le(self, o: Self) -> Self::Mask;
     /// `self < o` per lane.
@@ -124,8 +129,12 @@ impl Real for f64 {
         f64::clamp(self, lo, hi)
     }
     #[inline(always)]
-    fn sin_cos(self) -> (f64, f64) {
-        f64::sin_cos(self)
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn bits_set(self, bits: u64) -> bool {
+        self.to_bits() & bits != 0
     }
     #[inline(always)]
     fn le(self, o: f64) -> bool {
@@ -258,6 +267,18 @@ impl<const W: usize> BitOr for LaneMask<W> {
     }
 }
 
+impl<const W: usize> BitXor for LaneMask<W> {
+    type Output = LaneMask<W>;
+    #[inline(always)]
+    fn bitxor(self, o: Self) -> Self {
+        let mut r = self.0;
+        for i in 0..W {
+            r[i] ^= o.0[i];
+        }
+        LaneMask(r)
+    }
+}
+
 impl<const W: usize> Not for LaneMask<W> {
     type Output = LaneMask<W>;
     #[inline(always)]
@@ -324,13 +345,15 @@ impl<const W: usize> Real for Lanes<W> {
         Lanes(r)
     }
     #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let mut s = self.0;
-        let mut c = self.0;
-        for i in 0..W {
-            (s[i], c[i]) = self.0[i].sin_cos();
-        }
-        (Lanes(s), Lanes(c))
+    fn abs(self) -> Self {
+        Lanes(self.0.map(f64::abs))
+    }
+    #[inline(always)]
+    fn bits_set(self, bits: u64) -> LaneMask<W> {
+        LaneMask(
+            self.0
+                .map(|x| if x.to_bits() & bits != 0 { u64::MAX } else { 0 }),
+        )
     }
     #[inline(always)]
     fn le(self, o: Self) -> LaneMask<W> {

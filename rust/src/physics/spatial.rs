@@ -10,6 +10,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::physics::real::Real;
+use crate::physics::transcendental::sin_cos;
 
 /// 3-vector of `f64` or of lanes (m, m/s, rad/s, N, N·m depending on use; each use says which).
 pub type Vec3<T = f64> = Vector3<T>;
@@ -317,7 +318,7 @@ impl<T: Real> AxisRotation<T> {
     /// Rotation by `angle` (rad) about `axis`.
     #[inline(always)]
     pub fn new(axis: usize, angle: T) -> AxisRotation<T> {
-        let (sin, cos) = angle.sin_cos();
+        let (sin, cos) = sin_cos(angle);
         AxisRotation { axis, cos, sin }
     }
 
@@ -497,7 +498,7 @@ impl<T: Real> JointPlacement<T> {
 /// Rotation matrix about a body axis (0 = x, 1 = y, 2 = z) by `angle` (rad), right-handed.
 #[inline]
 pub fn axis_rotation(axis: usize, angle: f64) -> Mat3 {
-    let (s, c) = angle.sin_cos();
+    let (s, c) = sin_cos(angle);
     match axis {
         0 => Mat3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
         1 => Mat3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),

@@ -8,6 +8,7 @@ use crate::error::{check_finite, Error};
 use crate::physics::model::{N_BODIES, N_CONTACTS, N_DOF, N_JOINTS};
 use crate::physics::real::Real;
 use crate::physics::spatial::{Force, JointPlacement, Motion, Placement, SpatialInertia, Vec3};
+use crate::physics::transcendental::atan2;
 
 /// Contact memory of eq. 3.19: for each contact point, whether it touched the ground at the
 /// previous step and the ground point (x̂, ŷ) latched at its last touchdown (world, m).
@@ -151,10 +152,34 @@ impl State {
     }
 
     /// Roll, pitch and yaw (rad) of the trunk: the Z-Y-X Euler angles of `world_R_base`,
-    /// `R = Rz(yaw) Ry(pitch) Rx(roll)` (α, β, γ of §5.4.1).
+    /// `R = Rz(yaw) Ry(pitch) Rx(roll)` (α, β, γ of §5.4.1): roll and yaw in [−π, π], pitch
+    /// in [−π/2, π/2], each through [`atan2`] of the matrix entries (pitch as
+    /// `atan2(−R₂₀, √(R₂₁² + R₂₂²))`). At `|R₂₀| ≥ 1` (pitch ±90°, where roll and yaw are
+    /// one angle) yaw is 0 and roll takes the whole angle, as in nalgebra's `euler_angles`.
     pub fn roll_pitch_yaw(&self) -> [f64; 3] {
-        let (r, p, y) = self.base_orientation.euler_angles();
-        [r, p, y]
+        let r = self.base_orientation.to_rotation_matrix();
+        let m = r.matrix();
+        let sin_pitch = -m[(2, 0)];
+        if sin_pitch.abs() < 1.0 {
+            let cos_pitch = (m[(2, 1)] * m[(2, 1)] + m[(2, 2)] * m[(2, 2)]).sqrt();
+            [
+                atan2(m[(2, 1)], m[(2, 2)]),
+                atan2(sin_pitch, cos_pitch),
+                atan2(m[(1, 0)], m[(0, 0)]),
+            ]
+        } else if sin_pitch >= 1.0 {
+            [
+                atan2(m[(0, 1)], m[(0, 2)]),
+                std::f64::consts::FRAC_PI_2,
+                0.0,
+            ]
+        } else {
+            [
+                -atan2(-m[(0, 1)], -m[(0, 2)]),
+                -std::f64::consts::FRAC_PI_2,
+                0.0,
+            ]
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! One physics step: contacts (eqs. 3.17–3.19), pushes, walking aid (eq. 5.3), servos, articulated-body
 //! dynamics (eq. 3.16) and semi-implicit Euler integration.
 
-use nalgebra::UnitQuaternion;
+use nalgebra::{Quaternion, UnitQuaternion};
 
 use crate::error::Error;
 use crate::physics::aid::apply_aid_to;
@@ -11,6 +11,7 @@ use crate::physics::model::{Model, N_JOINTS};
 use crate::physics::servo::joint_torques_at;
 use crate::physics::spatial::{Force, Mat3, Vec3};
 use crate::physics::state::{Data, State};
+use crate::physics::transcendental::rotation_exp;
 
 /// What drives the robot during a step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -156,8 +157,10 @@ pub fn integrate(model: &Model, state: &mut State, data: &Data) -> Result<(), Er
         q[j] += dt * qd[j];
     }
     let position = state.base_position + dt * (state.base_orientation * lin);
+    let half = 0.5 * dt * ang;
+    let (w, [i, j, k]) = rotation_exp([half.x, half.y, half.z]);
     let orientation = UnitQuaternion::new_normalize(
-        (state.base_orientation * UnitQuaternion::from_scaled_axis(dt * ang)).into_inner(),
+        state.base_orientation.into_inner() * Quaternion::new(w, i, j, k),
     );
     let finite = lin
         .iter()

@@ -26,7 +26,7 @@ pub use network::Cpg;
 pub use params::{CpgError, CpgParams};
 
 use crate::gait::ik::{LegGeometry, FOOT_HALF_HEIGHT};
-use crate::math::sin_cos;
+use crate::physics::transcendental::sin_cos;
 use std::error::Error;
 use std::f64::consts::{PI, TAU};
 use std::fmt;

@@ -6,6 +6,7 @@ use super::modulation::LegModulation;
 use super::params::{check, CpgError, CpgParams};
 use super::{sin_cos_distinct, Gait, LOCK_COS, MAX_SUBSTEP, OFFSET_LIMIT, OFFSET_NAMES};
 use crate::math::{wrap_pi, wrap_two_pi};
+use crate::physics::transcendental::sin_cos;
 use std::f64::consts::{PI, TAU};
 
 /// The CPG network: four coupled phase oscillators with amplitude states,
@@ -59,7 +60,7 @@ impl Cpg {
         Ok(Self {
             params,
             offsets,
-            offset_phasors: offsets.map(f64::sin_cos),
+            offset_phasors: offsets.map(sin_cos),
             theta: offsets.map(|offset| wrap_two_pi(0.5 * offset)),
             r_x: [Damped::at_rest(0.0); 4],
             r_z: [Damped::at_rest(0.0); 4],
@@ -119,7 +120,7 @@ impl Cpg {
 
     fn apply_offsets(&mut self, offsets: [f64; 4]) {
         self.offsets = offsets;
-        self.offset_phasors = offsets.map(f64::sin_cos);
+        self.offset_phasors = offsets.map(sin_cos);
     }
 
     /// Enables or disables the start-up hold of §4.5: while it is on, the

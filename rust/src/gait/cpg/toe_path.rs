@@ -2,6 +2,7 @@
 //! phase and amplitudes turned into a toe target in its hip frame.
 
 use super::{nominal_stance, sin_cos_distinct, Cpg};
+use crate::physics::transcendental::sin_cos;
 use std::f64::consts::{PI, TAU};
 
 impl Cpg {
@@ -66,12 +67,12 @@ impl Cpg {
             let [x0, y0, _] = nominal[leg];
             let r_x = self.r_x[leg].value;
             if p < swing {
-                ([x0 - r_x * (PI * p / swing).cos(), y0], 0.0)
+                ([x0 - r_x * sin_cos(PI * p / swing).1, y0], 0.0)
             } else {
                 let s = (p - swing) / (TAU - swing);
                 let edge = (s.min(1.0 - s) / transfer).min(1.0);
                 let weight = edge * edge * (3.0 - 2.0 * edge);
-                ([x0 + r_x * (PI * s).cos(), y0], weight)
+                ([x0 + r_x * sin_cos(PI * s).1, y0], weight)
             }
         })
     }
