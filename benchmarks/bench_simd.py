@@ -4,13 +4,14 @@
 [--out FILE.json]``
 
 Every backend (a value of the environment variable ``QUADGAIT_SIMD``: ``off`` = the scalar
-path, ``auto`` = the widest the CPU has) gets its own worker process, started with that
-variable set; the parent sends the workers the same timed runs in turn — repeat 1 of every
-run on every backend, then repeat 2, … — so that a load that changes during the run weighs
-on the backends alike, and takes medians over the repeats (after one warm-up run each).
-Ratios are formed from the medians of this run only. A native module without the switch
-ignores the variable (then every backend measures the same code, and ``simd_backend`` in the
-JSON says ``"n/a"``).
+path, ``auto`` = the widest the CPU has; ``VALUE@DIR`` imports ``quadgait_env`` from the
+source tree ``DIR`` instead, e.g. another commit built side by side) gets its own worker
+process, started with that variable set; the parent sends the workers the same timed runs
+in turn — repeat 1 of every run on every backend, then repeat 2, … — so that a load that
+changes during the run weighs on the backends alike, and takes medians over the repeats
+(after one warm-up run each). Ratios are formed from the medians of this run only. A native
+module without the switch ignores the variable (then every backend measures the same code,
+and ``simd_backend`` in the JSON says ``"n/a"``).
 
 Figures (simulated seconds per wall second):
 
@@ -22,7 +23,9 @@ b. one ``QuadTrot-v0`` env through ``gym.make`` (0.25 s decisions, random action
    Gymnasium's MuJoCo ``Ant-v5``; target ≥ 3×;
 c. N = 16 sub-envs: the native ``gym.make_vec("QuadTrot-v0")`` beside
    ``gymnasium.vector.SyncVectorEnv`` of 16, summed over the sub-envs; target ≥ 3×;
-d. one ``QuadCPG-v0`` env (50 Hz, random actions) beside ``Ant-v5``; target ≥ 1.5×.
+d. one ``QuadCPG-v0`` env (50 Hz, random actions) beside ``Ant-v5``; target ≥ 1.5×;
+e. the bare physics step standing (servos holding, aid off): ``Simulator.step`` of the
+   ``--sim-seconds`` at its 1 ms step in one call (scalar under every backend).
 
 The run factories are those of ``bench_env.py`` (figures b, c) and ``bench_quadcpg.py`` (d).
 """
@@ -53,6 +56,7 @@ TROT = "QuadTrot-v0 (dt 0.25 s)"
 CPG = "QuadCPG-v0 (50 Hz)"
 ANT = "Ant-v5 (dt 0.05 s)"
 SYNC = f"SyncVectorEnv N={N_VEC}"
+STAND = "Simulator.step standing"
 NATIVE = f"native make_vec N={N_VEC}"
 #: The targets: lower bounds on the ratios, ×.
 TARGETS = {
@@ -78,7 +82,7 @@ def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
     from bench_env import single_env_seconds, vector_env_seconds
     from bench_quadcpg import timed_steps
 
-    import quadgait_env  # noqa: F401  (registers the environments)
+    import quadgait_env  # (registers the environments)
     from quadgait_env import evaluate
 
     runs: dict[str, tuple[Callable[[], float], float, int]] = {}
@@ -113,6 +117,16 @@ def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
     actions = np.random.default_rng(0).uniform(-1, 1, (steps, *cpg.action_space.shape))
     timed = timed_steps(cpg, actions.astype(cpg.action_space.dtype))
     runs[CPG] = (lambda: timed()[0], steps * cpg.unwrapped.dt, 1)
+    simulator = quadgait_env.Simulator()
+    stand_steps = max(1, int(round(sim_seconds / simulator.dt)))
+
+    def stand() -> float:
+        simulator.reset()
+        t = time.perf_counter()
+        simulator.step(stand_steps)
+        return time.perf_counter() - t
+
+    runs[STAND] = (stand, stand_steps * simulator.dt, 1)
     vec_steps = max(1, int(round(sim_seconds / (0.25 * N_VEC))))
     for name, env in (
         (NATIVE, gym.make_vec("QuadTrot-v0", num_envs=N_VEC)),
@@ -157,7 +171,10 @@ class Worker:
     """A worker process under one ``QUADGAIT_SIMD`` value."""
 
     def __init__(self, backend: str, args: dict) -> None:
-        env = {**os.environ, "QUADGAIT_SIMD": backend}
+        value, _, tree = backend.partition("@")
+        env = {**os.environ, "QUADGAIT_SIMD": value}
+        if tree:
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [tree, env.get("PYTHONPATH")]))
         self.proc = subprocess.Popen(
             [sys.executable, __file__, "--worker", json.dumps(args)],
             stdin=subprocess.PIPE,
@@ -346,10 +363,15 @@ def main(argv: list[str] | None = None) -> int:
         )
     if not populations or any(not 1 <= n <= 100_000 for n in populations):
         parser.error(f"--populations = {sizes!r} is invalid: expected sizes in [1, 100000]")
-    if not backends or any(not b.replace("_", "").isalnum() for b in backends):
+    if not backends or any(
+        not b.partition("@")[0].replace("_", "").isalnum()
+        or ("@" in b and not (Path(b.partition("@")[2]) / "quadgait_env").is_dir())
+        for b in backends
+    ):
         parser.error(
             f"--backends = {args.backends!r} is invalid: expected QUADGAIT_SIMD values "
-            "(off, auto, ...), comma-separated"
+            "(off, auto, ...), each optionally @ a source tree holding quadgait_env, "
+            "comma-separated"
         )
     from bench_env import machine
 

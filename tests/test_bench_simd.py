@@ -30,6 +30,7 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
         "QuadCPG-v0 (50 Hz)",
         "native make_vec N=16",
         "SyncVectorEnv N=16",
+        "Simulator.step standing",
     } | ({"Ant-v5 (dt 0.05 s)"} if HAS_MUJOCO else set())
     for backend in ("off", "auto"):
         b = result["backends"][backend]
@@ -55,6 +56,7 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
 
 
 def test_bad_backend_is_refused():
-    cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_simd.py"), "--backends", "a b"]
-    run = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert run.returncode == 2 and "--backends" in run.stderr
+    for bad in ("a b", "off@/no/such/tree"):
+        cmd = [sys.executable, str(ROOT / "benchmarks" / "bench_simd.py"), "--backends", bad]
+        run = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2 and "--backends" in run.stderr

@@ -1,0 +1,162 @@
+"""Instructions per physics step from Python, by callgrind: noise-free, unlike wall time.
+
+``python benchmarks/callgrind_step.py [--trees DIR,DIR] [--out FILE.json]``
+
+Each case runs in the real Python interpreter (``sys.executable``, not a shim) under
+``valgrind --tool=callgrind`` twice, with a short and a long run; the difference of the two
+total instruction counts over the difference of their physics steps is the cost of one
+step, without interpreter start-up, imports and model building. The same difference of the
+executed double-precision arithmetic instructions (``--dump-instr=yes``, each executed
+address's mnemonic from ``objdump -d``: add, sub, mul, div, sqrt, min, max, FMA = 2, scalar
+or packed with its lane count; ``benchmarks/cost_model_tools.py``) in the native module and
+in libm gives the counted flops per step. Cases:
+
+* ``standing``: ``Simulator.step(n)`` holding the standing pose (servos on, aid off);
+* ``evaluate off``: ``evaluate`` of 4 episodes of the default gait (normalised action 0,
+  seed 1) on one thread under ``QUADGAIT_SIMD=off`` (scalar, one episode after another);
+  per env-step, closed loop (CPG, IK, fitness) included;
+* ``evaluate avx2``, ``evaluate baseline``: the same under ``QUADGAIT_SIMD=avx2`` (``auto``
+  on an AVX2 CPU) and ``baseline``: the 4 episodes in one lane group of AVX2 or SSE2
+  instructions (valgrind decodes AVX2, not AVX-512).
+
+``--trees`` lists source trees whose ``quadgait_env`` is imported (``PYTHONPATH``), e.g. the
+current one and another commit built side by side; ratios are against the first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from collections import defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cost_model_tools import disassemble, fp_kind, parse_callgrind  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: Short and long run of each case: physics steps (standing) or episode seconds (evaluate).
+STAND_STEPS = (1000, 3000)
+EPISODE_SECONDS = (0.5, 1.5)
+ENVS = 4
+
+STAND = """
+import quadgait_env as qg
+s = qg.Simulator()
+s.reset()
+s.step({n})
+print(int(round(s.time / s.dt)))
+"""
+
+EVALUATE = """
+import numpy as np
+import quadgait_env as qg
+_, infos = qg.evaluate(np.zeros(({envs}, 2)), seed=1, normalized=True, num_threads=1,
+                       episode_duration={seconds})
+print(int(round(sum(i["simulated_time"] for i in infos) / 1e-3)))
+"""
+
+
+#: Objects whose floating-point arithmetic is counted: the native module and libm.
+COUNTED = ("_core.", "libm.so")
+_DISASSEMBLY: dict[str, dict] = {}
+
+
+def flops(path: Path) -> dict[str, float]:
+    """Executed FP arithmetic of a callgrind file in the counted objects: flops (lanes ×
+    flops per lane) and instructions per kind (``"mul x4"``)."""
+    selfc, _, _ = parse_callgrind(path)
+    out: dict[str, float] = defaultdict(float)
+    for (ob, _fn), costs in selfc.items():
+        if not ob or not any(c in ob for c in COUNTED):
+            continue
+        if ob not in _DISASSEMBLY:
+            _DISASSEMBLY[ob] = disassemble(Path(ob))
+        insns = _DISASSEMBLY[ob]
+        for addr, count in costs.items():
+            kind = fp_kind(*insns[addr]) if addr in insns else None
+            if kind:
+                op, lanes, per = kind
+                out[f"{op} x{lanes}"] += count
+                out["flops"] += count * lanes * per
+    return dict(out)
+
+
+def instructions(tree: Path, code: str, simd: str) -> tuple[int, int, dict]:
+    """Total instructions of one callgrind run of ``code``, the steps it printed and its
+    counted FP arithmetic."""
+    env = {**os.environ, "QUADGAIT_SIMD": simd, "PYTHONPATH": str(tree)}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "callgrind.out"
+        run = subprocess.run(
+            [
+                "valgrind",
+                "--tool=callgrind",
+                "--dump-instr=yes",
+                f"--callgrind-out-file={out}",
+                sys.executable,
+                "-c",
+                code,
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=tree,
+            check=True,
+        )
+        total = re.search(r"^(?:summary|totals): (\d+)", out.read_text(), re.M)
+        fp = flops(out)
+    return int(total.group(1)), int(run.stdout.split()[-1]), fp
+
+
+def per_step(tree: Path, case: str) -> dict:
+    if case == "standing":
+        runs = [instructions(tree, STAND.format(n=n), "off") for n in STAND_STEPS]
+    else:
+        simd = case.split()[1]
+        runs = [
+            instructions(tree, EVALUATE.format(envs=ENVS, seconds=s), simd) for s in EPISODE_SECONDS
+        ]
+    (i0, s0, f0), (i1, s1, f1) = runs
+    steps = s1 - s0
+    return {
+        "instructions": [i0, i1],
+        "steps": [s0, s1],
+        "per_step": (i1 - i0) / steps,
+        "fp_per_step": {k: (f1.get(k, 0.0) - f0.get(k, 0.0)) / steps for k in sorted(f1)},
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trees", default=str(ROOT), help="source trees, comma-separated")
+    parser.add_argument("--out", help="write the results as JSON to this file")
+    args = parser.parse_args(argv)
+    trees = [Path(t).resolve() for t in args.trees.split(",") if t]
+    for t in trees:
+        if not (t / "quadgait_env").is_dir():
+            parser.error(f"--trees: {t} holds no quadgait_env")
+    cases = ["standing", "evaluate off", "evaluate avx2", "evaluate baseline"]
+    results = {str(t): {c: per_step(t, c) for c in cases} for t in trees}
+    base = str(trees[0])
+    for t, r in results.items():
+        print(t)
+        for c in cases:
+            ratio = results[base][c]["per_step"] / r[c]["per_step"]
+            fl = r[c]["fp_per_step"].get("flops", 0.0)
+            print(
+                f"  {c:<20} {r[c]['per_step']:10.0f} instructions per step ({ratio:.2f}x), "
+                f"{fl:8.0f} flops"
+            )
+    if args.out:
+        Path(args.out).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
