@@ -99,9 +99,11 @@ import gymnasium as gym  # noqa: E402
 
 import quadgait_env  # noqa: E402, F401
 
-#: sha256 of `_episode_hash()` with the native module built from main at 7615e11 (before the
-#: terrain and perturbation keywords), recorded with the same function.
-MAIN_HASH = "54eb2a45d9c34993ec4d640e85bfb9e132b4d578c1dd4c63d53b0b30fb3b9140"
+#: sha256 of `_episode_hash()`, recorded with the same function once the step's elementary
+#: functions became the polynomials of `physics::transcendental`. The terrain and perturbation
+#: keywords left it unchanged at their defaults (with libm it was 54eb2a45…, from 7615e11,
+#: before those keywords existed); a new hash means the stored results must be regenerated.
+MAIN_HASH = "f03d0748f0f0b0632e517eea4a96aafe4f104106f7ea7a409453b1e679c12ee7"
 
 NEW_DEFAULTS = {
     "terrain": "flat",

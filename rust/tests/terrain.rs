@@ -55,11 +55,14 @@ fn plane_trajectory_hash() -> u64 {
     fnv(&s, &data)
 }
 
-/// The plane path is bit-identical to the code before terrain existed: the hash below was
-/// printed by this trajectory on `main` at a4260c4 (before this change).
+/// The plane path's bits are pinned, so that no change moves every stored result unnoticed:
+/// the hash below was printed by this trajectory once the step's sines, cosines, `atan2` and
+/// rotation exponential became the polynomials of `physics::transcendental` (before that, at
+/// a4260c4, it was the libm path's `0x446fa5ce347349a2`, unchanged by the terrain). A new hash
+/// here means the stored results in `docs/results` must be regenerated with it.
 #[test]
 fn plane_path_keeps_its_bits() {
-    assert_eq!(plane_trajectory_hash(), 0x446fa5ce347349a2);
+    assert_eq!(plane_trajectory_hash(), 0x37c5d44b4e810ad7);
 }
 
 fn flat_field() -> Terrain {

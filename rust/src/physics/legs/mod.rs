@@ -18,7 +18,8 @@
 //! [`articulate`](crate::physics::dynamics::articulate),
 //! [`body_acceleration`](crate::physics::dynamics::body_acceleration)) at [`Lanes`], with the
 //! trunk's placement, twist and acceleration splat into every lane; every lane operation is
-//! the correctly rounded `f64` one (or the same libm call per lane). The trunk gathers the
+//! the correctly rounded `f64` one, and the sines and cosines are the same polynomials
+//! ([`crate::physics::transcendental`]). The trunk gathers the
 //! legs in the scalar pass's order — its rigid inertia plus leg 3, then leg 2, 1, 0 — so every
 //! sum is the same sum. Tested in `rust/tests/legs.rs`.
 //!

@@ -20,6 +20,7 @@ use crate::math::wrap_pi;
 use crate::physics::model::{Model, ModelParams};
 use crate::physics::state::State;
 use crate::physics::terrain::TerrainSpec;
+use crate::physics::transcendental::sin_cos;
 use crate::task::common::{
     check_model, check_step, draw_in, Env, EpisodeRecord, OptionField, ResetOption, Robot,
     Switches, Units,
@@ -369,8 +370,9 @@ impl Env for QuadCpgEnv {
         } = self.decision;
         let p = self.robot.state.base_position;
         let yaw1 = self.robot.state.roll_pitch_yaw()[2];
-        let forward = (p.x - x0) * yaw0.cos() + (p.y - y0) * yaw0.sin();
-        let lateral = (p.y - y0) * yaw0.cos() - (p.x - x0) * yaw0.sin();
+        let (sin_yaw0, cos_yaw0) = sin_cos(yaw0);
+        let forward = (p.x - x0) * cos_yaw0 + (p.y - y0) * sin_yaw0;
+        let lateral = (p.y - y0) * cos_yaw0 - (p.x - x0) * sin_yaw0;
         let y_velocity = if m.elapsed > 0.0 {
             lateral / m.elapsed
         } else {

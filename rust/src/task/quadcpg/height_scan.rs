@@ -10,6 +10,7 @@
 //! s)` from the trunk centre, `s` the spacing.
 
 use crate::physics::terrain::Terrain;
+use crate::physics::transcendental::sin_cos;
 use crate::task::common::OBS_LIMIT;
 
 /// The points of a height scan (module docs).
@@ -48,7 +49,7 @@ impl ScanGrid {
         let (i, j) = (k % self.nx, k / self.nx);
         let u = (i as f64 - 0.5 * (self.nx - 1) as f64) * self.spacing;
         let w = (j as f64 - 0.5 * (self.ny - 1) as f64) * self.spacing;
-        let (s, c) = yaw.sin_cos();
+        let (s, c) = sin_cos(yaw);
         [x + c * u - s * w, y + s * u + c * w]
     }
 

@@ -38,6 +38,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::physics::model::{FOOT_POINTS, N_LEGS};
+use crate::physics::transcendental::sin_cos;
 use crate::task::common::{Robot, OBS_LIMIT};
 
 use super::config::QuadCpgConfig;
@@ -186,7 +187,7 @@ pub fn write_observation(
     let phases = cpg.phases();
     let frequency = cpg.leg_frequencies();
     for l in 0..N_LEGS {
-        let (sn, cs) = phases[l].sin_cos();
+        let (sn, cs) = sin_cos(phases[l]);
         out[39 + l] = sn;
         out[43 + l] = cs;
         out[47 + l] = frequency[l];

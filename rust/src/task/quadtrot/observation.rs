@@ -4,6 +4,7 @@
 use crate::gait::closed_loop::Walker;
 use crate::physics::model::{FOOT_POINTS, N_LEGS};
 use crate::physics::state::State;
+use crate::physics::transcendental::sin_cos;
 use crate::task::common::OBS_LIMIT;
 
 /// The observation's blocks in order: (name, size). Sizes sum to [`OBS_DIM`].
@@ -92,7 +93,7 @@ pub fn write_observation(
     out[27..43].copy_from_slice(&s.joint_velocities);
     let phases = walker.cpg.phases();
     for l in 0..N_LEGS {
-        let (sn, cs) = phases[l].sin_cos();
+        let (sn, cs) = sin_cos(phases[l]);
         out[43 + l] = sn;
         out[47 + l] = cs;
         let touching = s.contact.active[FOOT_POINTS * l..FOOT_POINTS * (l + 1)]
