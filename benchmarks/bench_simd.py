@@ -22,10 +22,12 @@ a. ``evaluate`` (the GA's and CMA-ES's batch) of populations of 20, 100 and 400 
 b. one ``QuadTrot-v0`` env through ``gym.make`` (0.25 s decisions, random actions) beside
    Gymnasium's MuJoCo ``Ant-v5``; target ≥ 3×;
 c. N = 16 sub-envs: the native ``gym.make_vec("QuadTrot-v0")`` beside
-   ``gymnasium.vector.SyncVectorEnv`` of 16, summed over the sub-envs; target ≥ 3×;
-d. one ``QuadCPG-v0`` env (50 Hz, random actions) beside ``Ant-v5``; target ≥ 1.5×;
+   ``gymnasium.vector.SyncVectorEnv`` of 16, summed over the sub-envs; target ≥ 4×;
+d. one ``QuadCPG-v0`` env (50 Hz, random actions) beside ``Ant-v5``; target ≥ 2.5×;
 e. the bare physics step standing (servos holding, aid off): ``Simulator.step`` of the
-   ``--sim-seconds`` at its 1 ms step in one call (scalar under every backend).
+   ``--sim-seconds`` at its 1 ms step in one call (scalar under ``off``, the four legs in
+   lanes under ``auto`` on AVX2 or AVX-512), beside MuJoCo's ``mj_step`` on the same URDF
+   (``bench_core.mujoco_model``, the same number of 1 ms steps); target ≥ 10×.
 
 The run factories are those of ``bench_env.py`` (figures b, c) and ``bench_quadcpg.py`` (d).
 """
@@ -58,12 +60,14 @@ ANT = "Ant-v5 (dt 0.05 s)"
 SYNC = f"SyncVectorEnv N={N_VEC}"
 STAND = "Simulator.step standing"
 NATIVE = f"native make_vec N={N_VEC}"
+MUJOCO = "MuJoCo mj_step standing, same URDF"
 #: The targets: lower bounds on the ratios, ×.
 TARGETS = {
     "evaluate": 3.0,
     "QuadTrot-v0 / Ant-v5": 3.0,
-    "native make_vec / SyncVectorEnv": 3.0,
-    "QuadCPG-v0 / Ant-v5": 1.5,
+    "native make_vec / SyncVectorEnv": 4.0,
+    "QuadCPG-v0 / Ant-v5": 2.5,
+    "Simulator.step / MuJoCo": 10.0,
 }
 
 
@@ -127,6 +131,20 @@ def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
         return time.perf_counter() - t
 
     runs[STAND] = (stand, stand_steps * simulator.dt, 1)
+    if HAS_MUJOCO:
+        from bench_core import mujoco_model
+
+        mujoco, model, data = mujoco_model()
+        start = data.qpos.copy()
+
+        def mj() -> float:
+            data.qpos[:] = start
+            data.qvel[:] = 0
+            t = time.perf_counter()
+            mujoco.mj_step(model, data, nstep=stand_steps)
+            return time.perf_counter() - t
+
+        runs[MUJOCO] = (mj, stand_steps * model.opt.timestep, 1)
     vec_steps = max(1, int(round(sim_seconds / (0.25 * N_VEC))))
     for name, env in (
         (NATIVE, gym.make_vec("QuadTrot-v0", num_envs=N_VEC)),
@@ -254,6 +272,8 @@ def ratios(results: dict[str, dict], backends: list[str], populations) -> dict[s
         if ANT in rate:
             out[b]["QuadTrot-v0 / Ant-v5"] = rate[TROT] / rate[ANT]
             out[b]["QuadCPG-v0 / Ant-v5"] = rate[CPG] / rate[ANT]
+        if MUJOCO in rate:
+            out[b]["Simulator.step / MuJoCo"] = rate[STAND] / rate[MUJOCO]
     base = backends[0]
     for b in backends[1:]:
         for label, key in (
@@ -280,7 +300,12 @@ def verdicts(
             f"backends {', '.join(backends)} ran the same code (simd_backend: "
             f"{names[backends[0]]}): their ratios below are this run's noise floor"
         )
-    for key in ("QuadTrot-v0 / Ant-v5", "native make_vec / SyncVectorEnv", "QuadCPG-v0 / Ant-v5"):
+    for key in (
+        "QuadTrot-v0 / Ant-v5",
+        "native make_vec / SyncVectorEnv",
+        "QuadCPG-v0 / Ant-v5",
+        "Simulator.step / MuJoCo",
+    ):
         if key not in ratio[best]:
             lines.append(f"{key}: not measured (MuJoCo missing: pip install -e '.[bench]')")
             continue

@@ -11,7 +11,13 @@ address's mnemonic from ``objdump -d``: add, sub, mul, div, sqrt, min, max, FMA 
 or packed with its lane count; ``benchmarks/cost_model_tools.py``) in the native module and
 in libm gives the counted flops per step. Cases:
 
-* ``standing``: ``Simulator.step(n)`` holding the standing pose (servos on, aid off);
+* ``standing off``, ``standing avx2``: ``Simulator.step(n)`` holding the standing pose
+  (servos on, aid off), scalar (``QUADGAIT_SIMD=off``) and with the four legs in AVX2 lanes
+  (``QUADGAIT_SIMD=avx2``, ``QUADGAIT_LAYOUT=auto``);
+* ``quadtrot off``, ``quadtrot avx2``: one ``gym.make("QuadTrot-v0")`` stepped with the
+  normalised action 0 (0.25 s decisions), per physics step, everything from Python's
+  ``env.step`` down included; against ``evaluate off`` it gives the share of a single env's
+  step spent outside the native closed loop (Python, Gymnasium's wrappers, pyo3);
 * ``evaluate off``: ``evaluate`` of 4 episodes of the default gait (normalised action 0,
   seed 1) on one thread under ``QUADGAIT_SIMD=off`` (scalar, one episode after another);
   per env-step, closed loop (CPG, IK, fitness) included;
@@ -60,6 +66,20 @@ _, infos = qg.evaluate(np.zeros(({envs}, 2)), seed=1, normalized=True, num_threa
                        episode_duration={seconds})
 print(int(round(sum(i["simulated_time"] for i in infos) / 1e-3)))
 """
+
+QUADTROT = """
+import gymnasium as gym
+import numpy as np
+import quadgait_env  # noqa: F401
+env = gym.make("QuadTrot-v0")
+env.reset(seed=1)
+a = np.zeros(env.action_space.shape)
+for _ in range({decisions}):
+    env.step(a)
+d = quadgait_env.spec.DEFAULTS
+print({decisions} * int(round(d["decision_interval"] / d["dt"])))
+"""
+DECISIONS = (2, 6)
 
 
 #: Objects whose floating-point arithmetic is counted: the native module and libm.
@@ -115,13 +135,14 @@ def instructions(tree: Path, code: str, simd: str) -> tuple[int, int, dict]:
 
 
 def per_step(tree: Path, case: str) -> dict:
-    if case == "standing":
-        runs = [instructions(tree, STAND.format(n=n), "off") for n in STAND_STEPS]
+    kind, simd = case.split()
+    if kind == "standing":
+        codes = [STAND.format(n=n) for n in STAND_STEPS]
+    elif kind == "quadtrot":
+        codes = [QUADTROT.format(decisions=n) for n in DECISIONS]
     else:
-        simd = case.split()[1]
-        runs = [
-            instructions(tree, EVALUATE.format(envs=ENVS, seconds=s), simd) for s in EPISODE_SECONDS
-        ]
+        codes = [EVALUATE.format(envs=ENVS, seconds=s) for s in EPISODE_SECONDS]
+    runs = [instructions(tree, code, simd) for code in codes]
     (i0, s0, f0), (i1, s1, f1) = runs
     steps = s1 - s0
     return {
@@ -141,7 +162,15 @@ def main(argv: list[str] | None = None) -> int:
     for t in trees:
         if not (t / "quadgait_env").is_dir():
             parser.error(f"--trees: {t} holds no quadgait_env")
-    cases = ["standing", "evaluate off", "evaluate avx2", "evaluate baseline"]
+    cases = [
+        "standing off",
+        "standing avx2",
+        "evaluate off",
+        "evaluate avx2",
+        "evaluate baseline",
+        "quadtrot off",
+        "quadtrot avx2",
+    ]
     results = {str(t): {c: per_step(t, c) for c in cases} for t in trees}
     base = str(trees[0])
     for t, r in results.items():

@@ -31,7 +31,7 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
         "native make_vec N=16",
         "SyncVectorEnv N=16",
         "Simulator.step standing",
-    } | ({"Ant-v5 (dt 0.05 s)"} if HAS_MUJOCO else set())
+    } | ({"Ant-v5 (dt 0.05 s)", "MuJoCo mj_step standing, same URDF"} if HAS_MUJOCO else set())
     for backend in ("off", "auto"):
         b = result["backends"][backend]
         assert set(b["sim_seconds_per_wall_second"]) == names
@@ -48,9 +48,10 @@ def test_quick_bench_simd_runs_every_figure_under_each_backend(tmp_path):
     rates = [result["backends"][b]["sim_seconds_per_wall_second"] for b in ("auto", "off")]
     assert ratio == rates[0]["QuadTrot-v0 (dt 0.25 s)"] / rates[1]["QuadTrot-v0 (dt 0.25 s)"]
     names = {result["backends"][b]["simd_backend"] for b in ("off", "auto")}
-    assert len(result["verdicts"]) == 3 + 2 + (len(names) == 1)
+    assert len(result["verdicts"]) == 4 + 2 + (len(names) == 1)
     if HAS_MUJOCO:
-        assert "QuadCPG-v0 / Ant-v5 >= 1.5x" in run.stdout
+        assert "QuadCPG-v0 / Ant-v5 >= 2.5x" in run.stdout
+        assert "Simulator.step / MuJoCo >= 10x" in run.stdout
     else:
         assert "QuadCPG-v0 / Ant-v5: not measured (MuJoCo missing" in run.stdout
 

@@ -1,0 +1,227 @@
+"""What moved between two versions of the stored results: ``python -m training.results_diff
+--base REV`` compares every CSV and every findings page under ``docs/results`` in the working
+tree with the same file at git revision ``REV``, and writes a Markdown report.
+
+* **CSV cells.** Rows are paired by position when both files have the same columns and row
+  count (the studies write their rows in a fixed order), else reported as reshaped. A numeric
+  cell moved when its value changed at all (the results are deterministic, so any change is
+  the new physics, not noise); the report gives per file the cells compared and moved, the
+  median and largest relative change |new − old| / max(|old|, 1e-12), and where the largest
+  is. Text cells that changed (verdicts, chosen methods) are listed with their old and new
+  value.
+* **Verdicts.** A line of a ``.md`` page is a verdict line when it holds a bold verdict
+  (``**holds**``, ``**partly**``, ``**does not hold**``, ``**not testable**``, ``**met**``,
+  ``**not met**``, including "the claim partly holds") or a "vs (x) better/worse/mixed" list.
+  Verdict lines are paired by their order in the page and their label (the line's first 60
+  characters with the numbers blanked); a pair whose verdicts differ is reported.
+
+Files only one side has (tracked, or new and not ignored) are listed as added or removed.
+Nothing here depends on what the studies measure: the report is a diff, and its reader judges
+the verdicts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import re
+import statistics
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_VERDICT = re.compile(
+    r"\*\*(?:[^*]*?\b)?(does not hold|partly holds|holds|partly|not testable|not met|met)"
+    r"\b[^*]*\*\*",
+    re.IGNORECASE,
+)
+_VERSUS = re.compile(r"vs \(([a-z])\) (better|worse|mixed)")
+_NUMBER = re.compile(r"[-+]?\d[\d,.]*(?:e[-+]?\d+)?")
+
+
+@dataclass
+class CsvChange:
+    """How one CSV moved: numeric cells compared and moved, relative changes, text changes."""
+
+    path: str
+    compared: int = 0
+    moved: int = 0
+    relative: list[float] = field(default_factory=list)
+    largest: str = ""
+    text: list[str] = field(default_factory=list)
+    reshaped: str = ""
+
+
+def _number(s: str) -> float | None:
+    try:
+        return float(s)
+    except ValueError:
+        return None
+
+
+def _row_label(row: dict[str, str], columns: list[str]) -> str:
+    keys = [f"{c}={row[c]}" for c in columns[:3] if _number(row[c]) is None and row[c]]
+    return ", ".join(keys) if keys else ""
+
+
+def compare_csv(path: str, old: str, new: str) -> CsvChange:
+    """Compares two CSV texts cell by cell (rows paired by position)."""
+    change = CsvChange(path)
+    a = list(csv.DictReader(io.StringIO(old)))
+    b = list(csv.DictReader(io.StringIO(new)))
+    cols_a = list(a[0].keys()) if a else []
+    cols_b = list(b[0].keys()) if b else []
+    if cols_a != cols_b or len(a) != len(b):
+        change.reshaped = f"{len(a)} × {len(cols_a)} → {len(b)} × {len(cols_b)}"
+        return change
+    worst = -1.0
+    for i, (ra, rb) in enumerate(zip(a, b, strict=True)):
+        for c in cols_a:
+            x, y = ra[c], rb[c]
+            fx, fy = _number(x), _number(y)
+            if fx is None or fy is None:
+                if x != y:
+                    label = _row_label(ra, cols_a) or f"row {i + 1}"
+                    change.text.append(f"{c} at {label}: {x} → {y}")
+                continue
+            change.compared += 1
+            if x == y or (math.isnan(fx) and math.isnan(fy)):
+                continue
+            change.moved += 1
+            if math.isnan(fx) or math.isnan(fy) or math.isinf(fx) or math.isinf(fy):
+                rel = math.inf
+            else:
+                rel = abs(fy - fx) / max(abs(fx), 1e-12)
+            change.relative.append(rel)
+            if rel > worst:
+                worst = rel
+                label = _row_label(ra, cols_a) or f"row {i + 1}"
+                change.largest = f"{c} at {label}: {x} → {y}"
+    return change
+
+
+def verdict_lines(text: str) -> list[tuple[str, tuple[str, ...]]]:
+    """The verdict lines of a Markdown page: ``[(label, verdicts)]`` in page order."""
+    out = []
+    for line in text.splitlines():
+        verdicts = [m.group(1).lower() for m in _VERDICT.finditer(line)]
+        verdicts += [f"vs ({k}) {v}" for k, v in _VERSUS.findall(line)]
+        if verdicts:
+            label = _NUMBER.sub("#", line.strip())[:60]
+            out.append((label, tuple(verdicts)))
+    return out
+
+
+def compare_verdicts(path: str, old: str, new: str) -> list[str]:
+    """The verdict lines whose verdicts differ between two versions of a page."""
+    a, b = verdict_lines(old), verdict_lines(new)
+    changes = []
+    for (la, va), (lb, vb) in zip(a, b, strict=False):
+        if la != lb:
+            changes.append(f"`{path}`: line «{la}» became «{lb}» (verdict lines re-ordered?)")
+        elif va != vb:
+            changes.append(f"`{path}`: «{la}…»: {', '.join(va)} → {', '.join(vb)}")
+    if len(a) != len(b):
+        changes.append(f"`{path}`: {len(a)} verdict lines → {len(b)}")
+    return changes
+
+
+def _git_show(base: str, path: str) -> str | None:
+    r = subprocess.run(["git", "show", f"{base}:{path}"], cwd=ROOT, capture_output=True, text=True)
+    return r.stdout if r.returncode == 0 else None
+
+
+def _git_files(base: str, under: str) -> set[str]:
+    r = subprocess.run(
+        ["git", "ls-tree", "-r", "--name-only", base, under],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return set(r.stdout.split())
+
+
+def _fmt(x: float) -> str:
+    return "∞" if math.isinf(x) else f"{100 * x:.3g} %"
+
+
+def report(base: str, under: str = "docs/results", skip: tuple[str, ...] = ()) -> str:
+    """The Markdown report of what moved under ``under`` since ``base``."""
+    old = {p for p in _git_files(base, under) if p.endswith((".csv", ".md"))}
+    listed = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard", under],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
+    new = {p for p in listed if p.endswith((".csv", ".md")) and (ROOT / p).is_file()}
+    keep = sorted(p for p in old | new if not any(p.startswith(s) for s in skip))
+    rows, verdicts, added, removed = [], [], [], []
+    for p in keep:
+        if p not in new:
+            removed.append(p)
+            continue
+        if p not in old:
+            added.append(p)
+            continue
+        before, after = _git_show(base, p), (ROOT / p).read_text()
+        if before == after:
+            continue
+        if p.endswith(".csv"):
+            rows.append(compare_csv(p, before, after))
+        else:
+            verdicts += compare_verdicts(p, before, after)
+    lines = [f"Compared with `{base}`; files whose bytes are unchanged are left out.", ""]
+    lines += [
+        "| file | numeric cells moved | median / largest relative change | largest at | "
+        "text cells changed |",
+        "|---|---|---|---|---|",
+    ]
+    for c in rows:
+        if c.reshaped:
+            lines.append(f"| `{c.path}` | reshaped {c.reshaped} | | | |")
+            continue
+        med = _fmt(statistics.median(c.relative)) if c.relative else "–"
+        big = _fmt(max(c.relative)) if c.relative else "–"
+        text = "; ".join(c.text[:4]) + (f"; … {len(c.text) - 4} more" if len(c.text) > 4 else "")
+        lines.append(
+            f"| `{c.path}` | {c.moved} of {c.compared} | {med} / {big} | {c.largest} | "
+            f"{text or '–'} |"
+        )
+    lines += ["", f"**Verdict lines that changed** ({len(verdicts)}):", ""]
+    lines += [f"- {v}" for v in verdicts] or ["- none"]
+    if added or removed:
+        lines += ["", f"Added: {', '.join(added) or 'none'}."]
+        lines += [f"Removed: {', '.join(removed) or 'none'}."]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m training.results_diff",
+        description="What moved in docs/results since a git revision: CSV cells and verdicts.",
+    )
+    ap.add_argument("--base", required=True, help="git revision of the old results")
+    ap.add_argument("--under", default="docs/results", help="folder to compare")
+    ap.add_argument(
+        "--skip", nargs="*", default=[], help="path prefixes to leave out (e.g. unregenerated)"
+    )
+    ap.add_argument("--out", type=Path, help="write the report here (default: stdout)")
+    args = ap.parse_args(argv)
+    text = report(args.base, args.under, tuple(args.skip))
+    if args.out:
+        args.out.write_text(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
