@@ -12,8 +12,8 @@ tree with the same file at git revision ``REV``, and writes a Markdown report.
 * **Verdicts.** A line of a ``.md`` page is a verdict line when it holds a bold verdict
   (``**holds**``, ``**partly**``, ``**does not hold**``, ``**not testable**``, ``**met**``,
   ``**not met**``, including "the claim partly holds") or a "vs (x) better/worse/mixed" list.
-  Verdict lines are paired by their order in the page and their label (the line's first 60
-  characters with the numbers blanked); a pair whose verdicts differ is reported.
+  Verdict lines are paired by their order in the page and their label (the line without its
+  verdicts, numbers blanked, to 60 characters); a pair whose verdicts differ is reported.
 
 Files only one side has (tracked, or new and not ignored) are listed as added or removed.
 Nothing here depends on what the studies measure: the report is a diff, and its reader judges
@@ -112,7 +112,8 @@ def verdict_lines(text: str) -> list[tuple[str, tuple[str, ...]]]:
         verdicts = [m.group(1).lower() for m in _VERDICT.finditer(line)]
         verdicts += [f"vs ({k}) {v}" for k, v in _VERSUS.findall(line)]
         if verdicts:
-            label = _NUMBER.sub("#", line.strip())[:60]
+            bare = _VERSUS.sub("", _VERDICT.sub("", line.strip()))
+            label = _NUMBER.sub("#", bare)[:60]
             out.append((label, tuple(verdicts)))
     return out
 
