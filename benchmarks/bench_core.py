@@ -123,16 +123,25 @@ def mujoco_model():
     return mujoco, model, data
 
 
-def bench_mujoco(repeats: int, steps: int) -> float:
+def mujoco_standing(steps: int):
+    """A timed run of ``steps`` MuJoCo steps (1 ms) from the standing pose on the same URDF,
+    reset before each run: a callable returning its wall seconds."""
     mujoco, model, data = mujoco_model()
     start = data.qpos.copy()
 
-    def run():
+    def run() -> float:
         data.qpos[:] = start
         data.qvel[:] = 0
+        t = time.perf_counter()
         mujoco.mj_step(model, data, nstep=steps)
+        return time.perf_counter() - t
 
-    return steps / statistics.median(timed(run, repeats))
+    return run
+
+
+def bench_mujoco(repeats: int, steps: int) -> float:
+    run = mujoco_standing(steps)
+    return steps / statistics.median(run() for _ in range(repeats))
 
 
 def main() -> int:

@@ -38,7 +38,7 @@ def build_runs(sim_seconds: float) -> dict[str, tuple[Callable[[], float], float
     """name -> (run returning its wall seconds, its amount: steps or simulated s)."""
     import gymnasium as gym
     import numpy as np
-    from bench_core import mujoco_model
+    from bench_core import mujoco_standing
     from bench_env import single_env_seconds
     from bench_quadcpg import timed_steps
 
@@ -52,17 +52,7 @@ def build_runs(sim_seconds: float) -> dict[str, tuple[Callable[[], float], float
         sim.step(STAND_STEPS)
         return time.perf_counter() - t
 
-    mujoco, model, data = mujoco_model()
-    start = data.qpos.copy()
-
-    def mj() -> float:
-        data.qpos[:] = start
-        data.qvel[:] = 0
-        t = time.perf_counter()
-        mujoco.mj_step(model, data, nstep=STAND_STEPS)
-        return time.perf_counter() - t
-
-    runs = {STAND: (stand, STAND_STEPS), MUJOCO: (mj, STAND_STEPS)}
+    runs = {STAND: (stand, STAND_STEPS), MUJOCO: (mujoco_standing(STAND_STEPS), STAND_STEPS)}
     for name in (TROT, ANT):
         env = gym.make(name)
         steps = int(round(sim_seconds / env.unwrapped.dt))

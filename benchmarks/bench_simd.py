@@ -132,19 +132,9 @@ def build_runs(args: dict) -> dict[str, tuple[Callable[[], float], float, int]]:
 
     runs[STAND] = (stand, stand_steps * simulator.dt, 1)
     if HAS_MUJOCO:
-        from bench_core import mujoco_model
+        from bench_core import mujoco_standing
 
-        mujoco, model, data = mujoco_model()
-        start = data.qpos.copy()
-
-        def mj() -> float:
-            data.qpos[:] = start
-            data.qvel[:] = 0
-            t = time.perf_counter()
-            mujoco.mj_step(model, data, nstep=stand_steps)
-            return time.perf_counter() - t
-
-        runs[MUJOCO] = (mj, stand_steps * model.opt.timestep, 1)
+        runs[MUJOCO] = (mujoco_standing(stand_steps), stand_steps * simulator.dt, 1)
     vec_steps = max(1, int(round(sim_seconds / (0.25 * N_VEC))))
     for name, env in (
         (NATIVE, gym.make_vec("QuadTrot-v0", num_envs=N_VEC)),
