@@ -127,8 +127,12 @@ def instructions(tree: Path, code: str, simd: str) -> tuple[int, int, dict]:
             text=True,
             env=env,
             cwd=tree,
-            check=True,
         )
+        if run.returncode != 0:
+            raise RuntimeError(
+                f"callgrind of {code!r} under QUADGAIT_SIMD={simd} in {tree} exited with "
+                f"{run.returncode}:\n{run.stderr[-3000:]}"
+            )
         total = re.search(r"^(?:summary|totals): (\d+)", out.read_text(), re.M)
         fp = flops(out)
     return int(total.group(1)), int(run.stdout.split()[-1]), fp

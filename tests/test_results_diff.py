@@ -9,24 +9,31 @@ OLD = "fitness,velocity,frequency,verdict\nbalance,0.1,2.5,holds\nenergy,0.3,1.0
 
 
 def test_unchanged_csv_moves_nothing():
-    c = compare_csv("t.csv", OLD, OLD)
-    assert (c.compared, c.moved, c.text, c.reshaped) == (4, 0, [], "")
+    groups = compare_csv("t.csv", OLD, OLD)
+    assert [g.path for g in groups] == ["t.csv [fitness=balance]", "t.csv [fitness=energy]"]
+    assert [(g.compared, g.moved, g.text, g.reshaped) for g in groups] == [(2, 0, [], "")] * 2
 
 
 def test_moved_cells_are_counted_with_their_largest_relative_change():
     new = "fitness,velocity,frequency,verdict\nbalance,0.1,2.6,holds\nenergy,0.3,1.5,partly\n"
-    c = compare_csv("t.csv", OLD, new)
-    assert c.compared == 4 and c.moved == 2
-    assert sorted(c.relative) == pytest.approx([0.1 / 2.5, 0.5])
-    assert c.largest == "frequency at fitness=energy: 1.0 → 1.5"
+    balance, energy = compare_csv("t.csv", OLD, new)
+    assert (balance.moved, energy.moved) == (1, 1)
+    assert balance.relative == pytest.approx([0.1 / 2.5])
+    assert energy.largest == "frequency at fitness=energy: 1.0 → 1.5"
+
+
+def test_wall_time_columns_are_counted_apart():
+    old = "method,wall_seconds,fitness\nga,12.5,1.0\n"
+    (c,) = compare_csv("t.csv", old, "method,wall_seconds,fitness\nga,9.0,1.0\n")
+    assert (c.compared, c.moved, c.timing) == (1, 0, 1)
 
 
 def test_text_cells_and_reshaping_are_reported():
     new = OLD.replace("partly", "does not hold")
-    assert compare_csv("t.csv", OLD, new).text == [
-        "verdict at fitness=energy: partly → does not hold"
-    ]
-    assert compare_csv("t.csv", OLD, OLD + "weighted,0.6,2.5,holds\n").reshaped == "2 × 4 → 3 × 4"
+    _, energy = compare_csv("t.csv", OLD, new)
+    assert energy.text == ["verdict at fitness=energy: partly → does not hold"]
+    (c,) = compare_csv("t.csv", OLD, OLD + "weighted,0.6,2.5,holds\n")
+    assert c.reshaped == "2 × 4 → 3 × 4"
 
 
 def test_verdict_lines_are_paired_and_only_changes_reported():

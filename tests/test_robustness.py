@@ -143,3 +143,23 @@ def test_ablation_compares_the_same_episodes():
         small = [s for g in eval_seeds(cond, 20) for s in g]
         assert set(small) <= set(big) and len(set(big)) == 40
         assert matching(cond, {"seed": big}, 40, 20)["seed"] == small
+
+
+def test_the_cmaes_start_is_the_stored_benchmark_optimum():
+    # (b) is the best of the stored benchmark's three CMA-ES seeds at 0.3 m/s (thesis2d,
+    # energy); regenerating the benchmark must carry its new optimum here.
+    from pathlib import Path
+
+    from training.robustness.conditions import CMAES_FLAT, VELOCITY
+
+    path = Path(__file__).resolve().parents[1] / "docs/results/benchmark/benchmark.csv"
+    rows = [
+        r
+        for r in csv.DictReader(path.open())
+        if (r["method"], r["space"], r["fitness"]) == ("cmaes", "thesis2d", "energy")
+        and float(r["velocity"]) == VELOCITY
+    ]
+    best = min(rows, key=lambda r: float(r["best_fitness"]))
+    h_s, f = json.loads(best["best_params"])
+    assert (CMAES_FLAT["step_height"], CMAES_FLAT["frequency"]) == (h_s, f)
+    assert CMAES_FLAT["step_length"] == VELOCITY / f

@@ -8,7 +8,8 @@ tree with the same file at git revision ``REV``, and writes a Markdown report.
   the new physics, not noise); the report gives per file the cells compared and moved, the
   median and largest relative change |new − old| / max(|old|, 1e-12), and where the largest
   is. Text cells that changed (verdicts, chosen methods) are listed with their old and new
-  value.
+  value. Columns of wall-clock time (their name holds ``wall``) measure the machine, not the
+  physics: they are counted apart.
 * **Verdicts.** A line of a ``.md`` page is a verdict line when it holds a bold verdict
   (``**holds**``, ``**partly**``, ``**does not hold**``, ``**not testable**``, ``**met**``,
   ``**not met**``, including "the claim partly holds") or a "vs (x) better/worse/mixed" list.
@@ -52,6 +53,7 @@ class CsvChange:
     compared: int = 0
     moved: int = 0
     relative: list[float] = field(default_factory=list)
+    timing: int = 0
     largest: str = ""
     text: list[str] = field(default_factory=list)
     reshaped: str = ""
@@ -69,25 +71,33 @@ def _row_label(row: dict[str, str], columns: list[str]) -> str:
     return ", ".join(keys) if keys else ""
 
 
-def compare_csv(path: str, old: str, new: str) -> CsvChange:
-    """Compares two CSV texts cell by cell (rows paired by position)."""
-    change = CsvChange(path)
+def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
+    """Compares two CSV texts cell by cell (rows paired by position): one change per value of
+    the first column when it holds text (a study's method or condition), else one."""
     a = list(csv.DictReader(io.StringIO(old)))
     b = list(csv.DictReader(io.StringIO(new)))
     cols_a = list(a[0].keys()) if a else []
     cols_b = list(b[0].keys()) if b else []
     if cols_a != cols_b or len(a) != len(b):
+        change = CsvChange(path)
         change.reshaped = f"{len(a)} × {len(cols_a)} → {len(b)} × {len(cols_b)}"
-        return change
-    worst = -1.0
+        return [change]
+    first = cols_a[0] if cols_a and _number(a[0][cols_a[0]]) is None else None
+    groups: dict[str, CsvChange] = {}
+    worst: dict[str, float] = {}
     for i, (ra, rb) in enumerate(zip(a, b, strict=True)):
+        key = f"{path} [{first}={ra[first]}]" if first else path
+        change = groups.setdefault(key, CsvChange(key))
+        label = _row_label(ra, cols_a) or f"row {i + 1}"
         for c in cols_a:
             x, y = ra[c], rb[c]
             fx, fy = _number(x), _number(y)
             if fx is None or fy is None:
                 if x != y:
-                    label = _row_label(ra, cols_a) or f"row {i + 1}"
                     change.text.append(f"{c} at {label}: {x} → {y}")
+                continue
+            if "wall" in c:
+                change.timing += 1
                 continue
             change.compared += 1
             if x == y or (math.isnan(fx) and math.isnan(fy)):
@@ -98,11 +108,10 @@ def compare_csv(path: str, old: str, new: str) -> CsvChange:
             else:
                 rel = abs(fy - fx) / max(abs(fx), 1e-12)
             change.relative.append(rel)
-            if rel > worst:
-                worst = rel
-                label = _row_label(ra, cols_a) or f"row {i + 1}"
+            if rel > worst.get(key, -1.0):
+                worst[key] = rel
                 change.largest = f"{c} at {label}: {x} → {y}"
-    return change
+    return list(groups.values())
 
 
 def verdict_lines(text: str) -> list[tuple[str, tuple[str, ...]]]:
@@ -176,25 +185,25 @@ def report(base: str, under: str = "docs/results", skip: tuple[str, ...] = ()) -
         if before == after:
             continue
         if p.endswith(".csv"):
-            rows.append(compare_csv(p, before, after))
+            rows += compare_csv(p, before, after)
         else:
             verdicts += compare_verdicts(p, before, after)
     lines = [f"Compared with `{base}`; files whose bytes are unchanged are left out.", ""]
     lines += [
         "| file | numeric cells moved | median / largest relative change | largest at | "
-        "text cells changed |",
-        "|---|---|---|---|---|",
+        "text cells changed | wall-time cells (not compared) |",
+        "|---|---|---|---|---|---|",
     ]
     for c in rows:
         if c.reshaped:
-            lines.append(f"| `{c.path}` | reshaped {c.reshaped} | | | |")
+            lines.append(f"| `{c.path}` | reshaped {c.reshaped} | | | | |")
             continue
         med = _fmt(statistics.median(c.relative)) if c.relative else "–"
         big = _fmt(max(c.relative)) if c.relative else "–"
         text = "; ".join(c.text[:4]) + (f"; … {len(c.text) - 4} more" if len(c.text) > 4 else "")
         lines.append(
             f"| `{c.path}` | {c.moved} of {c.compared} | {med} / {big} | {c.largest} | "
-            f"{text or '–'} |"
+            f"{text or '–'} | {c.timing or '–'} |"
         )
     lines += ["", f"**Verdict lines that changed** ({len(verdicts)}):", ""]
     lines += [f"- {v}" for v in verdicts] or ["- none"]

@@ -120,11 +120,11 @@ RANDOMISATION: dict[str, Any] = {
 THESIS_GA = {"frequency": 2.5, "step_height": 0.03, "step_length": VELOCITY / 2.5}
 #: (b) The benchmark's CMA-ES optimum at 0.3 m/s on flat ground (docs/results/benchmark/
 #: benchmark.csv: cmaes, thesis2d, energy, seed 1, the best of the three seeds, fitness 694.4
-#: J/m): best_params = (h_s, f) = (0.03994535544770278 m, 2.499829813975076 Hz), B = v / f.
+#: J/m): best_params = (h_s, f) = (0.039945355447702696 m, 2.499829813975076 Hz), B = v / f.
 #: Tuned in QuadTrot-v0 (7.5 s episodes, walking aid on, as the thesis); here aid off.
 CMAES_FLAT = {
     "frequency": 2.499829813975076,
-    "step_height": 0.03994535544770278,
+    "step_height": 0.039945355447702696,
     "step_length": VELOCITY / 2.499829813975076,
 }
 
