@@ -26,7 +26,10 @@ in libm gives the counted flops per step. Cases:
   instructions (valgrind decodes AVX2, not AVX-512).
 
 ``--trees`` lists source trees whose ``quadgait_env`` is imported (``PYTHONPATH``), e.g. the
-current one and another commit built side by side; ratios are against the first.
+current one and another commit built side by side; ratios are against the first. Build them
+with ``scripts/dev-build.sh`` (the ``ci`` profile): Valgrind 3.19 does not decode a VEX
+``vmovq`` between high xmm registers that the release profile's fat LTO emits in the
+leg-lane step, and stops that case with SIGILL.
 """
 
 from __future__ import annotations
