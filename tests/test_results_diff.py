@@ -46,11 +46,19 @@ def test_verdict_lines_are_paired_and_only_changes_reported():
     assert [v for _, v in verdict_lines(old)] == [
         ("does not hold",),
         ("holds",),
-        ("vs (a) better", "vs (b) mixed"),
+        ("vs (a): better", "vs (b): mixed"),
     ]
     assert compare_verdicts("f.md", old, old.replace("0.0114", "0.0120")) == []
     new = old.replace("**does not hold**", "**partly**").replace("(b) mixed", "(b) worse")
     changes = compare_verdicts("f.md", old, new)
     assert len(changes) == 2
     assert changes[0].endswith("does not hold → partly")
-    assert changes[1].endswith("vs (a) better, vs (b) mixed → vs (a) better, vs (b) worse")
+    assert changes[1].endswith("vs (b): mixed → worse")
+
+
+def test_verdict_cells_of_table_rows_are_compared_by_row_label():
+    old = "| condition | d vs a | e vs d |\n|---|---|---|\n| flat | better | **worse** |\n"
+    new = old.replace("**worse**", "as good")
+    assert verdict_lines(old) == [("flat", ("d vs a: better", "e vs d: worse"))]
+    (change,) = compare_verdicts("r.md", old, new)
+    assert change.endswith("«flat…»: e vs d: worse → as good")

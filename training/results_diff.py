@@ -12,7 +12,8 @@ tree with the same file at git revision ``REV``, and writes a Markdown report.
   physics: they are counted apart.
 * **Verdicts.** A line of a ``.md`` page is a verdict line when it holds a bold verdict
   (``**holds**``, ``**partly**``, ``**does not hold**``, ``**not testable**``, ``**met**``,
-  ``**not met**``, including "the claim partly holds") or a "vs (x) better/worse/mixed" list.
+  ``**not met**``, including "the claim partly holds"), a "vs (x) better/worse/mixed" list, or
+  is a table row with verdict cells (better, worse, mixed, as good, holds, partly, …).
   Verdict lines are paired by their order in the page and their label (the line without its
   verdicts, numbers blanked, to 60 characters); a pair whose verdicts differ is reported.
 
@@ -41,7 +42,20 @@ _VERDICT = re.compile(
     r"\b[^*]*\*\*",
     re.IGNORECASE,
 )
-_VERSUS = re.compile(r"vs \(([a-z])\) (better|worse|mixed)")
+_VERSUS = re.compile(r"vs \(([a-z])\) (better|worse|mixed|as good)")
+#: Table cells that are verdicts (the studies' comparison and finding columns).
+_CELL_VERDICTS = {
+    "better",
+    "worse",
+    "mixed",
+    "as good",
+    "holds",
+    "partly",
+    "does not hold",
+    "not testable",
+    "met",
+    "not met",
+}
 _NUMBER = re.compile(r"[-+]?\d[\d,.]*(?:e[-+]?\d+)?")
 
 
@@ -114,14 +128,34 @@ def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
     return list(groups.values())
 
 
+def _cells(line: str) -> list[str]:
+    return [c.strip().strip("*").strip() for c in line.strip().strip("|").split("|")]
+
+
 def verdict_lines(text: str) -> list[tuple[str, tuple[str, ...]]]:
-    """The verdict lines of a Markdown page: ``[(label, verdicts)]`` in page order."""
+    """The verdict lines of a Markdown page: ``[(label, verdicts)]`` in page order. A table
+    row's verdict cells are named by their column's header."""
     out = []
-    for line in text.splitlines():
+    lines = text.splitlines()
+    header: list[str] = []
+    for k, line in enumerate(lines):
+        if line.startswith("|") and k + 1 < len(lines) and lines[k + 1].startswith("|---"):
+            header = _cells(line)
+            continue
         verdicts = [m.group(1).lower() for m in _VERDICT.finditer(line)]
-        verdicts += [f"vs ({k}) {v}" for k, v in _VERSUS.findall(line)]
+        verdicts += [f"vs ({k}): {v}" for k, v in _VERSUS.findall(line)]
+        if line.startswith("|"):
+            cells = _cells(line)
+            named = [header[i] if i < len(header) else f"col {i + 1}" for i in range(len(cells))]
+            verdicts += [
+                f"{n}: {c}"
+                for n, c in zip(named, cells, strict=True)
+                if c.lower() in _CELL_VERDICTS
+            ]
         if verdicts:
             bare = _VERSUS.sub("", _VERDICT.sub("", line.strip()))
+            if line.startswith("|"):
+                bare = _cells(line)[0]
             label = _NUMBER.sub("#", bare)[:60]
             out.append((label, tuple(verdicts)))
     return out
@@ -134,6 +168,11 @@ def compare_verdicts(path: str, old: str, new: str) -> list[str]:
     for (la, va), (lb, vb) in zip(a, b, strict=False):
         if la != lb:
             changes.append(f"`{path}`: line «{la}» became «{lb}» (verdict lines re-ordered?)")
+        elif va != vb and len(va) == len(vb):
+            moved = [
+                f"{x} → {y.rsplit(': ', 1)[-1]}" for x, y in zip(va, vb, strict=True) if x != y
+            ]
+            changes.append(f"`{path}`: «{la}…»: {'; '.join(moved)}")
         elif va != vb:
             changes.append(f"`{path}`: «{la}…»: {', '.join(va)} → {', '.join(vb)}")
     if len(a) != len(b):
