@@ -114,6 +114,9 @@ def instructions(tree: Path, code: str, simd: str) -> tuple[int, int, dict]:
     """Total instructions of one callgrind run of ``code``, the steps it printed and its
     counted FP arithmetic."""
     env = {**os.environ, "QUADGAIT_SIMD": simd, "PYTHONPATH": str(tree)}
+    # Once natively first, so that both runs of a case find the tree's bytecode compiled: a
+    # first import compiling it would inflate the short run alone and bias the difference.
+    subprocess.run([sys.executable, "-c", code], env=env, cwd=tree, check=True, capture_output=True)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "callgrind.out"
         run = subprocess.run(
