@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Per-stage cost model of one closed-loop step (issue 13, item 1): builds the driver
+# Per-stage cost model of one closed-loop step: builds the driver
 # rust/examples/cost_model.rs with the `profiling` profile (release = fat LTO, plus debug
 # info, which callgrind's inline attribution needs; Cargo.toml already defines it) and runs
 # benchmarks/cost_model.py: callgrind on a steady trot (plane, rough), the crawl (plane) and

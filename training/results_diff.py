@@ -6,16 +6,17 @@ tree with the same file at git revision ``REV``, and writes a Markdown report.
   count (the studies write their rows in a fixed order), else reported as reshaped. A numeric
   cell moved when its value changed at all (the results are deterministic, so any change is
   the new physics, not noise); the report gives per file the cells compared and moved, the
-  median and largest relative change |new − old| / max(|old|, 1e-12), and where the largest
-  is. Text cells that changed (verdicts, chosen methods) are listed with their old and new
+  median and largest relative change |new − old| / |old| (infinite from 0), and where the
+  largest is. Text cells that changed (verdicts, chosen methods) are listed with their old and new
   value. Columns of wall-clock time (their name holds ``wall``) measure the machine, not the
   physics: they are counted apart.
 * **Verdicts.** A line of a ``.md`` page is a verdict line when it holds a bold verdict
   (``**holds**``, ``**partly**``, ``**does not hold**``, ``**not testable**``, ``**met**``,
   ``**not met**``, including "the claim partly holds"), a "vs (x) better/worse/mixed" list, or
   is a table row with verdict cells (better, worse, mixed, as good, holds, partly, …).
-  Verdict lines are paired by their order in the page and their label (the line without its
-  verdicts, numbers blanked, to 60 characters); a pair whose verdicts differ is reported.
+  Verdict lines are paired by their order in the page and their label (a table row's first
+  cell, else the line without its verdicts, numbers blanked, to 60 characters); a pair whose
+  verdicts differ is reported.
 
 Files only one side has (tracked, or new and not ignored) are listed as added or removed.
 Nothing here depends on what the studies measure: the report is a diff, and its reader judges
@@ -117,10 +118,10 @@ def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
             if x == y or (math.isnan(fx) and math.isnan(fy)):
                 continue
             change.moved += 1
-            if math.isnan(fx) or math.isnan(fy) or math.isinf(fx) or math.isinf(fy):
+            if not (math.isfinite(fx) and math.isfinite(fy)) or fx == 0:
                 rel = math.inf
             else:
-                rel = abs(fy - fx) / max(abs(fx), 1e-12)
+                rel = abs(fy - fx) / abs(fx)
             change.relative.append(rel)
             if rel > worst.get(key, -1.0):
                 worst[key] = rel
@@ -154,9 +155,7 @@ def verdict_lines(text: str) -> list[tuple[str, tuple[str, ...]]]:
             ]
         if verdicts:
             bare = _VERSUS.sub("", _VERDICT.sub("", line.strip()))
-            if line.startswith("|"):
-                bare = _cells(line)[0]
-            label = _NUMBER.sub("#", bare)[:60]
+            label = _cells(line)[0] if line.startswith("|") else _NUMBER.sub("#", bare)[:60]
             out.append((label, tuple(verdicts)))
     return out
 
