@@ -1,23 +1,24 @@
-"""Instructions per physics step from Python, by callgrind: noise-free, unlike wall time.
+"""Native instructions per physics step from Python, by callgrind: noise-free, unlike wall time.
 
 ``python benchmarks/callgrind_step.py [--trees DIR,DIR] [--out FILE.json]``
 
 Each case runs in the real Python interpreter (``sys.executable``, not a shim) under
 ``valgrind --tool=callgrind`` twice, with a short and a long run; the difference of the two
-total instruction counts over the difference of their physics steps is the cost of one
-step, without interpreter start-up, imports and model building. The same difference of the
-executed double-precision arithmetic instructions (``--dump-instr=yes``, each executed
-address's mnemonic from ``objdump -d``: add, sub, mul, div, sqrt, min, max, FMA = 2, scalar
-or packed with its lane count; ``benchmarks/cost_model_tools.py``) in the native module and
-in libm gives the counted flops per step. Cases:
+runs' instructions executed in the native module and in libm, over the difference of their
+physics steps, is the cost of one step, without interpreter start-up, imports and model
+building. (The interpreter's own count differs by some 10⁷ instructions between two runs of
+the same code, more than the steps between them cost, so it is kept apart as
+``all_per_step``, not used.) The same difference of the executed double-precision arithmetic
+instructions (``--dump-instr=yes``, each executed address's mnemonic from ``objdump -d``:
+add, sub, mul, div, sqrt, min, max, FMA = 2, scalar or packed with its lane count;
+``benchmarks/cost_model_tools.py``) in the same objects gives the counted flops per step.
+Cases:
 
 * ``standing off``, ``standing avx2``: ``Simulator.step(n)`` holding the standing pose
   (servos on, aid off), scalar (``QUADGAIT_SIMD=off``) and with the four legs in AVX2 lanes
   (``QUADGAIT_SIMD=avx2``, ``QUADGAIT_LAYOUT=auto``);
 * ``quadtrot off``, ``quadtrot avx2``: one ``gym.make("QuadTrot-v0")`` stepped with the
-  normalised action 0 (0.25 s decisions), per physics step, everything from Python's
-  ``env.step`` down included; against ``evaluate off`` it gives the share of a single env's
-  step spent outside the native closed loop (Python, Gymnasium's wrappers, pyo3);
+  normalised action 0 (0.25 s decisions), the native part of its steps per physics step;
 * ``evaluate off``: ``evaluate`` of 4 episodes of the default gait (normalised action 0,
   seed 1) on one thread under ``QUADGAIT_SIMD=off`` (scalar, one episode after another);
   per env-step, closed loop (CPG, IK, fitness) included;
@@ -91,8 +92,9 @@ _DISASSEMBLY: dict[str, dict] = {}
 
 
 def flops(path: Path) -> dict[str, float]:
-    """Executed FP arithmetic of a callgrind file in the counted objects: flops (lanes ×
-    flops per lane) and instructions per kind (``"mul x4"``)."""
+    """Executed instructions of a callgrind file in the counted objects (``"native
+    instructions"``) and their FP arithmetic: flops (lanes × flops per lane) and instructions
+    per kind (``"mul x4"``)."""
     selfc, _, _ = parse_callgrind(path)
     out: dict[str, float] = defaultdict(float)
     for (ob, _fn), costs in selfc.items():
@@ -102,6 +104,7 @@ def flops(path: Path) -> dict[str, float]:
             _DISASSEMBLY[ob] = disassemble(Path(ob))
         insns = _DISASSEMBLY[ob]
         for addr, count in costs.items():
+            out["native instructions"] += count
             kind = fp_kind(*insns[addr]) if addr in insns else None
             if kind:
                 op, lanes, per = kind
@@ -158,8 +161,13 @@ def per_step(tree: Path, case: str) -> dict:
     return {
         "instructions": [i0, i1],
         "steps": [s0, s1],
-        "per_step": (i1 - i0) / steps,
-        "fp_per_step": {k: (f1.get(k, 0.0) - f0.get(k, 0.0)) / steps for k in sorted(f1)},
+        "per_step": (f1["native instructions"] - f0["native instructions"]) / steps,
+        "all_per_step": (i1 - i0) / steps,
+        "fp_per_step": {
+            k: (f1.get(k, 0.0) - f0.get(k, 0.0)) / steps
+            for k in sorted(f1)
+            if k != "native instructions"
+        },
     }
 
 
