@@ -70,6 +70,7 @@ class CsvChange:
     relative: list[float] = field(default_factory=list)
     timing: int = 0
     largest: str = ""
+    largest_relative: float = -1.0
     text: list[str] = field(default_factory=list)
     reshaped: str = ""
 
@@ -82,8 +83,7 @@ def _number(s: str) -> float | None:
 
 
 def _row_label(row: dict[str, str], columns: list[str]) -> str:
-    keys = [f"{c}={row[c]}" for c in columns[:3] if _number(row[c]) is None and row[c]]
-    return ", ".join(keys) if keys else ""
+    return ", ".join(f"{c}={row[c]}" for c in columns[:3] if _number(row[c]) is None and row[c])
 
 
 def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
@@ -99,7 +99,6 @@ def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
         return [change]
     first = cols_a[0] if cols_a and _number(a[0][cols_a[0]]) is None else None
     groups: dict[str, CsvChange] = {}
-    worst: dict[str, float] = {}
     for i, (ra, rb) in enumerate(zip(a, b, strict=True)):
         key = f"{path} [{first}={ra[first]}]" if first else path
         change = groups.setdefault(key, CsvChange(key))
@@ -123,8 +122,8 @@ def compare_csv(path: str, old: str, new: str) -> list[CsvChange]:
             else:
                 rel = abs(fy - fx) / abs(fx)
             change.relative.append(rel)
-            if rel > worst.get(key, -1.0):
-                worst[key] = rel
+            if rel > change.largest_relative:
+                change.largest_relative = rel
                 change.largest = f"{c} at {label}: {x} → {y}"
     return list(groups.values())
 
