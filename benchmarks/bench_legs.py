@@ -18,12 +18,12 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from collections.abc import Callable
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_worker import Worker, interleave  # noqa: E402
 
 LAYOUTS = {"scalar": {"QUADGAIT_SIMD": "off"}, "legs": {"QUADGAIT_SIMD": "auto"}}
 STAND = "Simulator.step standing"
@@ -92,50 +92,21 @@ def worker(sim_seconds: float) -> int:
     return 0
 
 
-class Worker:
+def start_worker(variables: dict[str, str], sim_seconds: float) -> Worker:
     """A worker process under one layout's environment variables."""
-
-    def __init__(self, variables: dict[str, str], sim_seconds: float) -> None:
-        env = {**os.environ, **variables}
-        env.pop("QUADGAIT_LAYOUT", None)
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker", str(sim_seconds)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            env=env,
-        )
-        self.hello = self.ask(None)
-
-    def ask(self, line: str | None):
-        if line is not None:
-            self.proc.stdin.write(line + "\n")
-            self.proc.stdin.flush()
-        answer = self.proc.stdout.readline()
-        if not answer:
-            raise RuntimeError(f"bench_legs worker exited with {self.proc.wait()}")
-        return json.loads(answer)
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait()
+    env = {**os.environ, **variables}
+    env.pop("QUADGAIT_LAYOUT", None)
+    return Worker([__file__, "--worker", str(sim_seconds)], env, "bench_legs")
 
 
 def measure(repeats: int, sim_seconds: float) -> dict[str, object]:
     """Per layout, the median rate of every run (steps or simulated s per wall s, and per CPU
     s of the worker), the ratios of the targets, and the Python-side overhead of the legs
     layout."""
-    workers = {name: Worker(v, sim_seconds) for name, v in LAYOUTS.items()}
+    workers = {name: start_worker(v, sim_seconds) for name, v in LAYOUTS.items()}
     try:
         names = list(workers["legs"].hello["amounts"])
-        walls = {lay: {n: [] for n in names} for lay in workers}
-        for name in names:
-            for w in workers.values():
-                w.ask(name)  # warm-up
-        for _ in range(repeats):
-            for name in names:
-                for lay, w in workers.items():
-                    walls[lay][name].append(w.ask(name))
+        walls = interleave(workers, names, repeats)
         overhead = workers["legs"].ask(f"overhead {repeats}")
         rates, cpu_rates = (
             {

@@ -39,13 +39,13 @@ import importlib.util
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_worker import Worker, interleave  # noqa: E402
 
 #: Whether Gymnasium's MuJoCo envs can run (the ``bench`` extra); without it the Ant-v5
 #: figures are left out and said to be.
@@ -175,55 +175,27 @@ def worker(args: dict) -> int:
 # --- the parent: interleaves the backends, forms medians and ratios ----------------------
 
 
-class Worker:
-    """A worker process under one ``QUADGAIT_SIMD`` value."""
-
-    def __init__(self, backend: str, args: dict) -> None:
-        value, _, tree = backend.partition("@")
-        env = {**os.environ, "QUADGAIT_SIMD": value}
-        if tree:
-            env["PYTHONPATH"] = os.pathsep.join(filter(None, [tree, env.get("PYTHONPATH")]))
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker", json.dumps(args)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            env=env,
-        )
-        self.hello = self._read()
-
-    def _read(self) -> dict:
-        line = self.proc.stdout.readline()
-        if not line:
-            raise RuntimeError(f"bench_simd worker exited with {self.proc.wait()}")
-        return json.loads(line)
-
-    def time(self, name: str) -> tuple[float, float]:
-        """Wall and CPU seconds (all the worker's threads) of one run of ``name``."""
-        self.proc.stdin.write(name + "\n")
-        self.proc.stdin.flush()
-        answer = self._read()
-        return answer["wall"], answer["cpu"]
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait()
+def start_worker(backend: str, args: dict) -> Worker:
+    """A worker process under one ``QUADGAIT_SIMD`` value (``VALUE@DIR``: importing
+    ``quadgait_env`` from the source tree ``DIR``)."""
+    value, _, tree = backend.partition("@")
+    env = {**os.environ, "QUADGAIT_SIMD": value}
+    if tree:
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [tree, env.get("PYTHONPATH")]))
+    return Worker([__file__, "--worker", json.dumps(args)], env, "bench_simd")
 
 
 def measure(backends: list[str], args: dict, repeats: int) -> dict[str, dict]:
     """Per backend: the worker's report and the median rates (simulated s per wall s and per
     CPU s of the worker's threads) of every run."""
-    workers = {b: Worker(b, args) for b in backends}
+    workers = {b: start_worker(b, args) for b in backends}
     try:
         names = list(next(iter(workers.values())).hello["runs"])
-        times: dict[str, dict[str, list]] = {b: {n: [] for n in names} for b in backends}
-        for name in names:
-            for w in workers.values():
-                w.time(name)  # warm-up
-        for _ in range(repeats):
-            for name in names:
-                for b, w in workers.items():
-                    times[b][name].append(w.time(name))
+        answers = interleave(workers, names, repeats)
+        times = {
+            b: {n: [(r["wall"], r["cpu"]) for r in runs] for n, runs in by_name.items()}
+            for b, by_name in answers.items()
+        }
     finally:
         for w in workers.values():
             w.close()
